@@ -72,8 +72,10 @@ def forrester():
         ("romkit fast (poly_diff=3: n/a)", None),
         ("romkit fast, poly_diff=2", {"rho": "fast", "poly_diff": 2}),
         ("romkit fast, poly_diff=0", {"rho": "fast", "poly_diff": 0}),
-        ("romkit fast, poly_diff=0, theta>=1e-3", {"rho": "fast", "poly_diff": 0,
-                                                   "theta_bounds": (1e-3, 1e2)}),
+        (
+            "romkit fast, poly_diff=0, theta>=1e-3",
+            {"rho": "fast", "poly_diff": 0, "theta_bounds": (1e-3, 1e2)},
+        ),
         ("romkit ls", {"rho": "ls"}),
         ("romkit mle", {"rho": "mle"}),
         ("romkit mle, theta in [1, 200]", {"rho": "mle", "theta_bounds": (1.0, 200.0)}),
@@ -137,8 +139,10 @@ def field(n_mfk: int, quick: bool, args_only=()):
             t_mfk += t
             P_mfk[:, j] = sm.predict_values(Xt)[:, 0]
         e_mfk = err(np.column_stack([P_mfk, np.zeros((n_t, n_out - n_mfk))]), sub)
-        print(f"SMT MFK: {n_mfk} outputs fitted one by one in {t_mfk:.1f} s -> "
-              f"{t_mfk * n_out / n_mfk:.0f} s for {n_out} outputs (extrapolated)")
+        print(
+            f"SMT MFK: {n_mfk} outputs fitted one by one in {t_mfk:.1f} s -> "
+            f"{t_mfk * n_out / n_mfk:.0f} s for {n_out} outputs (extrapolated)"
+        )
     else:
         print("SMT MFK skipped (--mfk-outputs 0)")
     t_mfk_100 = t_mfk * n_out / max(n_mfk, 1)
@@ -156,17 +160,21 @@ def field(n_mfk: int, quick: bool, args_only=()):
     for name, kw in configs:
         m, t = timed(lambda kw=kw: CoKriging(**kw).fit(Xc, Yc, Xe, Ye))
         P = m.predict(Xt)
-        field_err = np.median(np.linalg.norm(basis.inverse_transform(P) - Ft, axis=1)
-                              / np.linalg.norm(Ft, axis=1))
-        print(f"{name:38s} {t:7.1f} {t / t_mfk_100:13.4f} {err(P, sub):10.4f} {e_mfk:8.4f} "
-              f"{err(P, np.arange(n_out)):8.4f} {field_err:10.4f}")
+        field_err = np.median(
+            np.linalg.norm(basis.inverse_transform(P) - Ft, axis=1) / np.linalg.norm(Ft, axis=1)
+        )
+        print(
+            f"{name:38s} {t:7.1f} {t / t_mfk_100:13.4f} {err(P, sub):10.4f} {e_mfk:8.4f} "
+            f"{err(P, np.arange(n_out)):8.4f} {field_err:10.4f}"
+        )
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller field problem")
-    ap.add_argument("--mfk-outputs", type=int, default=3,
-                    help="outputs fitted by SMT MFK (0: skip MFK)")
+    ap.add_argument(
+        "--mfk-outputs", type=int, default=3, help="outputs fitted by SMT MFK (0: skip MFK)"
+    )
     ap.add_argument("--only", nargs="*", default=(), help="field-problem romkit configs to run")
     ap.add_argument("--skip-forrester", action="store_true")
     args = ap.parse_args()

@@ -25,8 +25,10 @@ from romkit.dynamics import EffectiveDynamics, StepResponseModel
 def bench_convolution(n_steps: int, n_inputs: int = 6):
     rng = np.random.default_rng(0)
     t = np.arange(n_steps)
-    H = np.stack([1 - np.exp(-t / (200.0 * (i + 1))) * np.cos(t / (50.0 + i)) for i in
-                  range(n_inputs)], axis=-1)[:, None, :]  # (n, 1, 6)
+    H = np.stack(
+        [1 - np.exp(-t / (200.0 * (i + 1))) * np.cos(t / (50.0 + i)) for i in range(n_inputs)],
+        axis=-1,
+    )[:, None, :]  # (n, 1, 6)
     u = rng.standard_normal((n_steps, n_inputs)).cumsum(axis=0) * 1e-2
     fft_model = StepResponseModel(H, method="fft").fit()
     direct_model = StepResponseModel(H, method="direct").fit()
@@ -58,8 +60,10 @@ def naive_lstsq_time(U, Y, n_bins_measured=8):
     n = U[0].shape[0]
     P = 2 * n
     X = np.fft.fft(np.stack([u[:, 0] for u in U]), P, axis=1)
-    Yh = np.fft.fft(np.concatenate([np.stack([y[:, 0] for y in Y]),
-                                    np.stack([y[::-1, 0] for y in Y])], axis=1), axis=1)
+    Yh = np.fft.fft(
+        np.concatenate([np.stack([y[:, 0] for y in Y]), np.stack([y[::-1, 0] for y in Y])], axis=1),
+        axis=1,
+    )
     m = np.arange(P)
     t0 = time.perf_counter()
     for k in range(n_bins_measured):
@@ -81,10 +85,10 @@ def bench_effective(n_man=200, n=400, ridge=1e-2):
     tracemalloc.stop()
     t_naive = naive_lstsq_time(U, Y)
     U2, Y2 = volterra_maneuvers(5, n, rng)
+
     def rel(model):
         pred = model.predict(U2)
-        return float(np.mean([np.linalg.norm(p - y) / np.linalg.norm(y)
-                              for p, y in zip(pred, Y2)]))
+        return float(np.mean([np.linalg.norm(p - y) / np.linalg.norm(y) for p, y in zip(pred, Y2)]))
 
     ed1 = EffectiveDynamics(order=1, tail="zero").fit(U, Y)
     return t_fit, peak / 2**20, t_naive, ed, (rel(ed), rel(ed1))
@@ -102,14 +106,21 @@ def main(argv=None):
     print(f"  speed-up direct/FFT = {t_dir / t_fft:.0f}x   max rel. difference {err:.1e}")
     n_man = 50 if args.quick else 200
     t_fit, peak, t_naive, ed, rel = bench_effective(n_man=n_man)
-    print(f"[EffectiveDynamics(order=2)] {n_man} maneuvers x 400 samples, ridge=1e-2, tail=zero, "
-          f"{ed.n_unknowns_} unknowns/bin, solver={ed.solver_}")
-    print(f"  fit   : {t_fit:8.2f} s   peak traced memory {peak:.0f} MiB, "
-          f"process max RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
-    print(f"  naive per-bin np.linalg.lstsq (extrapolated from 8 bins): {t_naive:8.2f} s "
-          f"-> ratio naive/romkit = {t_naive / t_fit:.1f}x")
-    print(f"  relative L2 prediction error on 5 unseen maneuvers: EDV {rel[0]:.3f}, "
-          f"ED {rel[1]:.3f}")
+    print(
+        f"[EffectiveDynamics(order=2)] {n_man} maneuvers x 400 samples, ridge=1e-2, tail=zero, "
+        f"{ed.n_unknowns_} unknowns/bin, solver={ed.solver_}"
+    )
+    print(
+        f"  fit   : {t_fit:8.2f} s   peak traced memory {peak:.0f} MiB, "
+        f"process max RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB"
+    )
+    print(
+        f"  naive per-bin np.linalg.lstsq (extrapolated from 8 bins): {t_naive:8.2f} s "
+        f"-> ratio naive/romkit = {t_naive / t_fit:.1f}x"
+    )
+    print(
+        f"  relative L2 prediction error on 5 unseen maneuvers: EDV {rel[0]:.3f}, ED {rel[1]:.3f}"
+    )
 
 
 if __name__ == "__main__":

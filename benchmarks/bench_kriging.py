@@ -93,8 +93,7 @@ def run_sklearn(X, Y, Xt, Yt):
 
     d = X.shape[1]
     kernel = ConstantKernel(1.0, (1e-3, 1e3)) * RBF(np.ones(d), (1e-2, 1e3))
-    gp = GaussianProcessRegressor(kernel, normalize_y=True, n_restarts_optimizer=2,
-                                  random_state=0)
+    gp = GaussianProcessRegressor(kernel, normalize_y=True, n_restarts_optimizer=2, random_state=0)
     y = Y[:, 0] if Y.shape[1] == 1 else Y
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -120,7 +119,7 @@ def loo_timing(n, d, n_folds_fixed, n_folds_opt):
     for i in folds:
         keep = np.arange(n) != i
         k = Kriging(**kw).fit(X[keep], y[keep])
-        err = max(err, abs(k.predict(X[i:i + 1])[0] - loo[i]))
+        err = max(err, abs(k.predict(X[i : i + 1])[0] - loo[i]))
     t_fixed = (time.perf_counter() - t0) / len(folds) * n
     t0 = time.perf_counter()
     with warnings.catch_warnings():
@@ -129,22 +128,42 @@ def loo_timing(n, d, n_folds_fixed, n_folds_opt):
             keep = np.arange(n) != i
             Kriging(poly=2).fit(X[keep], y[keep])
     t_opt = (time.perf_counter() - t0) / n_folds_opt * n
-    return dict(n=n, d=d, closed=t_closed, refit_fixed=t_fixed, refit_opt=t_opt,
-                folds_fixed=len(folds), folds_opt=n_folds_opt, max_abs_diff=err)
+    return dict(
+        n=n,
+        d=d,
+        closed=t_closed,
+        refit_fixed=t_fixed,
+        refit_opt=t_opt,
+        folds_fixed=len(folds),
+        folds_opt=n_folds_opt,
+        max_abs_diff=err,
+    )
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small grid (n=200, plus n=500 d=5 m=1)")
-    ap.add_argument("--smt-max-n", type=int, default=500,
-                    help="skip SMT KRG above this n (very slow at n=1030); default 500")
+    ap.add_argument(
+        "--smt-max-n",
+        type=int,
+        default=500,
+        help="skip SMT KRG above this n (very slow at n=1030); default 500",
+    )
     ap.add_argument("--no-sklearn", action="store_true")
-    ap.add_argument("--sklearn-max-work", type=float, default=6e7,
-                    help="skip sklearn GPR when n^2 m exceeds this: its multi-output gradient "
-                         "builds an (n, n, m) array (1.7 GB and minutes per fit at n=1030, m=200)")
-    ap.add_argument("--threads", type=int, default=1,
-                    help="BLAS threads for all three libraries (default 1: multi-threaded "
-                         "OpenBLAS collapses on an oversubscribed machine); 0 = library default")
+    ap.add_argument(
+        "--sklearn-max-work",
+        type=float,
+        default=6e7,
+        help="skip sklearn GPR when n^2 m exceeds this: its multi-output gradient "
+        "builds an (n, n, m) array (1.7 GB and minutes per fit at n=1030, m=200)",
+    )
+    ap.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="BLAS threads for all three libraries (default 1: multi-threaded "
+        "OpenBLAS collapses on an oversubscribed machine); 0 = library default",
+    )
     args = ap.parse_args(argv)
     if args.threads > 0:
         from threadpoolctl import threadpool_limits
@@ -157,9 +176,11 @@ def main(argv=None):
     else:
         grid = [(n, d, m) for n in (200, 500, 1030) for d in (5, 9) for m in (1, 200)]
 
-    print("| n | d | m | romkit fit s (CPU s) | romkit RMSE | SMT fit s | SMT RMSE "
-          "| SMT/romkit time | romkit/SMT RMSE | sklearn fit s | sklearn RMSE "
-          "| sklearn/romkit time |")
+    print(
+        "| n | d | m | romkit fit s (CPU s) | romkit RMSE | SMT fit s | SMT RMSE "
+        "| SMT/romkit time | romkit/SMT RMSE | sklearn fit s | sklearn RMSE "
+        "| sklearn/romkit time |"
+    )
     print("|---" * 13 + "|")
     for n, d, m in grid:
         X, Y, Xt, Yt = make_data(n, d, m)
@@ -174,19 +195,26 @@ def main(argv=None):
         else:
             t_k, e_k = run_sklearn(X, Y, Xt, Yt)
             sk_cols = f"{t_k:.2f} | {e_k:.4f} | {t_k / t_r:.1f}x"
-        print(f"| {n} | {d} | {m} | {t_r:.2f} ({c_r:.2f}) | {e_r:.4f} | {smt_cols} | {sk_cols} |",
-              flush=True)
+        print(
+            f"| {n} | {d} | {m} | {t_r:.2f} ({c_r:.2f}) | {e_r:.4f} | {smt_cols} | {sk_cols} |",
+            flush=True,
+        )
 
     print()
-    print("| n | d | closed-form LOO s | refit fixed theta s (extrap.) | ratio "
-          "| refit re-optimized s (extrap.) | ratio | max abs diff |")
+    print(
+        "| n | d | closed-form LOO s | refit fixed theta s (extrap.) | ratio "
+        "| refit re-optimized s (extrap.) | ratio | max abs diff |"
+    )
     print("|---" * 8 + "|")
-    for n, d in ([(500, 5)] if args.quick else [(200, 5), (500, 5), (1030, 9)]):
+    for n, d in [(500, 5)] if args.quick else [(200, 5), (500, 5), (1030, 9)]:
         r = loo_timing(n, d, n_folds_fixed=50, n_folds_opt=3)
-        print(f"| {n} | {d} | {r['closed']:.4f} | {r['refit_fixed']:.2f} ({r['folds_fixed']} "
-              f"folds) | {r['refit_fixed'] / r['closed']:.0f}x | {r['refit_opt']:.1f} "
-              f"({r['folds_opt']} folds) | {r['refit_opt'] / r['closed']:.0f}x "
-              f"| {r['max_abs_diff']:.2e} |", flush=True)
+        print(
+            f"| {n} | {d} | {r['closed']:.4f} | {r['refit_fixed']:.2f} ({r['folds_fixed']} "
+            f"folds) | {r['refit_fixed'] / r['closed']:.0f}x | {r['refit_opt']:.1f} "
+            f"({r['folds_opt']} folds) | {r['refit_opt'] / r['closed']:.0f}x "
+            f"| {r['max_abs_diff']:.2e} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -44,8 +44,10 @@ def main():
         t0, c0 = time.perf_counter(), time.process_time()
         res = study.run_case_models(study._Task(cfg, 2, group))
         errs = ", ".join(f"{r.model} {np.median(r.errors):.4f}" for r in res)
-        print(f"  {'+'.join(group):9s} wall {time.perf_counter() - t0:7.2f} s, "
-              f"cpu {time.process_time() - c0:7.2f} s  (median error {errs})")
+        print(
+            f"  {'+'.join(group):9s} wall {time.perf_counter() - t0:7.2f} s, "
+            f"cpu {time.process_time() - c0:7.2f} s  (median error {errs})"
+        )
 
     modes = ("quick", "full") if args.only is None else (args.only,)
     workers = [None] if args.workers in (None, 1) else [None, args.workers]
@@ -60,8 +62,10 @@ def main():
                 n_png = len(list((Path(tmp) / "msd").glob("*.png")))
             target = 120 if mode == "quick" else 600
             label = f"{mode:5s} workers={w or 1}"
-            print(f"{label}: cold {cold:7.1f} s (target < {target} s, ratio {cold / target:.2f}); "
-                  f"resumed rerun {warm:6.1f} s; {n_png} figures")
+            print(
+                f"{label}: cold {cold:7.1f} s (target < {target} s, ratio {cold / target:.2f}); "
+                f"resumed rerun {warm:6.1f} s; {n_png} figures"
+            )
 
 
 if __name__ == "__main__":

@@ -65,16 +65,21 @@ def segments(u, y, n, hop):
     return [u[s : s + n, None] for s in starts], [y[s : s + n, None] for s in starts]
 
 
-def run_ed(train, tests, order, n, hop, warmup, n_freq, ridge, n_iter, tail="fit",
-           causal=False):
+def run_ed(train, tests, order, n, hop, warmup, n_freq, ridge, n_iter, tail="fit", causal=False):
     u, y = train
     u0, y0 = u.mean(), y.mean()
     U, Y = segments(u - u0, y - y0, n, hop)
     t0 = time.perf_counter()
-    ed = EffectiveDynamics(order=order, tail=tail, warmup=warmup if tail == "fit" else 0,
-                           n_iter=n_iter,
-                           n_freq=n_freq, ridge=ridge, dt=1 / 610.35,
-                           causal=causal).fit(U, Y)
+    ed = EffectiveDynamics(
+        order=order,
+        tail=tail,
+        warmup=warmup if tail == "fit" else 0,
+        n_iter=n_iter,
+        n_freq=n_freq,
+        ridge=ridge,
+        dt=1 / 610.35,
+        causal=causal,
+    ).fit(U, Y)
     fit_s = time.perf_counter() - t0
     out = {}
     for name, (ut, yt) in tests.items():
@@ -91,28 +96,44 @@ def main(argv=None):
     ap.add_argument("--ridge", type=float, default=1e-3)
     ap.add_argument("--n-iter", type=int, default=20)
     ap.add_argument("--quick", action="store_true", help="fewer imputation passes")
-    ap.add_argument("--causal", action="store_true",
-                    help="predict with the causal part of the kernels only (causal=True); "
-                         "default: two-sided kernels")
+    ap.add_argument(
+        "--causal",
+        action="store_true",
+        help="predict with the causal part of the kernels only (causal=True); "
+        "default: two-sided kernels",
+    )
     args = ap.parse_args(argv)
     n_iter = 5 if args.quick else args.n_iter
     train, tests = load()
     rows = {"linear ARX(4,4) (this run)": arx_free_run(train, tests)}
     fits = {}
     for tail in ("mirror", "zero"):  # Fig. 2.2 processing without imputation
-        res, fit_s, ed = run_ed(train, tests, 1, args.n, args.hop, 0, None, 0.0, 1, tail=tail,
-                                 causal=args.causal)
+        res, fit_s, ed = run_ed(
+            train, tests, 1, args.n, args.hop, 0, None, 0.0, 1, tail=tail, causal=args.causal
+        )
         rows[f"ED, tail='{tail}'"] = res
         fits[f"ED, tail='{tail}'"] = (fit_s, ed.n_maneuvers_, ed.n_unknowns_, ed.solver_)
     for label, order in (("ED (order 1)", 1), ("EDV (order 2)", 2)):
-        res, fit_s, ed = run_ed(train, tests, order, args.n, args.hop, args.warmup,
-                                args.n_freq, args.ridge, n_iter, causal=args.causal)
+        res, fit_s, ed = run_ed(
+            train,
+            tests,
+            order,
+            args.n,
+            args.hop,
+            args.warmup,
+            args.n_freq,
+            args.ridge,
+            n_iter,
+            causal=args.causal,
+        )
         rows[label] = res
         fits[label] = (fit_s, ed.n_maneuvers_, ed.n_unknowns_, ed.solver_)
     names = list(tests)
-    print(f"maneuvers of n={args.n} (hop {args.hop}, warmup {args.warmup}), "
-          f"EDV band n_freq={args.n_freq}, ridge={args.ridge}, tail='fit' x{n_iter}, "
-          f"causal={args.causal}")
+    print(
+        f"maneuvers of n={args.n} (hop {args.hop}, warmup {args.warmup}), "
+        f"EDV band n_freq={args.n_freq}, ridge={args.ridge}, tail='fit' x{n_iter}, "
+        f"causal={args.causal}"
+    )
     print("| model | " + " | ".join(f"{k} (mV)" for k in names) + " |")
     print("|---|" + "---|" * len(names))
     for label, res in rows.items():

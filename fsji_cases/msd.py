@@ -164,8 +164,7 @@ class MSDSystem:
         return math.sqrt(tol * self.k0**3 / (self.k2 * (1.0 - tol) ** 3))
 
     # -------------------------------------------------------------- dynamics
-    def simulate(self, force, dt: float | None = None, *, method: str = "euler",
-                 eta0=0.0, v0=0.0):
+    def simulate(self, force, dt: float | None = None, *, method: str = "euler", eta0=0.0, v0=0.0):
         """Integrate Eq. 6.2 for one or many force histories at once.
 
         The force is held constant over each step (zero-order hold), so both
@@ -248,8 +247,15 @@ class MSDSystem:
         eta = check_array(eta, "eta")
         return self.stiffness(eta) * eta
 
-    def step_response(self, n_steps: int, step: float = 0.1, dt: float | None = None, *,
-                      eta0: float = 0.0, method: str = "euler"):
+    def step_response(
+        self,
+        n_steps: int,
+        step: float = 0.1,
+        dt: float | None = None,
+        *,
+        eta0: float = 0.0,
+        method: str = "euler",
+    ):
         """Simulate the unit step response about the equilibrium at ``eta0`` (Fig. 6.11, 6.13).
 
         The mass starts at rest at ``eta0`` under the force ``k(eta0) eta0``;
@@ -281,8 +287,14 @@ class MSDSystem:
         eta = self.simulate(force, dt, method=method, eta0=eta0)
         return (eta - eta0) / step
 
-    def impulse_response(self, n_steps: int, amplitude: float = 1.0, dt: float | None = None,
-                         *, method: str = "euler"):
+    def impulse_response(
+        self,
+        n_steps: int,
+        amplitude: float = 1.0,
+        dt: float | None = None,
+        *,
+        method: str = "euler",
+    ):
         """Simulate the unit impulse response from rest (Fig. 6.11).
 
         A discrete impulse: the force ``amplitude`` acts during the first time
@@ -348,8 +360,17 @@ def _check_count(value, name: str, minimum: int) -> int:
     return int(value)
 
 
-def force_signals(n_signals: int, n_steps: int, dt: float, *, A0: float, A1: float,
-                  frequency: float = 5.0, n_components: int = 20, rng=None):
+def force_signals(
+    n_signals: int,
+    n_steps: int,
+    dt: float,
+    *,
+    A0: float,
+    A1: float,
+    frequency: float = 5.0,
+    n_components: int = 20,
+    rng=None,
+):
     """Random multi-sine force histories of Eq. 6.4.
 
     ``s(t) = sum_i a_i cos(omega_i t + phi_i)`` with ``n_components``
@@ -434,8 +455,9 @@ def relative_error(prediction, reference) -> float:
     p = check_array(prediction, "prediction")
     r = check_array(reference, "reference")
     if p.shape != r.shape:
-        raise ValueError(f"`prediction` and `reference` must have the same shape; got "
-                         f"{p.shape} and {r.shape}.")
+        raise ValueError(
+            f"`prediction` and `reference` must have the same shape; got {p.shape} and {r.shape}."
+        )
     return float(mae_peak_to_peak(r.ravel(), p.ravel()))
 
 
@@ -535,17 +557,25 @@ class MSDStudyConfig:
     system: MSDSystem = field(default_factory=MSDSystem)
 
     def __post_init__(self):
-        for name, lo in (("n_train", 1), ("n_test", 1), ("n_samples", 4), ("decimation", 1),
-                         ("n_components", 1), ("step_kernel_steps", 2)):
+        for name, lo in (
+            ("n_train", 1),
+            ("n_test", 1),
+            ("n_samples", 4),
+            ("decimation", 1),
+            ("n_components", 1),
+            ("step_kernel_steps", 2),
+        ):
             _check_count(getattr(self, name), name, lo)
         for a0, _a1 in self.cases:
             check_positive(a0, "A0", strict=False)
         if self.method not in _METHODS:
             raise ValueError(f"`method` must be one of {_METHODS}; got {self.method!r}.")
         check_positive(self.ridge, "ridge", strict=False)
-        for name, allowed in (("ed_kernel", ("step", "impulse")),
-                              ("ed_tail", ("mirror", "zero", "fit")),
-                              ("ed_prediction", ("frequency", "time"))):
+        for name, allowed in (
+            ("ed_kernel", ("step", "impulse")),
+            ("ed_tail", ("mirror", "zero", "fit")),
+            ("ed_prediction", ("frequency", "time")),
+        ):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"`{name}` must be one of {allowed}; got {getattr(self, name)!r}.")
 
@@ -572,5 +602,6 @@ class MSDStudyConfig:
         signals (the first 5 of the full study's).
         """
         n_freq = None if self.ed_n_freq is None else self.ed_n_freq // 2 - 1
-        return replace(self, n_test=min(self.n_test, 5), n_train=max(1, self.n_train // 2),
-                       ed_n_freq=n_freq)
+        return replace(
+            self, n_test=min(self.n_test, 5), n_train=max(1, self.n_train // 2), ed_n_freq=n_freq
+        )

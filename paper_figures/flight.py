@@ -160,8 +160,7 @@ def draw_all(out_dir: str | Path) -> list[Path]:
         if study == "stiffness":
             sel = d[(d["sigma"] == 0.0) & d["elastic"]]
             what = (
-                f"first bending {sel['f1_hz'].min():g}-{sel['f1_hz'].max():g} Hz, "
-                "Configuration 1"
+                f"first bending {sel['f1_hz'].min():g}-{sel['f1_hz'].max():g} Hz, Configuration 1"
             )
             sel = pd.concat([sel, d[~d["elastic"].astype(bool)]])
         else:

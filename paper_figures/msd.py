@@ -75,8 +75,15 @@ def kernel_figure(out_dir: Path) -> Path:
     grid = _read(out_dir, "volterra_kernel_2d").pivot(index="t1", columns="t2", values="h2")
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 3.8))
     lim = float(abs(grid.to_numpy()).max())
-    im = ax2.pcolormesh(grid.columns, grid.index, grid.to_numpy(), cmap="RdBu_r",
-                        vmin=-lim, vmax=lim, shading="auto")
+    im = ax2.pcolormesh(
+        grid.columns,
+        grid.index,
+        grid.to_numpy(),
+        cmap="RdBu_r",
+        vmin=-lim,
+        vmax=lim,
+        shading="auto",
+    )
     fig.colorbar(im, ax=ax2, label=r"$h_2(t_1, t_2)$")
     ax2.set_xlabel("$t_2$ [s]")
     ax2.set_ylabel("$t_1$ [s]")
@@ -97,8 +104,10 @@ def variation_figure(out_dir: Path) -> Path:
     plt = use_agg()
     df = _read(out_dir, "step_variation")
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
-    for ax, kind, label in ((axes[0], "step_size", r"$\Delta F_s$"),
-                            (axes[1], "initial_condition", r"$\eta_{s0}$")):
+    for ax, kind, label in (
+        (axes[0], "step_size", r"$\Delta F_s$"),
+        (axes[1], "initial_condition", r"$\eta_{s0}$"),
+    ):
         for value, d in df[df["kind"] == kind].groupby("value"):
             ax.plot(d["t"], d["response"], label=f"{label} = {value:g}")
         ax.set_xlabel("t [s]")
@@ -106,8 +115,11 @@ def variation_figure(out_dir: Path) -> Path:
         ax.legend(fontsize=8)
     axes[0].set_title(r"(a) varying step input, $\eta_{s0} = 0$")
     ic_step = df.loc[df["kind"] == "initial_condition", "step"].unique()
-    axes[1].set_title(r"(b) varying initial condition, $\Delta F_s = "
-                      + ", ".join(f"{v:g}" for v in ic_step) + "$")
+    axes[1].set_title(
+        r"(b) varying initial condition, $\Delta F_s = "
+        + ", ".join(f"{v:g}" for v in ic_step)
+        + "$"
+    )
     axes[0].set_ylabel(r"$(\eta_s - \eta_{s0}) / \Delta F_s$")
     fig.suptitle("Fig. 6.13: unit responses with varying step input and initial condition", y=1.04)
     return savefig(fig, Path(out_dir) / "fig6_13_varying_responses.png")
@@ -123,8 +135,9 @@ def linearity_figure(out_dir: Path) -> Path:
     fig, ax = plt.subplots(figsize=(5.5, 3.6))
     ax.plot(d["force"], 1e3 * d["eta_nonlinear"], label="nonlinear")
     ax.plot(d["force"], 1e3 * d["eta_linear"], "--", label="linear")
-    ax.axvspan(0, limit, color="tab:green", alpha=0.12,
-               label=f"range of linearity (10 %): F < {limit:.2f}")
+    ax.axvspan(
+        0, limit, color="tab:green", alpha=0.12, label=f"range of linearity (10 %): F < {limit:.2f}"
+    )
     ax.set_xlabel("force $F_s$")
     ax.set_ylabel(r"$\eta_s$ [$10^{-3}$]")
     ax.grid(alpha=0.3)
@@ -157,8 +170,10 @@ def time_history_figures(out_dir: Path) -> list[Path]:
         ax.set_title(f"Fig. 6.{n_force}: force input, {tag}")
         paths.append(savefig(fig, Path(out_dir) / _fig_name(n_force, "force", stem)))
 
-        for n, group, what in ((n_models, ("CV", "NCF", "Vol", "ED", "EDV"), "models"),
-                               (n_corr, ("EDC", "EDVC"), "corrected")):
+        for n, group, what in (
+            (n_models, ("CV", "NCF", "Vol", "ED", "EDV"), "models"),
+            (n_corr, ("EDC", "EDVC"), "corrected"),
+        ):
             fig, ax = plt.subplots(figsize=(7, 3.6))
             r = d[d["series"] == "Ref"]
             ax.plot(r["t"], 1e3 * r["value"], color="k", lw=2.2, label="Ref")
@@ -186,8 +201,16 @@ def error_boxplots(out_dir: Path) -> list[Path]:
         A0, A1 = d["A0"].iloc[0], d["A1"].iloc[0]
         fig, ax = plt.subplots(figsize=(6, 3.6))
         order = [m for m in MODELS if m in set(d["model"])]
-        sns.boxplot(data=d, x="model", y="error", order=order, whis=1.5, ax=ax,
-                    color="tab:blue", fliersize=3)
+        sns.boxplot(
+            data=d,
+            x="model",
+            y="error",
+            order=order,
+            whis=1.5,
+            ax=ax,
+            color="tab:blue",
+            fliersize=3,
+        )
         ax.set_yscale("log")
         ax.set_ylabel("relative error (MAE / peak-to-peak)")
         ax.set_xlabel("")
@@ -203,8 +226,13 @@ def error_boxplots(out_dir: Path) -> list[Path]:
 def draw_all(out_dir: Path) -> list[Path]:
     """Draw every figure of the study from the CSV files in ``out_dir``."""
     out_dir = Path(out_dir)
-    paths = [steady_state_figure(out_dir), unit_response_figure(out_dir), kernel_figure(out_dir),
-             variation_figure(out_dir), linearity_figure(out_dir)]
+    paths = [
+        steady_state_figure(out_dir),
+        unit_response_figure(out_dir),
+        kernel_figure(out_dir),
+        variation_figure(out_dir),
+        linearity_figure(out_dir),
+    ]
     paths += time_history_figures(out_dir)
     paths += error_boxplots(out_dir)
     return paths

@@ -164,8 +164,10 @@ class CoKriging(RegressorMixin, BaseEstimator):
         poly_diff = (3 if fast else 1) if self.poly_diff is None else self.poly_diff
         poly = _check_poly(poly, "poly", "CoKriging")
         poly_diff = _check_poly(poly_diff, "poly_diff", "CoKriging")
-        bounds = ((1.0, 200.0) if fast else (1e-3, 1e2)) if self.theta_bounds is None else (
-            self.theta_bounds
+        bounds = (
+            ((1.0, 200.0) if fast else (1e-3, 1e2))
+            if self.theta_bounds is None
+            else (self.theta_bounds)
         )
         return poly, poly_diff, bounds
 
@@ -257,8 +259,11 @@ class CoKriging(RegressorMixin, BaseEstimator):
 
         single = ye.ndim == 1
         self.cheap_model_ = _fit_level(
-            self._kriging(poly, bounds, self.theta_cheap), Xc, Yc[:, 0] if single else Yc,
-            "cheap", {"`X`": "`X_cheap`", "`y`": "`y_cheap`"},
+            self._kriging(poly, bounds, self.theta_cheap),
+            Xc,
+            Yc[:, 0] if single else Yc,
+            "cheap",
+            {"`X`": "`X_cheap`", "`y`": "`y_cheap`"},
         )
         Yc_hat = np.asarray(self.cheap_model_.predict(Xe), dtype=float).reshape(n_e, -1)
         yc_mean, yc_scale = _mean_std(Yc)
@@ -301,9 +306,11 @@ class CoKriging(RegressorMixin, BaseEstimator):
             )
         theta_d = self.theta_diff if self.rho == "fast" else theta_d
         self.diff_model_ = _fit_level(
-            self._kriging(poly_diff, bounds, theta_d), Xe, D[:, 0] if single else D,
-            "difference", {"`X`": "`X_exp`", "`y`": "`y` (the differences, Eq. 2.36)",
-                           "poly=": "poly_diff="},
+            self._kriging(poly_diff, bounds, theta_d),
+            Xe,
+            D[:, 0] if single else D,
+            "difference",
+            {"`X`": "`X_exp`", "`y`": "`y` (the differences, Eq. 2.36)", "poly=": "poly_diff="},
         )
         self.X_exp_, self.y_exp_ = Xe, ye
         self._yc_hat_exp = Yc_hat
@@ -339,9 +346,8 @@ class CoKriging(RegressorMixin, BaseEstimator):
                 if L is None:
                     continue
                 # one triangular solve for the trend, the data and the cheap prediction
-                B = linalg.solve_triangular(L, np.hstack([F, Y, C]), lower=True,
-                                            check_finite=False)
-                Ft, Yt, Ct = B[:, :p], B[:, p:p + m], B[:, p + m:]
+                B = linalg.solve_triangular(L, np.hstack([F, Y, C]), lower=True, check_finite=False)
+                Ft, Yt, Ct = B[:, :p], B[:, p : p + m], B[:, p + m :]
                 Q, _ = linalg.qr(Ft, mode="economic", check_finite=False)
                 Yp = Yt - Q @ (Q.T @ Yt)
                 Cp = Ct - Q @ (Q.T @ Ct)
@@ -385,8 +391,9 @@ class CoKriging(RegressorMixin, BaseEstimator):
         ]
         best, best_val = None, np.inf
         for s in starts:
-            res = minimize(objective, np.log(s), method="L-BFGS-B",
-                           bounds=list(zip(np.log(lo), np.log(hi))))
+            res = minimize(
+                objective, np.log(s), method="L-BFGS-B", bounds=list(zip(np.log(lo), np.log(hi)))
+            )
             if res.fun < best_val:
                 best, best_val = np.exp(res.x), res.fun
         out = solve(best)

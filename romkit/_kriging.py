@@ -149,10 +149,15 @@ def _trend_matrix(Xn: np.ndarray, powers: np.ndarray) -> np.ndarray:
 
 def _check_poly(value, name: str, owner: str) -> int:
     """Validate a trend order: an int in {0, 1, 2, 3} (shared by Kriging and CoKriging)."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) \
-            or value not in (0, 1, 2, 3):
-        raise ValueError(f"The '{name}' parameter of {owner} must be an int in {{0, 1, 2, 3}}. "
-                         f"Got {value!r} instead.")
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | np.integer)
+        or value not in (0, 1, 2, 3)
+    ):
+        raise ValueError(
+            f"The '{name}' parameter of {owner} must be an int in {{0, 1, 2, 3}}. "
+            f"Got {value!r} instead."
+        )
     return int(value)
 
 
@@ -280,8 +285,9 @@ def _gradient(fit: _Fit, theta, Xn, corr):
     their optimum, so their own derivatives drop out).
     """
     n, m = fit.rho.shape
-    A = linalg.solve_triangular(fit.L, fit.rho / np.sqrt(fit.obj_var), lower=True, trans="T",
-                                check_finite=False)
+    A = linalg.solve_triangular(
+        fit.L, fit.rho / np.sqrt(fit.obj_var), lower=True, trans="T", check_finite=False
+    )
     # lower triangles only (W and the kernel derivative are symmetric, D_ii = 0):
     # sum_il W_il dR_il = 2 sum_{i>=l} W_il dR_il
     W = blas.dsyrk(1.0, A, lower=1)
@@ -394,9 +400,19 @@ class Kriging(RegressorMixin, BaseEstimator):
     default ``nugget=None`` (or ``nugget=0``) they raise a ValueError.
     """
 
-    def __init__(self, poly=0, corr="gauss", theta0=None, theta_bounds=(1e-3, 1e2),
-                 optimize=True, normalize=True, nugget=None, n_starts=3, random_state=0,
-                 output_variance="pooled"):
+    def __init__(
+        self,
+        poly=0,
+        corr="gauss",
+        theta0=None,
+        theta_bounds=(1e-3, 1e2),
+        optimize=True,
+        normalize=True,
+        nugget=None,
+        n_starts=3,
+        random_state=0,
+        output_variance="pooled",
+    ):
         self.poly = poly
         self.corr = corr
         self.theta0 = theta0
@@ -419,38 +435,56 @@ class Kriging(RegressorMixin, BaseEstimator):
         _check_poly(self.poly, "poly", "Kriging")
         for name in ("optimize", "normalize"):
             if not isinstance(getattr(self, name), bool | np.bool_):
-                raise ValueError(f"The '{name}' parameter of Kriging must be True or False. "
-                                 f"Got {getattr(self, name)!r} instead.")
+                raise ValueError(
+                    f"The '{name}' parameter of Kriging must be True or False. "
+                    f"Got {getattr(self, name)!r} instead."
+                )
         if self.corr not in _CORRS:
-            raise ValueError(f"The 'corr' parameter of Kriging must be one of {_CORRS}. "
-                             f"Got {self.corr!r} instead.")
+            raise ValueError(
+                f"The 'corr' parameter of Kriging must be one of {_CORRS}. "
+                f"Got {self.corr!r} instead."
+            )
         if self.output_variance not in ("separate", "pooled"):
-            raise ValueError("The 'output_variance' parameter of Kriging must be one of "
-                             f"('separate', 'pooled'). Got {self.output_variance!r} instead.")
-        if not isinstance(self.n_starts, int | np.integer) or isinstance(self.n_starts, bool) \
-                or self.n_starts < 1:
-            raise ValueError(f"The 'n_starts' parameter of Kriging must be an int >= 1. "
-                             f"Got {self.n_starts!r} instead.")
+            raise ValueError(
+                "The 'output_variance' parameter of Kriging must be one of "
+                f"('separate', 'pooled'). Got {self.output_variance!r} instead."
+            )
+        if (
+            not isinstance(self.n_starts, int | np.integer)
+            or isinstance(self.n_starts, bool)
+            or self.n_starts < 1
+        ):
+            raise ValueError(
+                f"The 'n_starts' parameter of Kriging must be an int >= 1. "
+                f"Got {self.n_starts!r} instead."
+            )
         try:
             lo, hi = self.theta_bounds
         except (TypeError, ValueError):
-            raise ValueError("The 'theta_bounds' parameter of Kriging must be a pair (low, high). "
-                             f"Got {self.theta_bounds!r} instead.") from None
+            raise ValueError(
+                "The 'theta_bounds' parameter of Kriging must be a pair (low, high). "
+                f"Got {self.theta_bounds!r} instead."
+            ) from None
         lo = self._broadcast(lo, "theta_bounds[0]", d)
         hi = self._broadcast(hi, "theta_bounds[1]", d)
         if np.any(lo <= 0) or np.any(hi < lo):
-            raise ValueError("The 'theta_bounds' parameter of Kriging must satisfy "
-                             "0 < low <= high. "
-                             f"Got {self.theta_bounds!r} instead.")
+            raise ValueError(
+                "The 'theta_bounds' parameter of Kriging must satisfy "
+                "0 < low <= high. "
+                f"Got {self.theta_bounds!r} instead."
+            )
         theta0 = None
         if self.theta0 is not None:
             theta0 = self._broadcast(self.theta0, "theta0", d)
             if np.any(theta0 <= 0):
-                raise ValueError(f"The 'theta0' parameter of Kriging must be > 0. "
-                                 f"Got {self.theta0!r} instead.")
+                raise ValueError(
+                    f"The 'theta0' parameter of Kriging must be > 0. Got {self.theta0!r} instead."
+                )
         elif not self.optimize:
-            raise ValueError("The 'theta0' parameter of Kriging must be given when optimize=False. "
-                             "Got None instead.")
+            raise ValueError(
+                "The 'theta0' parameter of Kriging must be given when optimize=False. "
+                "Got None instead."
+            )
         if self.nugget is not None:
             check_positive(self.nugget, "nugget", strict=False)
         return theta0, lo, hi
@@ -461,8 +495,10 @@ class Kriging(RegressorMixin, BaseEstimator):
         if arr.size == 1:
             return np.full(d, float(arr[0]))
         if arr.size != d:
-            raise ValueError(f"`{name}` must be a scalar or have one entry per feature ({d}); "
-                             f"got {arr.size} entries.")
+            raise ValueError(
+                f"`{name}` must be a scalar or have one entry per feature ({d}); "
+                f"got {arr.size} entries."
+            )
         return arr.astype(float)
 
     # ------------------------------------------------------------------
@@ -481,15 +517,24 @@ class Kriging(RegressorMixin, BaseEstimator):
         self : Kriging
         """
         try:
-            X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64,
-                                 ensure_min_samples=2, allow_nd=True)
+            X, y = validate_data(
+                self,
+                X,
+                y,
+                multi_output=True,
+                y_numeric=True,
+                dtype=np.float64,
+                ensure_min_samples=2,
+                allow_nd=True,
+            )
         except ValueError as exc:
             if "inconsistent numbers of samples" in str(exc):
                 raise ValueError(f"`y` must have one row per row of `X`: {exc}") from None
             raise
         if X.ndim != 2:
-            raise ValueError(f"`X` must be 2-D (n_samples, n_features); got an array of shape "
-                             f"{X.shape}.")
+            raise ValueError(
+                f"`X` must be 2-D (n_samples, n_features); got an array of shape {X.shape}."
+            )
         y = np.asarray(y, dtype=float)
         if y.ndim > 2:
             raise ValueError(f"`y` must be 1-D or 2-D; got shape {y.shape}.")
@@ -498,20 +543,26 @@ class Kriging(RegressorMixin, BaseEstimator):
         theta0, lo, hi = self._check_params(d)
         p = n_trend_terms(self.poly, d)
         if n <= p:
-            raise ValueError(f"`X` has {n} samples but poly={self.poly} with {d} features has {p} "
-                             f"trend terms; Kriging needs more samples than trend terms.")
+            raise ValueError(
+                f"`X` has {n} samples but poly={self.poly} with {d} features has {p} "
+                f"trend terms; Kriging needs more samples than trend terms."
+            )
         ptp = np.ptp(Y, axis=0)
         if np.any(ptp == 0):
             cols = np.flatnonzero(ptp == 0).tolist()
-            raise ValueError(f"`y` has constant output column(s) {cols}; a constant output has "
-                             "zero process variance and cannot be modelled.")
+            raise ValueError(
+                f"`y` has constant output column(s) {cols}; a constant output has "
+                "zero process variance and cannot be modelled."
+            )
         if self.nugget is None or float(self.nugget) == 0.0:
             _, idx, counts = np.unique(X, axis=0, return_index=True, return_counts=True)
             if np.any(counts > 1):
                 dup = np.sort(idx[counts > 1]).tolist()[:10]
-                raise ValueError(f"`X` has duplicated sites (first occurrences at rows {dup}); "
-                                 "the interpolating Kriging model is singular there. Remove or "
-                                 "average them, or set a fixed nugget > 0.")
+                raise ValueError(
+                    f"`X` has duplicated sites (first occurrences at rows {dup}); "
+                    "the interpolating Kriging model is singular there. Remove or "
+                    "average them, or set a fixed nugget > 0."
+                )
 
         if self.normalize:
             x_mean, x_std = _mean_std(X, unit_if_zero=True)
@@ -525,9 +576,11 @@ class Kriging(RegressorMixin, BaseEstimator):
         F = _trend_matrix(Xn, powers)
         sv = linalg.svdvals(F)
         if sv[-1] <= 1e-10 * sv[0]:
-            raise ValueError(f"`X` makes the poly={self.poly} trend matrix rank deficient "
-                             f"(condition number {sv[0] / max(sv[-1], 1e-300):.3g}); a constant "
-                             "or collinear input column cannot carry a polynomial trend.")
+            raise ValueError(
+                f"`X` makes the poly={self.poly} trend matrix rank deficient "
+                f"(condition number {sv[0] / max(sv[-1], 1e-300):.3g}); a constant "
+                "or collinear input column cannot carry a polynomial trend."
+            )
 
         ladder = _nugget_ladder(n, self.nugget)
 
@@ -540,16 +593,23 @@ class Kriging(RegressorMixin, BaseEstimator):
         fit = _fit_at(theta, Xn, F, Yn, self.corr, ladder, pooled)
         if fit is None:
             if self.nugget is not None:
-                raise ValueError(f"`nugget`={self.nugget!r} is too small: the correlation "
-                                 "matrix is "
-                                 f"not positive definite at theta={theta}. Use nugget=None for "
-                                 "automatic escalation or a larger value.")
-            raise ValueError(f"The correlation matrix is not positive definite at theta={theta} "
-                             f"even with nugget={ladder[-1]:g}; check `X` for (near) duplicates.")
+                raise ValueError(
+                    f"`nugget`={self.nugget!r} is too small: the correlation "
+                    "matrix is "
+                    f"not positive definite at theta={theta}. Use nugget=None for "
+                    "automatic escalation or a larger value."
+                )
+            raise ValueError(
+                f"The correlation matrix is not positive definite at theta={theta} "
+                f"even with nugget={ladder[-1]:g}; check `X` for (near) duplicates."
+            )
         if self.nugget is None and fit.nugget > ladder[0]:
-            warnings.warn(f"Kriging: correlation matrix ill-conditioned at theta={theta}; nugget "
-                          f"raised from {ladder[0]:.3g} to {fit.nugget:.3g}.",
-                          IllConditionedWarning, stacklevel=2)
+            warnings.warn(
+                f"Kriging: correlation matrix ill-conditioned at theta={theta}; nugget "
+                f"raised from {ladder[0]:.3g} to {fit.nugget:.3g}.",
+                IllConditionedWarning,
+                stacklevel=2,
+            )
 
         single = y.ndim == 1
         self.X_train_ = X
@@ -566,8 +626,9 @@ class Kriging(RegressorMixin, BaseEstimator):
         self._Xn, self._powers, self._single = Xn, powers, single
         self._L, self._Q, self._G, self._rho = fit.L, fit.Q, fit.G, fit.rho
         self._sigma2n = fit.sigma2
-        self._gamma = linalg.solve_triangular(fit.L, fit.rho, lower=True, trans="T",
-                                              check_finite=False)
+        self._gamma = linalg.solve_triangular(
+            fit.L, fit.rho, lower=True, trans="T", check_finite=False
+        )
         return self
 
     def _optimize(self, Xn, F, Yn, theta0, lo, hi, ladder):
@@ -610,12 +671,25 @@ class Kriging(RegressorMixin, BaseEstimator):
 
         runs, best, best_val = [], None, np.inf
         for s in starts:
-            res = minimize(objective, np.log(s), jac=True, method="L-BFGS-B", bounds=bounds,
-                           options={"maxiter": 200})
+            res = minimize(
+                objective,
+                np.log(s),
+                jac=True,
+                method="L-BFGS-B",
+                bounds=bounds,
+                options={"maxiter": 200},
+            )
             theta = np.exp(res.x)
-            runs.append(OptimizationRun(theta_start=s, theta=theta, log_likelihood=-res.fun / scale,
-                                        n_evaluations=int(res.nfev), converged=bool(res.success),
-                                        message=str(res.message)))
+            runs.append(
+                OptimizationRun(
+                    theta_start=s,
+                    theta=theta,
+                    log_likelihood=-res.fun / scale,
+                    n_evaluations=int(res.nfev),
+                    converged=bool(res.success),
+                    message=str(res.message),
+                )
+            )
             if res.fun < best_val:
                 best, best_val = theta, res.fun
         if best is None:
@@ -654,16 +728,17 @@ class Kriging(RegressorMixin, BaseEstimator):
         mse = np.empty(X.shape[0]) if return_std else None
         chunk = max(1, 2**21 // max(n, 1))
         for a in range(0, X.shape[0], chunk):
-            xb = Xn[a:a + chunk]
+            xb = Xn[a : a + chunk]
             r, _ = _correlation(xb, self._Xn, self.theta_, self.corr)
             f = _trend_matrix(xb, self._powers)
-            mean[a:a + chunk] = f @ self._beta_n + r @ self._gamma
+            mean[a : a + chunk] = f @ self._beta_n + r @ self._gamma
             if return_std:
                 rt = linalg.solve_triangular(self._L, r.T, lower=True, check_finite=False)
                 # G^-T u with u = F^T R^-1 r - f and F~ = Q G: Q^T r~ - G^-T f
-                u = self._Q.T @ rt - linalg.solve_triangular(self._G, f.T, lower=False, trans="T",
-                                                             check_finite=False)
-                mse[a:a + chunk] = 1.0 + np.sum(u**2, axis=0) - np.sum(rt**2, axis=0)
+                u = self._Q.T @ rt - linalg.solve_triangular(
+                    self._G, f.T, lower=False, trans="T", check_finite=False
+                )
+                mse[a : a + chunk] = 1.0 + np.sum(u**2, axis=0) - np.sum(rt**2, axis=0)
         mean = self._as_output(mean)
         if not return_std:
             return mean

@@ -207,8 +207,7 @@ def latin_hypercube(
         U = qmc.LatinHypercube(d=d, optimization=optimization, rng=rng).random(n)
     else:
         raise ValueError(
-            "`optimization` must be None, 'maximin', 'random-cd' or 'lloyd'; "
-            f"got {optimization!r}."
+            f"`optimization` must be None, 'maximin', 'random-cd' or 'lloyd'; got {optimization!r}."
         )
     return scale_to_bounds(U, b)
 
@@ -424,9 +423,7 @@ class ClusteredSample:
     inputs: np.ndarray
 
 
-def fsji_clustered_sample(
-    n, *, optimization: str | None = None, random_state=0
-) -> ClusteredSample:
+def fsji_clustered_sample(n, *, optimization: str | None = None, random_state=0) -> ClusteredSample:
     """Latin hypercube of the Table 6.1 parameters mapped to the Table 6.2 inputs.
 
     Parameters

@@ -124,9 +124,7 @@ def leave_one_out(
             f"`X` and `y` must have the same number of rows; got {X.shape[0]} and {y.shape[0]}."
         )
     if method not in ("auto", "closed_form", "refit"):
-        raise ValueError(
-            f"`method` must be one of 'auto', 'closed_form', 'refit'; got {method!r}."
-        )
+        raise ValueError(f"`method` must be one of 'auto', 'closed_form', 'refit'; got {method!r}.")
     # "auto" checks the unfitted estimator first (``loo_predict`` is a method, or an
     # ``available_if`` property that looks at the unfitted regressor), so an estimator
     # without it is not fitted once on all samples for nothing
@@ -209,8 +207,7 @@ def relative_error_percent(y_true, y_pred) -> np.ndarray:
     """
     y_true, y_pred = _pair(y_true, y_pred)
     norm = np.linalg.norm
-    return 100.0 * _ratio(norm(y_pred - y_true, axis=-1), norm(y_true, axis=-1), "L2 norm",
-                          hint="")
+    return 100.0 * _ratio(norm(y_pred - y_true, axis=-1), norm(y_true, axis=-1), "L2 norm", hint="")
 
 
 def relative_error(y_true, y_pred, *, reference=None) -> np.ndarray:
@@ -255,8 +252,12 @@ def mae_peak_to_peak(y_true, y_pred) -> np.ndarray:
     ndarray of shape (n,) (a 0-d array for 1-D input)
     """
     y_true, y_pred = _pair(y_true, y_pred)
-    return _ratio(np.mean(np.abs(y_pred - y_true), axis=-1), np.ptp(y_true, axis=-1),
-                  "peak-to-peak amplitude", hint="")
+    return _ratio(
+        np.mean(np.abs(y_pred - y_true), axis=-1),
+        np.ptp(y_true, axis=-1),
+        "peak-to-peak amplitude",
+        hint="",
+    )
 
 
 def _ratio(num, den, what, reference=None, hint=_REF_HINT):

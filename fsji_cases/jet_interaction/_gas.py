@@ -139,8 +139,7 @@ class JetConditions:
             check_positive(self.total_pressure, "total_pressure")
         except ValueError as exc:
             raise ValueError(
-                f"{exc} (jet total pressure, i.e. PR > 0; use a jet that is off instead of "
-                "PR <= 0)"
+                f"{exc} (jet total pressure, i.e. PR > 0; use a jet that is off instead of PR <= 0)"
             ) from None
         check_positive(self.total_temperature, "total_temperature")
         check_positive(self.exit_diameter, "exit_diameter")

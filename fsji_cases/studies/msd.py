@@ -40,8 +40,15 @@ DESCRIPTION = (
 MODELS = ("CV", "NCF", "Vol", "ED", "EDC", "EDV", "EDVC")
 TIME_DOMAIN = ("CV", "NCF", "Vol")
 
-__all__ = ["DESCRIPTION", "GROUPS", "MODELS", "CaseModelResult", "case_signals", "run",
-           "run_case_models"]
+__all__ = [
+    "DESCRIPTION",
+    "GROUPS",
+    "MODELS",
+    "CaseModelResult",
+    "case_signals",
+    "run",
+    "run_case_models",
+]
 
 
 # ---------------------------------------------------------------------------
@@ -75,9 +82,16 @@ def case_signals(config: MSDStudyConfig, case_index: int, split: str, n: int | N
     A0, A1 = config.cases[case_index]
     children = np.random.SeedSequence([config.seed, case_index, 0 if split == "train" else 1])
     rows = [
-        force_signals(1, config.n_steps, config.dt, A0=A0, A1=A1,
-                      frequency=config.system.frequency, n_components=config.n_components,
-                      rng=np.random.default_rng(child))[0]
+        force_signals(
+            1,
+            config.n_steps,
+            config.dt,
+            A0=A0,
+            A1=A1,
+            frequency=config.system.frequency,
+            n_components=config.n_components,
+            rng=np.random.default_rng(child),
+        )[0]
         for child in children.spawn(n)
     ]
     return np.stack(rows)
@@ -142,11 +156,16 @@ def _time_domain_model(config: MSDStudyConfig, model: str):
 
     simulate = config.system.simulator(config.dt, config.method)
     if model == "Vol":
-        return TimeVolterra.from_simulator(simulate, config.n_steps, config.dt,
-                                           amplitude=config.impulse_amplitude)
+        return TimeVolterra.from_simulator(
+            simulate, config.n_steps, config.dt, amplitude=config.impulse_amplitude
+        )
     est = StepResponseModel.from_simulator(
-        simulate, u_ref=[0.0], step_sizes=[config.step_size],
-        n_steps=max(config.n_steps, config.step_kernel_steps), dt=config.dt)
+        simulate,
+        u_ref=[0.0],
+        step_sizes=[config.step_size],
+        n_steps=max(config.n_steps, config.step_kernel_steps),
+        dt=config.dt,
+    )
     if model == "NCF":
         est = NonlinearCorrection(est, _SteadyModel(config.system)).fit()
     return est
@@ -159,10 +178,14 @@ def _effective_dynamics(config: MSDStudyConfig, case_index: int, order: int):
     force_train = case_signals(config, case_index, "train")
     y_train = _reference(config, force_train)
     u_train = force_train[:, :: config.decimation]
-    est = EffectiveDynamics(order=order, kernel=config.ed_kernel, ridge=config.ridge,
-                            tail=config.ed_tail,
-                            n_freq=config.ed_n_freq if order == 2 else None,
-                            dt=config.sample_dt)
+    est = EffectiveDynamics(
+        order=order,
+        kernel=config.ed_kernel,
+        ridge=config.ridge,
+        tail=config.ed_tail,
+        n_freq=config.ed_n_freq if order == 2 else None,
+        dt=config.sample_dt,
+    )
     return est.fit(list(u_train[:, :, None]), list(y_train[:, :, None]))
 
 
@@ -184,23 +207,25 @@ def run_case_models(task: _Task) -> list[CaseModelResult]:
     if first in TIME_DOMAIN:
         for model in task.models:
             est = _time_domain_model(config, model)
-            preds[model] = np.stack([np.asarray(est.predict(f[:, None]))[:, 0]
-                                     for f in force_test])[:, ::dec]
+            preds[model] = np.stack(
+                [np.asarray(est.predict(f[:, None]))[:, 0] for f in force_test]
+            )[:, ::dec]
     else:
         est = _effective_dynamics(config, task.case_index, 2 if first.startswith("EDV") else 1)
         u_test = force_test[:, ::dec]
         for model in task.models:
             corrected = model in ("EDC", "EDVC")
             est.set_params(steady_model=_SteadyModel(config.system) if corrected else None)
-            evaluate = (est.predict_frequency if config.ed_prediction == "frequency"
-                        else est.predict)
+            evaluate = est.predict_frequency if config.ed_prediction == "frequency" else est.predict
             preds[model] = np.stack([np.asarray(evaluate(u[:, None]))[:, 0] for u in u_test])
     out = []
     for model in task.models:
         pred = preds[model]
         if not np.all(np.isfinite(pred)):
-            raise ValueError(f"Model {model} gave non-finite predictions for case "
-                             f"{config.cases[task.case_index]}.")
+            raise ValueError(
+                f"Model {model} gave non-finite predictions for case "
+                f"{config.cases[task.case_index]}."
+            )
         errors = np.array([relative_error(p, r) for p, r in zip(pred, ref)])
         out.append(CaseModelResult(task.case_index, model, errors, pred))
     return out
@@ -215,66 +240,111 @@ def system_tables(config: MSDStudyConfig) -> dict[str, pd.DataFrame]:
 
     s, dt = config.system, config.dt
     limit = s.linearity_limit(0.1)
-    system = pd.DataFrame([
-        {"quantity": "frequency_hz", "value": s.frequency},
-        {"quantity": "mass", "value": s.mass},
-        {"quantity": "k0", "value": s.k0},
-        {"quantity": "k2", "value": s.k2},
-        {"quantity": "beta", "value": s.beta},
-        {"quantity": "damping_ratio0", "value": s.damping_ratio0},
-        {"quantity": "dt", "value": dt},
-        {"quantity": "sample_dt", "value": config.sample_dt},
-        {"quantity": "n_samples", "value": config.n_samples},
-        {"quantity": "record_s", "value": config.n_samples * config.sample_dt},
-        {"quantity": "n_train", "value": config.n_train},
-        {"quantity": "n_test", "value": config.n_test},
-        {"quantity": "linearity_limit_force", "value": limit},
-    ])
+    system = pd.DataFrame(
+        [
+            {"quantity": "frequency_hz", "value": s.frequency},
+            {"quantity": "mass", "value": s.mass},
+            {"quantity": "k0", "value": s.k0},
+            {"quantity": "k2", "value": s.k2},
+            {"quantity": "beta", "value": s.beta},
+            {"quantity": "damping_ratio0", "value": s.damping_ratio0},
+            {"quantity": "dt", "value": dt},
+            {"quantity": "sample_dt", "value": config.sample_dt},
+            {"quantity": "n_samples", "value": config.n_samples},
+            {"quantity": "record_s", "value": config.n_samples * config.sample_dt},
+            {"quantity": "n_train", "value": config.n_train},
+            {"quantity": "n_test", "value": config.n_test},
+            {"quantity": "linearity_limit_force", "value": limit},
+        ]
+    )
 
     F = np.linspace(-4.0, 4.0, 401)
     eta_nl, eta_lin = s.steady_state(F), s.linear_steady_state(F)
     with np.errstate(invalid="ignore", divide="ignore"):
         rel = np.where(F != 0, np.abs(eta_lin - eta_nl) / np.abs(eta_lin), 0.0)
-    steady = pd.DataFrame({"force": F, "eta_nonlinear": eta_nl, "eta_linear": eta_lin,
-                           "relative_difference": rel, "linear_range": np.abs(F) <= limit})
+    steady = pd.DataFrame(
+        {
+            "force": F,
+            "eta_nonlinear": eta_nl,
+            "eta_linear": eta_lin,
+            "relative_difference": rel,
+            "linear_range": np.abs(F) <= limit,
+        }
+    )
 
     n_unit = 1000
     t = np.arange(n_unit) * dt
     rows = []
     for method in ("euler", "rk4"):
-        rows.append(pd.DataFrame({"t": t, "kind": "impulse", "method": method,
-                                  "response": s.impulse_response(
-                                      n_unit, config.impulse_amplitude, dt, method=method)}))
-        rows.append(pd.DataFrame({"t": t, "kind": "step", "method": method,
-                                  "response": s.step_response(n_unit, config.step_size, dt,
-                                                              method=method)}))
+        rows.append(
+            pd.DataFrame(
+                {
+                    "t": t,
+                    "kind": "impulse",
+                    "method": method,
+                    "response": s.impulse_response(
+                        n_unit, config.impulse_amplitude, dt, method=method
+                    ),
+                }
+            )
+        )
+        rows.append(
+            pd.DataFrame(
+                {
+                    "t": t,
+                    "kind": "step",
+                    "method": method,
+                    "response": s.step_response(n_unit, config.step_size, dt, method=method),
+                }
+            )
+        )
     unit = pd.concat(rows, ignore_index=True)
 
     rows = []
     for step in (0.001, 0.1, 0.5, 1.0, 2.0, 4.0):
-        rows.append(pd.DataFrame({"kind": "step_size", "value": step, "step": step, "t": t,
-                                  "response": s.step_response(n_unit, step, dt)}))
+        rows.append(
+            pd.DataFrame(
+                {
+                    "kind": "step_size",
+                    "value": step,
+                    "step": step,
+                    "t": t,
+                    "response": s.step_response(n_unit, step, dt),
+                }
+            )
+        )
     ic_step = 0.001
     for eta0 in (0.0, 0.5e-3, 1.0e-3, 1.5e-3, 2.0e-3):
-        rows.append(pd.DataFrame({"kind": "initial_condition", "value": eta0, "step": ic_step,
-                                  "t": t, "response": s.step_response(n_unit, ic_step, dt,
-                                                                      eta0=eta0)}))
+        rows.append(
+            pd.DataFrame(
+                {
+                    "kind": "initial_condition",
+                    "value": eta0,
+                    "step": ic_step,
+                    "t": t,
+                    "response": s.step_response(n_unit, ic_step, dt, eta0=eta0),
+                }
+            )
+        )
     variation = pd.concat(rows, ignore_index=True)
 
     n_kernel = 200
-    vol = TimeVolterra.from_simulator(s.simulator(dt, config.method), n_kernel, dt,
-                                      amplitude=config.impulse_amplitude)
+    vol = TimeVolterra.from_simulator(
+        s.simulator(dt, config.method), n_kernel, dt, amplitude=config.impulse_amplitude
+    )
     h2 = np.asarray(vol.kernel2_).reshape(vol.kernel2_.shape[0], vol.kernel2_.shape[1], -1)[:, :, 0]
     rows = []
     for lag in range(0, 6):
         n = np.arange(lag, h2.shape[0])
-        rows.append(pd.DataFrame({"lag": lag, "lag_s": lag * dt, "t": n * dt,
-                                  "h2": h2[n, n - lag]}))
+        rows.append(
+            pd.DataFrame({"lag": lag, "lag_s": lag * dt, "t": n * dt, "h2": h2[n, n - lag]})
+        )
     kernel = pd.concat(rows, ignore_index=True)
     idx = np.arange(0, h2.shape[0], 4)
     t1, t2 = np.meshgrid(idx * dt, idx * dt, indexing="ij")
-    kernel2d = pd.DataFrame({"t1": t1.ravel(), "t2": t2.ravel(),
-                             "h2": h2[np.ix_(idx, idx)].ravel()})
+    kernel2d = pd.DataFrame(
+        {"t1": t1.ravel(), "t2": t2.ravel(), "h2": h2[np.ix_(idx, idx)].ravel()}
+    )
 
     rows = []
     for ci, (A0, A1) in enumerate(config.cases):
@@ -282,12 +352,25 @@ def system_tables(config: MSDStudyConfig) -> dict[str, pd.DataFrame]:
         euler = s.simulate(force, dt, method="euler")
         rk4 = s.simulate(force, dt, method="rk4")
         errs = [relative_error(e, r) for e, r in zip(euler, rk4)]
-        rows.append({"case": ci, "A0": A0, "A1": A1, "median_error_euler_vs_rk4": np.median(errs),
-                     "max_error_euler_vs_rk4": np.max(errs)})
+        rows.append(
+            {
+                "case": ci,
+                "A0": A0,
+                "A1": A1,
+                "median_error_euler_vs_rk4": np.median(errs),
+                "max_error_euler_vs_rk4": np.max(errs),
+            }
+        )
     integ = pd.DataFrame(rows)
-    return {"system": system, "steady_state": steady, "unit_responses": unit,
-            "step_variation": variation, "volterra_kernel": kernel,
-            "volterra_kernel_2d": kernel2d, "integrator_error": integ}
+    return {
+        "system": system,
+        "steady_state": steady,
+        "unit_responses": unit,
+        "step_variation": variation,
+        "volterra_kernel": kernel,
+        "volterra_kernel_2d": kernel2d,
+        "integrator_error": integ,
+    }
 
 
 def ed_processing_table(config: MSDStudyConfig, case_index: int = 0) -> pd.DataFrame:
@@ -313,9 +396,16 @@ def ed_processing_table(config: MSDStudyConfig, case_index: int = 0) -> pd.DataF
         return float(np.median([relative_error(p, r) for p, r in zip(pred, ref)]))
 
     cv = _time_domain_model(lin, "CV")
-    rows.append({"model": "CV", "kernel": "step", "tail": "-", "prediction": "time",
-                 "record": "0.4 s", "median_error":
-                 score(np.stack([cv.predict(f[:, None])[:, 0] for f in f_te])[:, ::dec])})
+    rows.append(
+        {
+            "model": "CV",
+            "kernel": "step",
+            "tail": "-",
+            "prediction": "time",
+            "record": "0.4 s",
+            "median_error": score(np.stack([cv.predict(f[:, None])[:, 0] for f in f_te])[:, ::dec]),
+        }
+    )
     y_tr = _reference(lin, f_tr)
     for kernel in ("step", "impulse"):
         for tail in ("mirror", "zero", "fit"):
@@ -323,15 +413,31 @@ def ed_processing_table(config: MSDStudyConfig, case_index: int = 0) -> pd.DataF
             est.fit(list(f_tr[:, ::dec, None]), list(y_tr[:, :, None]))
             for how, fn in (("frequency", est.predict_frequency), ("time", est.predict)):
                 pred = np.stack([fn(u[:, None])[:, 0] for u in f_te[:, ::dec]])
-                rows.append({"model": "ED", "kernel": kernel, "tail": tail, "prediction": how,
-                             "record": "0.4 s", "median_error": score(pred)})
+                rows.append(
+                    {
+                        "model": "ED",
+                        "kernel": kernel,
+                        "tail": tail,
+                        "prediction": how,
+                        "record": "0.4 s",
+                        "median_error": score(pred),
+                    }
+                )
     quiet = np.zeros((f_tr.shape[0], int(round(4.0 / lin.dt))))
     f_long = np.hstack([f_tr, quiet])
     est = EffectiveDynamics(order=1, kernel="impulse", tail="zero", dt=lin.sample_dt)
     est.fit(list(f_long[:, ::dec, None]), list(_reference(lin, f_long)[:, :, None]))
     pred = np.stack([est.predict(u[:, None])[:, 0] for u in f_te[:, ::dec]])
-    rows.append({"model": "ED", "kernel": "impulse", "tail": "zero", "prediction": "time",
-                 "record": "0.4 s + 4 s settled", "median_error": score(pred)})
+    rows.append(
+        {
+            "model": "ED",
+            "kernel": "impulse",
+            "tail": "zero",
+            "prediction": "time",
+            "record": "0.4 s + 4 s settled",
+            "median_error": score(pred),
+        }
+    )
     out = pd.DataFrame(rows)
     out.insert(0, "A1", config.cases[case_index][1])
     out.insert(0, "A0", config.cases[case_index][0])
@@ -384,8 +490,10 @@ def _load_cached(path: Path, task: _Task) -> list[CaseModelResult] | None:
         return None
     try:
         with np.load(path) as data:
-            out = [CaseModelResult(task.case_index, m, data[f"errors_{m}"],
-                                   data[f"predictions_{m}"]) for m in task.models]
+            out = [
+                CaseModelResult(task.case_index, m, data[f"errors_{m}"], data[f"predictions_{m}"])
+                for m in task.models
+            ]
     except (OSError, KeyError, ValueError):
         return None
     if any(r.errors.shape != (task.config.n_test,) for r in out):
@@ -393,8 +501,14 @@ def _load_cached(path: Path, task: _Task) -> list[CaseModelResult] | None:
     return out
 
 
-def run(out_dir: Path, *, quick: bool = False, executor=None,
-        config: MSDStudyConfig | None = None, figures: bool = True) -> dict[str, pd.DataFrame]:
+def run(
+    out_dir: Path,
+    *,
+    quick: bool = False,
+    executor=None,
+    config: MSDStudyConfig | None = None,
+    figures: bool = True,
+) -> dict[str, pd.DataFrame]:
     """Run the Sec. 6.3 reproduction and write its tables and figures.
 
     Parameters
@@ -442,48 +556,81 @@ def run(out_dir: Path, *, quick: bool = False, executor=None,
         for r in res:
             arrays[f"errors_{r.model}"] = r.errors
             arrays[f"predictions_{r.model}"] = r.predictions
-        atomic_save_npz(_cache_path(cache_dir, pending[i].case_index, pending[i].models),
-                        **arrays)
+        atomic_save_npz(_cache_path(cache_dir, pending[i].case_index, pending[i].models), **arrays)
 
     if pending:
-        with tqdm(total=len(tasks), initial=len(tasks) - len(pending), desc="msd models",
-                  unit="task") as bar:
-            for res in executor_map(run_case_models, pending, executor, on_result=_store,
-                                    progress=bar.update):
+        with tqdm(
+            total=len(tasks), initial=len(tasks) - len(pending), desc="msd models", unit="task"
+        ) as bar:
+            for res in executor_map(
+                run_case_models, pending, executor, on_result=_store, progress=bar.update
+            ):
                 results.update({(r.case_index, r.model): r for r in res})
 
     rows, histories, hf_rows = [], [], []
     t = np.arange(config.n_samples) * config.sample_dt
-    ref_test = [_reference(config, case_signals(config, ci, "test"))
-                for ci in range(len(config.cases))]
+    ref_test = [
+        _reference(config, case_signals(config, ci, "test")) for ci in range(len(config.cases))
+    ]
     for ci, (A0, A1) in enumerate(config.cases):
         force0 = case_signals(config, ci, "test", n=1)
         ref0 = _reference(config, force0)[0]
         base = {"case": ci, "A0": A0, "A1": A1, "signal": 0}
-        histories.append(pd.DataFrame({**base, "t": t, "series": "force",
-                                       "value": force0[0, :: config.decimation]}))
+        histories.append(
+            pd.DataFrame(
+                {**base, "t": t, "series": "force", "value": force0[0, :: config.decimation]}
+            )
+        )
         histories.append(pd.DataFrame({**base, "t": t, "series": "Ref", "value": ref0}))
         for model in MODELS:
             res = results[ci, model]
-            rows.append(pd.DataFrame({"case": ci, "A0": A0, "A1": A1, "model": model,
-                                      "signal": np.arange(config.n_test), "error": res.errors}))
-            hf_rows.append(pd.DataFrame({"case": ci, "A0": A0, "A1": A1, "model": model,
-                                         "signal": np.arange(config.n_test),
-                                         "hf_ratio": high_frequency_ratio(
-                                             res.predictions, ref_test[ci], config)}))
-            histories.append(pd.DataFrame({**base, "t": t, "series": model,
-                                           "value": res.predictions[0]}))
+            rows.append(
+                pd.DataFrame(
+                    {
+                        "case": ci,
+                        "A0": A0,
+                        "A1": A1,
+                        "model": model,
+                        "signal": np.arange(config.n_test),
+                        "error": res.errors,
+                    }
+                )
+            )
+            hf_rows.append(
+                pd.DataFrame(
+                    {
+                        "case": ci,
+                        "A0": A0,
+                        "A1": A1,
+                        "model": model,
+                        "signal": np.arange(config.n_test),
+                        "hf_ratio": high_frequency_ratio(res.predictions, ref_test[ci], config),
+                    }
+                )
+            )
+            histories.append(
+                pd.DataFrame({**base, "t": t, "series": model, "value": res.predictions[0]})
+            )
     errors = pd.concat(rows, ignore_index=True)
     grouped = errors.groupby(["case", "A0", "A1", "model"], sort=False)["error"]
     summary = grouped.agg(
-        n="count", median="median", q1=lambda e: e.quantile(0.25),
-        q3=lambda e: e.quantile(0.75), mean="mean", max="max").reset_index()
+        n="count",
+        median="median",
+        q1=lambda e: e.quantile(0.25),
+        q3=lambda e: e.quantile(0.75),
+        mean="mean",
+        max="max",
+    ).reset_index()
     summary["rank"] = summary.groupby("case")["median"].rank(method="min").astype(int)
     hf = pd.concat(hf_rows, ignore_index=True)
     hf_median = hf.groupby(["case", "model"])["hf_ratio"].median().rename("hf_ratio_median")
     summary = summary.merge(hf_median.reset_index(), on=["case", "model"], how="left")
-    tables.update(errors=errors, summary=summary, high_frequency=hf,
-                  time_histories=pd.concat(histories, ignore_index=True))
+    tables.update(
+        errors=errors,
+        summary=summary,
+        high_frequency=hf,
+        time_histories=pd.concat(histories, ignore_index=True),
+    )
 
     for name, df in tables.items():
         atomic_to_csv(df, out_dir / f"{name}.csv")

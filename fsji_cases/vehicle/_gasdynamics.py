@@ -4,7 +4,7 @@ The single gas-dynamics implementation of ``fsji_cases``: the panel
 aerodynamics (``fsji_cases.vehicle.aero``) and the semi-empirical
 jet-interaction model (``fsji_cases.jet_interaction``) both use these kernels.
 All functions take numpy arrays (or scalars) and broadcast. Angles in radians.
-They are checked against pygasflow in ``tests/test_vehicle_gasdynamics.py``.
+They are checked against pygasflow in ``tests/fsji_cases/test_vehicle_gasdynamics.py``.
 
 The kernels used inside the aerodynamic loop do not validate their input (they
 are called on every panel at every time step); :func:`check_gamma` and
@@ -145,7 +145,7 @@ def max_deflection(mach, gamma=1.4):
     """
     m2 = np.asarray(mach, dtype=float) ** 2
     gp = gamma + 1.0
-    s2 = (gp * m2 / 4.0 - 1.0 + np.sqrt(gp * (gp * m2**2 / 16.0 + (gamma - 1.0) * m2 / 2.0 + 1.0)))
+    s2 = gp * m2 / 4.0 - 1.0 + np.sqrt(gp * (gp * m2**2 / 16.0 + (gamma - 1.0) * m2 / 2.0 + 1.0))
     s2 = np.clip(s2 / (gamma * m2), 0.0, 1.0)
     beta = np.arcsin(np.sqrt(s2))
     return shock_deflection(np.sqrt(m2), beta, gamma), beta
@@ -263,8 +263,11 @@ def oblique_shock_beta(mach, theta, gamma=1.4):
         b = mu + (gamma + 1.0) * m2 / (4.0 * (m2 - 1.0)) * th
         for _ in range(6):
             bc = b + 1e-30j
-            tan_th = 2.0 / np.tan(bc) * (m2 * np.sin(bc) ** 2 - 1.0) / (
-                m2 * (gamma + np.cos(2.0 * bc)) + 2.0
+            tan_th = (
+                2.0
+                / np.tan(bc)
+                * (m2 * np.sin(bc) ** 2 - 1.0)
+                / (m2 * (gamma + np.cos(2.0 * bc)) + 2.0)
             )
             fb = np.arctan(tan_th)
             b = b - (fb.real - th) / (fb.imag * 1e30)
@@ -300,9 +303,15 @@ def tangent_cone_cp(mach, delta, gamma=1.4):
     mach = np.asarray(mach, dtype=float)
     d = np.maximum(np.asarray(delta, dtype=float), 1e-8)
     k2 = (mach * d) ** 2
-    cp = d * d * (
-        1.0 + ((gamma + 1.0) * k2 + 2.0) / ((gamma - 1.0) * k2 + 2.0)
-        * np.log((gamma + 1.0) / 2.0 + 1.0 / k2)
+    cp = (
+        d
+        * d
+        * (
+            1.0
+            + ((gamma + 1.0) * k2 + 2.0)
+            / ((gamma - 1.0) * k2 + 2.0)
+            * np.log((gamma + 1.0) / 2.0 + 1.0 / k2)
+        )
     )
     return np.where(np.asarray(delta) > 1e-8, cp, 0.0)
 

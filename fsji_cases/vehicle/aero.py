@@ -184,9 +184,21 @@ class AeroModel:
     True
     """
 
-    def __init__(self, vehicle, modes=None, *, n_x=60, n_phi=16, windward="shock-expansion",
-                 piston_order=3, pressure_modifier=None, leeward="prandtl-meyer",
-                 s_ref=None, l_ref=None, tabulated=True):
+    def __init__(
+        self,
+        vehicle,
+        modes=None,
+        *,
+        n_x=60,
+        n_phi=16,
+        windward="shock-expansion",
+        piston_order=3,
+        pressure_modifier=None,
+        leeward="prandtl-meyer",
+        s_ref=None,
+        l_ref=None,
+        tabulated=True,
+    ):
         self.vehicle = vehicle
         self.modes = modes
         self.n_x = n_x
@@ -314,8 +326,9 @@ class AeroModel:
         return p, a_l
 
     # -- loads -------------------------------------------------------------------
-    def loads(self, mach, p_inf, T_inf, alpha, q=0.0, eta=None, eta_dot=None, *,
-              gamma=1.4, jets=None) -> AeroLoads:
+    def loads(
+        self, mach, p_inf, T_inf, alpha, q=0.0, eta=None, eta_dot=None, *, gamma=1.4, jets=None
+    ) -> AeroLoads:
         """Aerodynamic loads at one flight state.
 
         Parameters
@@ -379,8 +392,9 @@ class AeroModel:
         else:
             p, geom = self._panel_pressure(slice(None), *state)
         if self.pressure_modifier is not None and jets:
-            flow = FlowState(mach, p_inf, T_inf, gamma, alpha, mach * a_inf,
-                             p_inf / (R_AIR * T_inf), a_inf, qdyn)
+            flow = FlowState(
+                mach, p_inf, T_inf, gamma, alpha, mach * a_inf, p_inf / (R_AIR * T_inf), a_inf, qdyn
+            )
             p = np.asarray(self.pressure_modifier(self.mesh_, flow, p, list(jets)), dtype=float)
             if p.shape != self._area.shape or not np.all(np.isfinite(p)):
                 raise ValueError(
@@ -389,7 +403,7 @@ class AeroModel:
                 )
             if self.tabulated:
                 p_body = p[: self._n_body]
-                p_rest = p[self._n_body:] if p_rest is not None else None
+                p_rest = p[self._n_body :] if p_rest is not None else None
         if self.tabulated:
             fx, fz, moment, gen = self._ring_forces(p_body, p_inf, ring)
             if p_rest is not None:
@@ -569,8 +583,17 @@ def _pitot_ratio(mach, gamma):
     return a * (1.0 - gamma + 2.0 * gamma * m2) / (gamma + 1.0)
 
 
-def static_margin(aero: AeroModel, mach, p_inf, T_inf, alpha=0.0, eta=None, *,
-                  dalpha=0.25 * math.pi / 180.0, gamma=1.4) -> dict:
+def static_margin(
+    aero: AeroModel,
+    mach,
+    p_inf,
+    T_inf,
+    alpha=0.0,
+    eta=None,
+    *,
+    dalpha=0.25 * math.pi / 180.0,
+    gamma=1.4,
+) -> dict:
     """Compute the static margin (Eq. 7.2) and neutral-point margin at one state.
 
     ``SM = (x_cp - x_cg)/L_ref`` with ``x_cp = x_cg - M/N`` (Eq. 7.2; > 0 stable).
@@ -597,10 +620,22 @@ def static_margin(aero: AeroModel, mach, p_inf, T_inf, alpha=0.0, eta=None, *,
     }
 
 
-def static_sweep(vehicle=None, *, mach=3.0, altitude=12192.0, alphas_deg=None,
-                 tip_deflections=(0.0, 0.01, 0.03, 0.05), sigmas=(0.0, 0.25, 0.5, 0.75, 1.0),
-                 sigma_tip_deflections=(0.01, 0.03, 0.05), f1_hz=25.0, s_ref=1.0,
-                 n_x=60, n_phi=16, windward="shock-expansion", progress=False) -> pd.DataFrame:
+def static_sweep(
+    vehicle=None,
+    *,
+    mach=3.0,
+    altitude=12192.0,
+    alphas_deg=None,
+    tip_deflections=(0.0, 0.01, 0.03, 0.05),
+    sigmas=(0.0, 0.25, 0.5, 0.75, 1.0),
+    sigma_tip_deflections=(0.01, 0.03, 0.05),
+    f1_hz=25.0,
+    s_ref=1.0,
+    n_x=60,
+    n_phi=16,
+    windward="shock-expansion",
+    progress=False,
+) -> pd.DataFrame:
     """Tabulate the static aerodynamics of Sec. 7.2.1 (Figs. 7.3 and 7.4) as one table.
 
     Two studies at Mach 3, 40 kft (12.19 km), alpha 0-60 deg, first bending mode only:
@@ -654,8 +689,9 @@ def static_sweep(vehicle=None, *, mach=3.0, altitude=12192.0, alphas_deg=None,
 
     jobs = []
     for tip in tip_deflections:
-        jobs.append(("deflection", 0.0, base, base.eta_for_tip_deflection(tip, vehicle.length),
-                     tip))
+        jobs.append(
+            ("deflection", 0.0, base, base.eta_for_tip_deflection(tip, vehicle.length), tip)
+        )
     for sg in sigmas:
         modes = BeamStructure(vehicle, config=1, sigma=sg, f1_hz=f1_hz).modes(1)
         for tip in sigma_tip_deflections:
@@ -671,31 +707,34 @@ def static_sweep(vehicle=None, *, mach=3.0, altitude=12192.0, alphas_deg=None,
     for study, sg, modes, eta, tip in it:
         key = id(modes)
         if key not in cache:
-            cache[key] = AeroModel(vehicle, modes, n_x=n_x, n_phi=n_phi, windward=windward,
-                                   s_ref=s_ref)
+            cache[key] = AeroModel(
+                vehicle, modes, n_x=n_x, n_phi=n_phi, windward=windward, s_ref=s_ref
+            )
         aero = cache[key]
         tip_actual = float(modes.shapes[0] @ eta)
         for a in alphas:
             ar = math.radians(float(a))
             ld = aero.loads(mach, p, T, ar, 0.0, eta)
             sm = static_margin(aero, mach, p, T, ar, eta)
-            rows.append({
-                "study": study,
-                "sigma": sg,
-                "tip_deflection": tip_actual / vehicle.length,
-                "tip_deflection_sigma0": float(tip),
-                "alpha_deg": float(a),
-                "CL": ld.CL,
-                "CD": ld.CD,
-                "Cm": ld.Cm,
-                "CN": ld.CN,
-                "CA": ld.CA,
-                "x_cp": sm["x_cp"],
-                "static_margin": sm["static_margin"],
-                "neutral_point_margin": sm["neutral_point_margin"],
-                "s_ref": aero.s_ref_,
-                "l_ref": aero.l_ref_,
-                "mach": float(mach),
-                "altitude": float(altitude),
-            })
+            rows.append(
+                {
+                    "study": study,
+                    "sigma": sg,
+                    "tip_deflection": tip_actual / vehicle.length,
+                    "tip_deflection_sigma0": float(tip),
+                    "alpha_deg": float(a),
+                    "CL": ld.CL,
+                    "CD": ld.CD,
+                    "Cm": ld.Cm,
+                    "CN": ld.CN,
+                    "CA": ld.CA,
+                    "x_cp": sm["x_cp"],
+                    "static_margin": sm["static_margin"],
+                    "neutral_point_margin": sm["neutral_point_margin"],
+                    "s_ref": aero.s_ref_,
+                    "l_ref": aero.l_ref_,
+                    "mach": float(mach),
+                    "altitude": float(altitude),
+                }
+            )
     return pd.DataFrame(rows)

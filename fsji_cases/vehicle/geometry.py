@@ -10,7 +10,7 @@ Dissertation Table 3.1 fixes L = 3 m, D = 0.13 m at mid-length, S_ref = 0.39 m^2
 (= L x D, a planform area), moment reference 1.5 m, 85 kg uniform. Everything the
 dissertation does not give is chosen in :data:`DESIGN` (the one documented
 place), tuned so that the baseline's static margin is about 7 % at Mach 3,
-21.3 km by the shock-expansion model (see ``tests/test_vehicle_aero.py``).
+21.3 km by the shock-expansion model (see ``tests/fsji_cases/test_vehicle_aero.py``).
 """
 
 from __future__ import annotations
@@ -313,10 +313,16 @@ class Vehicle:
         d = dict(DESIGN)
         d.update(overrides)
         fins = (
-            FinSet("canard", d["canard_x_le"], d["canard_root_chord"], d["canard_tip_chord"],
-                   d["canard_span"]),
-            FinSet("tail", d["tail_x_le"], d["tail_root_chord"], d["tail_tip_chord"],
-                   d["tail_span"]),
+            FinSet(
+                "canard",
+                d["canard_x_le"],
+                d["canard_root_chord"],
+                d["canard_tip_chord"],
+                d["canard_span"],
+            ),
+            FinSet(
+                "tail", d["tail_x_le"], d["tail_root_chord"], d["tail_tip_chord"], d["tail_span"]
+            ),
         )
         return cls._make("finned", flare=False, fins=fins, **overrides)
 

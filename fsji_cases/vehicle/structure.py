@@ -237,8 +237,7 @@ class BeamStructure:
     [25.0, 68.9, 135.1]
     """
 
-    def __init__(self, vehicle, config=1, sigma=0.0, f1_hz=25.0, n_elements=40,
-                 damping_ratio=0.02):
+    def __init__(self, vehicle, config=1, sigma=0.0, f1_hz=25.0, n_elements=40, damping_ratio=0.02):
         self.vehicle = vehicle
         self.config = config
         self.sigma = sigma
@@ -274,11 +273,30 @@ class BeamStructure:
         K = np.zeros((ndof, ndof))
         M = np.zeros((ndof, ndof))
         l = le
-        k0 = np.array([[12, 6 * l, -12, 6 * l], [6 * l, 4 * l * l, -6 * l, 2 * l * l],
-                       [-12, -6 * l, 12, -6 * l], [6 * l, 2 * l * l, -6 * l, 4 * l * l]]) / l**3
-        m0 = mpl * l / 420.0 * np.array(
-            [[156, 22 * l, 54, -13 * l], [22 * l, 4 * l * l, 13 * l, -3 * l * l],
-             [54, 13 * l, 156, -22 * l], [-13 * l, -3 * l * l, -22 * l, 4 * l * l]])
+        k0 = (
+            np.array(
+                [
+                    [12, 6 * l, -12, 6 * l],
+                    [6 * l, 4 * l * l, -6 * l, 2 * l * l],
+                    [-12, -6 * l, 12, -6 * l],
+                    [6 * l, 2 * l * l, -6 * l, 4 * l * l],
+                ]
+            )
+            / l**3
+        )
+        m0 = (
+            mpl
+            * l
+            / 420.0
+            * np.array(
+                [
+                    [156, 22 * l, 54, -13 * l],
+                    [22 * l, 4 * l * l, 13 * l, -3 * l * l],
+                    [54, 13 * l, 156, -22 * l],
+                    [-13 * l, -3 * l * l, -22 * l, 4 * l * l],
+                ]
+            )
+        )
         for e in range(ne):
             sl = slice(2 * e, 2 * e + 4)
             K[sl, sl] += ei[e] * k0

@@ -71,8 +71,9 @@ class StepResponseModel(BaseEstimator):
         constant reference input.
     """
 
-    def __init__(self, step_responses=None, dt=1.0, y0=None, input_ref=None, kind="step",
-                 method="fft"):
+    def __init__(
+        self, step_responses=None, dt=1.0, y0=None, input_ref=None, kind="step", method="fft"
+    ):
         self.step_responses = step_responses
         self.dt = dt
         self.y0 = y0
@@ -86,9 +87,11 @@ class StepResponseModel(BaseEstimator):
     # ------------------------------------------------------------------ setup
     def _setup(self):
         if self.step_responses is None:
-            raise ValueError("`step_responses` must be given (an array (n_kernel, n_outputs, "
-                             "n_inputs)); got None. Use StepResponseModel.from_simulator to "
-                             "identify them.")
+            raise ValueError(
+                "`step_responses` must be given (an array (n_kernel, n_outputs, "
+                "n_inputs)); got None. Use StepResponseModel.from_simulator to "
+                "identify them."
+            )
         if self.kind not in _KINDS:
             raise ValueError(f"`kind` must be one of {_KINDS}; got {self.kind!r}.")
         if self.method not in _METHODS:
@@ -117,8 +120,9 @@ class StepResponseModel(BaseEstimator):
             arr = np.full((1, n_out), float(arr))
         elif arr.ndim == 1:
             if arr.shape[0] != n_out:
-                raise ValueError(f"`y0` must have {n_out} entries (one per output); "
-                                 f"got shape {arr.shape}.")
+                raise ValueError(
+                    f"`y0` must have {n_out} entries (one per output); got shape {arr.shape}."
+                )
             arr = arr[None, :]
         elif arr.shape[1] != n_out:
             raise ValueError(f"`y0` as a trajectory must be (n, {n_out}); got shape {arr.shape}.")
@@ -160,9 +164,11 @@ class StepResponseModel(BaseEstimator):
         check_is_fitted(self)
         self._setup()
         sigs, form = as_signal_list(u, "u", self.n_inputs_)
-        out = [self._baseline(s.shape[0]) + lti_response(self.impulse_responses_,
-                                                          self._deviation(s), self.method)
-               for s in sigs]
+        out = [
+            self._baseline(s.shape[0])
+            + lti_response(self.impulse_responses_, self._deviation(s), self.method)
+            for s in sigs
+        ]
         return pack_output(out, form)
 
     def steady_state(self, u):
@@ -194,8 +200,7 @@ class StepResponseModel(BaseEstimator):
 
     # ---------------------------------------------------------- identification
     @classmethod
-    def from_simulator(cls, simulate, u_ref, step_sizes, n_steps, dt, kind="step",
-                       method="fft"):
+    def from_simulator(cls, simulate, u_ref, step_sizes, n_steps, dt, kind="step", method="fft"):
         """Identify step (or pulse) responses by stepping each input about a reference.
 
         For input ``i`` the simulator is run with ``u = u_ref + s_i e_i`` from
@@ -249,8 +254,9 @@ class StepResponseModel(BaseEstimator):
                 u[0, i] += steps[i]
             y = as_signal(simulate(u), f"simulate(step on input {i})", y_ref.shape[1])
             kern[:, :, i] = (y - y_ref) / steps[i]
-        model = cls(step_responses=kern, dt=dt, y0=y_ref, input_ref=u_ref, kind=kind,
-                    method=method).fit()
+        model = cls(
+            step_responses=kern, dt=dt, y0=y_ref, input_ref=u_ref, kind=kind, method=method
+        ).fit()
         model.reference_response_ = y_ref
         return model
 
@@ -296,12 +302,16 @@ class NonlinearCorrection(BaseEstimator):
         """
         lm = self.linear_model
         if lm is None or not hasattr(lm, "predict") or not hasattr(lm, "steady_state"):
-            raise ValueError("`linear_model` must have `predict(u)` and `steady_state(u)` "
-                             f"(e.g. a StepResponseModel); got {type(lm).__name__}.")
+            raise ValueError(
+                "`linear_model` must have `predict(u)` and `steady_state(u)` "
+                f"(e.g. a StepResponseModel); got {type(lm).__name__}."
+            )
         sm = self.steady_model
         if sm is None or not (hasattr(sm, "predict") or callable(sm)):
-            raise ValueError("`steady_model` must be a fitted regressor with `predict` or a "
-                             f"callable u -> y_ss; got {type(sm).__name__}.")
+            raise ValueError(
+                "`steady_model` must be a fitted regressor with `predict` or a "
+                f"callable u -> y_ss; got {type(sm).__name__}."
+            )
         if self.delta is not None:
             d = check_array(self.delta, "delta", ndim=(0, 1))
             if np.any(d <= 0):
@@ -322,8 +332,10 @@ class NonlinearCorrection(BaseEstimator):
         ss_lin = np.asarray(self.linear_model_.steady_state(s), dtype=float)
         ss_nl = self.steady_nonlinear(s)
         if ss_nl.shape != ss_lin.shape:
-            raise ValueError(f"`steady_model` returned shape {ss_nl.shape} but the linear model's "
-                             f"steady state has shape {ss_lin.shape}.")
+            raise ValueError(
+                f"`steady_model` returned shape {ss_nl.shape} but the linear model's "
+                f"steady state has shape {ss_lin.shape}."
+            )
         if self.delta is None:
             scale = np.abs(ss_lin).max(axis=0)
             delta = np.where(scale > 0, 1e-2 * scale, 1e-12)
@@ -337,6 +349,5 @@ class NonlinearCorrection(BaseEstimator):
         """Corrected output ``f_c * y_linear`` (Eq. 2.4) for a signal or a list of them."""
         check_is_fitted(self)
         sigs, form = as_signal_list(u, "u")
-        out = [self.correction_factor(s) * np.asarray(self.linear_model_.predict(s))
-               for s in sigs]
+        out = [self.correction_factor(s) * np.asarray(self.linear_model_.predict(s)) for s in sigs]
         return pack_output(out, form)

@@ -168,9 +168,21 @@ class EffectiveDynamics(BaseEstimator):
     n_inputs_, n_outputs_, n_steps_ : int
     """
 
-    def __init__(self, order=1, kernel="impulse", ridge=0.0, steady_model=None, n_freq=None,
-                 memory=None, tail="mirror", input_ref=None, dt=1.0, n_iter=50, warmup=0,
-                 causal=False):
+    def __init__(
+        self,
+        order=1,
+        kernel="impulse",
+        ridge=0.0,
+        steady_model=None,
+        n_freq=None,
+        memory=None,
+        tail="mirror",
+        input_ref=None,
+        dt=1.0,
+        n_iter=50,
+        warmup=0,
+        causal=False,
+    ):
         self.order = order
         self.kernel = kernel
         self.ridge = ridge
@@ -200,10 +212,13 @@ class EffectiveDynamics(BaseEstimator):
             raise ValueError(f"`ridge` must be a finite number >= 0; got {self.ridge!r}.")
         if self.causal not in (True, False):
             raise ValueError(f"`causal` must be True or False; got {self.causal!r}.")
-        if self.steady_model is not None and not (hasattr(self.steady_model, "predict")
-                                                  or callable(self.steady_model)):
-            raise ValueError("`steady_model` must have `predict` or be callable; got "
-                             f"{type(self.steady_model).__name__}.")
+        if self.steady_model is not None and not (
+            hasattr(self.steady_model, "predict") or callable(self.steady_model)
+        ):
+            raise ValueError(
+                "`steady_model` must have `predict` or be callable; got "
+                f"{type(self.steady_model).__name__}."
+            )
         return ridge
 
     def _inputs(self, u):
@@ -224,9 +239,15 @@ class EffectiveDynamics(BaseEstimator):
         band = np.ones(P, bool) if self.n_freq is None else np.abs(signed) <= self.n_freq
         for k in range(K):
             for i in range(n_in):
-                ks.append([k]); Is.append([i * P + k]); Js.append([one])  # noqa: E702
-                typ.append([0]); ii.append([i]); jj.append([i])  # noqa: E702
-                mm.append([k]); ll.append([0]); fac.append([1.0])  # noqa: E702
+                ks.append([k])
+                Is.append([i * P + k])
+                Js.append([one])  # noqa: E702
+                typ.append([0])
+                ii.append([i])
+                jj.append([i])  # noqa: E702
+                mm.append([k])
+                ll.append([0])
+                fac.append([1.0])  # noqa: E702
             if self.order < 2:
                 continue
             l_ = (k - m) % P
@@ -236,15 +257,27 @@ class EffectiveDynamics(BaseEstimator):
                     sel = ok_band & (m <= l_) if i == j else ok_band
                     ms, ls = m[sel], l_[sel]
                     cnt = ms.size
-                    ks.append(np.full(cnt, k)); Is.append(i * P + ms)  # noqa: E702
-                    Js.append(j * P + ls); typ.append(np.ones(cnt, int))  # noqa: E702
-                    ii.append(np.full(cnt, i)); jj.append(np.full(cnt, j))  # noqa: E702
-                    mm.append(ms); ll.append(ls)  # noqa: E702
+                    ks.append(np.full(cnt, k))
+                    Is.append(i * P + ms)  # noqa: E702
+                    Js.append(j * P + ls)
+                    typ.append(np.ones(cnt, int))  # noqa: E702
+                    ii.append(np.full(cnt, i))
+                    jj.append(np.full(cnt, j))  # noqa: E702
+                    mm.append(ms)
+                    ll.append(ls)  # noqa: E702
                     fac.append(np.where((i == j) & (ms == ls), 1.0, 2.0))
         cat = np.concatenate
-        return dict(k=cat(ks).astype(int), I=cat(Is).astype(int), J=cat(Js).astype(int),
-                    typ=cat(typ).astype(int), i=cat(ii).astype(int), j=cat(jj).astype(int),
-                    m=cat(mm).astype(int), l=cat(ll).astype(int), fac=cat(fac))
+        return dict(
+            k=cat(ks).astype(int),
+            I=cat(Is).astype(int),
+            J=cat(Js).astype(int),
+            typ=cat(typ).astype(int),
+            i=cat(ii).astype(int),
+            j=cat(jj).astype(int),
+            m=cat(mm).astype(int),
+            l=cat(ll).astype(int),
+            fac=cat(fac),
+        )
 
     # ------------------------------------------------------------------- fit
     def fit(self, U, Y):
@@ -271,8 +304,10 @@ class EffectiveDynamics(BaseEstimator):
         lengths = sorted({u.shape[0] for u in Us})
         if len(lengths) > 1:
             more = "..." if len(lengths) > 6 else ""
-            raise ValueError("all maneuvers must have the same number of steps (one frequency "
-                             f"grid); got lengths {lengths[:6]}{more}.")
+            raise ValueError(
+                "all maneuvers must have the same number of steps (one frequency "
+                f"grid); got lengths {lengths[:6]}{more}."
+            )
         n = lengths[0]
         if n < 2:
             raise ValueError(f"maneuvers need at least 2 steps; got {n}.")
@@ -281,8 +316,10 @@ class EffectiveDynamics(BaseEstimator):
         self._ref = check_reference(self.input_ref, n_in)
         memory = n if self.memory is None else self.memory
         if not _is_int(memory) or not 1 <= memory <= n:
-            raise ValueError(f"`memory` must be an integer in [1, {n}] (the maneuver length); "
-                             f"got {self.memory!r}.")
+            raise ValueError(
+                f"`memory` must be an integer in [1, {n}] (the maneuver length); "
+                f"got {self.memory!r}."
+            )
         memory = int(memory)
         if self.n_freq is not None and (not _is_int(self.n_freq) or self.n_freq < 0):
             raise ValueError(f"`n_freq` must be a non-negative integer; got {self.n_freq!r}.")
@@ -292,8 +329,10 @@ class EffectiveDynamics(BaseEstimator):
             raise ValueError(f"`warmup` must be an integer in [0, {n - 1}]; got {self.warmup!r}.")
         warmup = int(self.warmup)
         if warmup and self.tail != "fit":
-            raise ValueError(f"`warmup` > 0 needs tail='fit' (the warm-up samples are imputed); "
-                             f"got tail={self.tail!r}.")
+            raise ValueError(
+                f"`warmup` > 0 needs tail='fit' (the warm-up samples are imputed); "
+                f"got tail={self.tail!r}."
+            )
 
         P = 2 * n
         K = P // 2 + 1
@@ -306,17 +345,24 @@ class EffectiveDynamics(BaseEstimator):
         counts = np.bincount(table["k"], minlength=K)
         O = int(counts.max())
         if ridge == 0 and n_man < O:
-            what = (f"{n_in} first-order" if self.order == 1 else
-                    f"{n_in} first-order + {O - n_in} second-order")
+            what = (
+                f"{n_in} first-order"
+                if self.order == 1
+                else f"{n_in} first-order + {O - n_in} second-order"
+            )
             raise ValueError(
                 f"EffectiveDynamics(order={self.order}) is under-determined: a frequency bin has "
                 f"{O} unknown kernel coefficients ({what}) but only {n_man} maneuver(s) were "
                 f"given. Pass at least {O} maneuvers, set ridge > 0"
-                + (", or band-limit the second-order kernel with n_freq." if self.order == 2
-                   else ".")
+                + (
+                    ", or band-limit the second-order kernel with n_freq."
+                    if self.order == 2
+                    else "."
+                )
             )
-        Xe = np.concatenate([X.reshape(n_man, n_in * P), np.ones((n_man, 1)),
-                             np.zeros((n_man, 1))], axis=1)
+        Xe = np.concatenate(
+            [X.reshape(n_man, n_in * P), np.ones((n_man, 1)), np.zeros((n_man, 1))], axis=1
+        )
         n_iter = 1 if self.tail != "fit" else int(self.n_iter)
         gscale = self._global_scale(Xe, table)
         self.tail_change_ = []
@@ -324,8 +370,7 @@ class EffectiveDynamics(BaseEstimator):
         for it in range(n_iter):
             Yh = sfft.fft(np.concatenate([y, tail], axis=1), axis=1)[:, :K]  # (N, K, n_out)
             if n_man >= O:
-                coef = self._solve_primal(Xe, Yh, table, counts, ridge, n_in * P, gscale,
-                                          state)
+                coef = self._solve_primal(Xe, Yh, table, counts, ridge, n_in * P, gscale, state)
                 self.solver_ = "primal"
             else:
                 coef = self._solve_dual(X, Xe, Yh, table, counts, ridge, P, K, gscale, state)
@@ -336,8 +381,9 @@ class EffectiveDynamics(BaseEstimator):
                 new_tail = fitted[:, n:]
                 change = np.linalg.norm(new_tail - tail) / max(np.linalg.norm(y), 1e-300)
                 if warmup:
-                    change += (np.linalg.norm(fitted[:, :warmup] - y[:, :warmup])
-                               / max(np.linalg.norm(y), 1e-300))
+                    change += np.linalg.norm(fitted[:, :warmup] - y[:, :warmup]) / max(
+                        np.linalg.norm(y), 1e-300
+                    )
                     y = y.copy()
                     y[:, :warmup] = fitted[:, :warmup]
                 self.tail_change_.append(float(change))
@@ -357,8 +403,9 @@ class EffectiveDynamics(BaseEstimator):
         self.lags_ = lags
         self.kernel1_two_sided_ = h1[lags % P].copy()
         self.kernel1_ = h1[:memory].copy()
-        self.acausal_fraction_ = float(np.sum(h1[lags[lags < 0] % P] ** 2)
-                                       / max(np.sum(self.kernel1_two_sided_**2), 1e-300))
+        self.acausal_fraction_ = float(
+            np.sum(h1[lags[lags < 0] % P] ** 2) / max(np.sum(self.kernel1_two_sided_**2), 1e-300)
+        )
         if self.order == 2:
             H2 = np.zeros((n_in, n_in, P, P, n_out), complex)
             q = ~lin
@@ -400,8 +447,10 @@ class EffectiveDynamics(BaseEstimator):
         mx = np.abs(Xe[:, :-2]).max(axis=1)
         g = float(np.sum(np.maximum(mx, 1.0) ** 2 * mx**2))
         if g == 0:
-            raise ValueError("the maneuver inputs are identically zero (after subtracting "
-                             "`input_ref`): nothing can be identified.")
+            raise ValueError(
+                "the maneuver inputs are identically zero (after subtracting "
+                "`input_ref`): nothing can be identified."
+            )
         return g
 
     @staticmethod
@@ -462,8 +511,7 @@ class EffectiveDynamics(BaseEstimator):
             pen = np.ones(O, bool) if self.order == 1 else idx >= n_lin
             qdiag = np.where(pen[None, :] & ~pad, diag, 0.0)
             n_pen = np.maximum(counts[b] - (0 if self.order == 1 else n_lin), 1)
-            lam = ridge * (qdiag.sum(axis=1) / n_pen
-                           + _RCOND * gscale)
+            lam = ridge * (qdiag.sum(axis=1) / n_pen + _RCOND * gscale)
             G[:, idx, idx] += lam[:, None] * pen[None, :] + pad * gscale
             if ridge == 0:
                 # minimum-norm least squares: the per-bin systems are structurally
@@ -479,8 +527,9 @@ class EffectiveDynamics(BaseEstimator):
                 try:
                     W = np.linalg.inv(G)
                 except np.linalg.LinAlgError:
-                    raise ValueError("a per-bin ridge system is singular; increase `ridge`."
-                                     ) from None
+                    raise ValueError(
+                        "a per-bin ridge system is singular; increase `ridge`."
+                    ) from None
             coef_pad[b] = (W @ rhs) * wpad[b][:, :, None]
             if keep:
                 ops[b0] = W
@@ -569,7 +618,7 @@ class EffectiveDynamics(BaseEstimator):
                     S = P * sfft.rfft(z[:, :, i] * z[:, :, j], axis=-1)  # ordered sum
                     blk += np.moveaxis(S if i == j else 2.0 * S, -1, 0)
             gram[:, r0:r1, r0:] = blk
-            gram[:, r1:, r0:r1] = np.conj(np.swapaxes(blk[:, :, r1 - r0:], 1, 2))
+            gram[:, r1:, r0:r1] = np.conj(np.swapaxes(blk[:, :, r1 - r0 :], 1, 2))
         return gram
 
     @staticmethod
@@ -616,17 +665,20 @@ class EffectiveDynamics(BaseEstimator):
         n = x.shape[0]
         neg = self.lags_.size // 2  # number of negative lags
         shift = 0 if causal else neg
-        h1 = self.kernel1_two_sided_[neg - shift:]
-        h2 = (None if self.kernel2_two_sided_ is None
-              else self.kernel2_two_sided_[neg - shift:, neg - shift:])
+        h1 = self.kernel1_two_sided_[neg - shift :]
+        h2 = (
+            None
+            if self.kernel2_two_sided_ is None
+            else self.kernel2_two_sided_[neg - shift :, neg - shift :]
+        )
         # two-sided linear convolution: a causal one with the kernel delayed by `shift`
         # samples, read `shift` samples later (the input is zero after the record)
         xp = np.vstack([x, np.zeros((shift, x.shape[1]))])
-        y = lti_response(h1, xp)[shift:shift + n]
+        y = lti_response(h1, xp)[shift : shift + n]
         if h2 is not None:
             if causal not in self._qfactors:
                 self._qfactors[causal] = quadratic_factors(h2)
-            y = y + quadratic_response(h2, xp, factors=self._qfactors[causal])[shift:shift + n]
+            y = y + quadratic_response(h2, xp, factors=self._qfactors[causal])[shift : shift + n]
         return self._steady_correction(u, y)
 
     def _steady_correction(self, u, y):
@@ -689,12 +741,13 @@ class EffectiveDynamics(BaseEstimator):
         check_is_fitted(self)
         s = as_signal(u, "u", self.n_inputs_)
         if s.shape[0] != self.n_steps_:
-            raise ValueError(f"`u` must have the training length {self.n_steps_}; "
-                             f"got {s.shape[0]} steps.")
+            raise ValueError(
+                f"`u` must have the training length {self.n_steps_}; got {s.shape[0]} steps."
+            )
         P = self.n_fft_
         X = sfft.fft(self._inputs(s), P, axis=0)  # (P, n_in)
         K = P // 2 + 1
-        H1 = np.concatenate([self.kernel1_freq_, np.conj(self.kernel1_freq_[1:P - K + 1][::-1])])
+        H1 = np.concatenate([self.kernel1_freq_, np.conj(self.kernel1_freq_[1 : P - K + 1][::-1])])
         Yf = np.einsum("koi,ki->ko", H1, X)
         if self.kernel2_freq_ is not None:
             m = np.arange(P)

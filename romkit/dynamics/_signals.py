@@ -16,8 +16,10 @@ def resolve_dt(dt, name: str = "dt") -> float:
     t = check_array(arr, name, ndim=1, min_rows=2)
     steps = np.diff(t)
     if np.any(steps <= 0):
-        raise ValueError(f"`{name}` given as a time vector must be strictly increasing; "
-                         f"got a step of {steps.min()!r}.")
+        raise ValueError(
+            f"`{name}` given as a time vector must be strictly increasing; "
+            f"got a step of {steps.min()!r}."
+        )
     step = float(np.mean(steps))
     spread = float(steps.max() - steps.min())
     if spread > 1e-6 * step:
@@ -34,8 +36,9 @@ def as_signal(value, name: str, n_channels: int | None = None) -> np.ndarray:
     if arr.ndim == 1:
         arr = arr[:, None]
     if n_channels is not None and arr.shape[1] != n_channels:
-        raise ValueError(f"`{name}` must have {n_channels} column(s) (channels); "
-                         f"got shape {arr.shape}.")
+        raise ValueError(
+            f"`{name}` must have {n_channels} column(s) (channels); got shape {arr.shape}."
+        )
     return arr
 
 
@@ -74,18 +77,22 @@ def check_pairs(U, Y):
     Us, _ = as_signal_list(U, "U")
     Ys, _ = as_signal_list(Y, "Y")
     if len(Us) != len(Ys):
-        raise ValueError(f"`U` and `Y` must hold the same number of maneuvers; "
-                         f"got {len(Us)} and {len(Ys)}.")
+        raise ValueError(
+            f"`U` and `Y` must hold the same number of maneuvers; got {len(Us)} and {len(Ys)}."
+        )
     n_in, n_out = Us[0].shape[1], Ys[0].shape[1]
     for i, (u, y) in enumerate(zip(Us, Ys)):
         if u.shape[0] != y.shape[0]:
-            raise ValueError(f"maneuver {i}: `U[{i}]` and `Y[{i}]` must have the same number "
-                             f"of steps; got {u.shape[0]} and {y.shape[0]}.")
+            raise ValueError(
+                f"maneuver {i}: `U[{i}]` and `Y[{i}]` must have the same number "
+                f"of steps; got {u.shape[0]} and {y.shape[0]}."
+            )
         if u.shape[1] != n_in:
             raise ValueError(f"all inputs must have {n_in} channel(s); `U[{i}]` has {u.shape[1]}.")
         if y.shape[1] != n_out:
-            raise ValueError(f"all outputs must have {n_out} channel(s); "
-                             f"`Y[{i}]` has {y.shape[1]}.")
+            raise ValueError(
+                f"all outputs must have {n_out} channel(s); `Y[{i}]` has {y.shape[1]}."
+            )
     return Us, Ys
 
 
@@ -95,21 +102,23 @@ def per_channel(value, n: int, name: str) -> np.ndarray:
     if arr.ndim == 0:
         return np.full(n, float(arr))
     if arr.shape != (n,):
-        raise ValueError(f"`{name}` must be a scalar or have {n} value(s) (one per input); "
-                         f"got shape {arr.shape}.")
+        raise ValueError(
+            f"`{name}` must be a scalar or have {n} value(s) (one per input); "
+            f"got shape {arr.shape}."
+        )
     return arr
 
 
-def check_reference(ref, n_in: int, *, allow_initial: bool = False,
-                    name: str = "input_ref"):
+def check_reference(ref, n_in: int, *, allow_initial: bool = False, name: str = "input_ref"):
     """Validate a reference input: ``None`` (zero), scalar, ``(n_in,)`` or ``"initial"``."""
     if ref is None:
         return np.zeros(n_in)
     if isinstance(ref, str):
         if ref != "initial" or not allow_initial:
             extra = " or 'initial'" if allow_initial else ""
-            raise ValueError(f"`{name}` must be None or an array of {n_in} value(s){extra}; "
-                             f"got {ref!r}.")
+            raise ValueError(
+                f"`{name}` must be None or an array of {n_in} value(s){extra}; got {ref!r}."
+            )
         return "initial"
     return per_channel(ref, n_in, name)
 
@@ -121,8 +130,9 @@ def hold_baseline(y0: np.ndarray, n: int) -> np.ndarray:
     return np.vstack([y0, np.repeat(y0[-1:], n - y0.shape[0], axis=0)])
 
 
-def steady_output(model, u: np.ndarray, n_outputs: int | None = None,
-                  name: str = "steady_model") -> np.ndarray:
+def steady_output(
+    model, u: np.ndarray, n_outputs: int | None = None, name: str = "steady_model"
+) -> np.ndarray:
     """Evaluate a steady-state model along a signal, ``(n_steps, n_outputs)``.
 
     ``model`` is a fitted regressor with ``predict`` or a callable; it gets
@@ -135,15 +145,19 @@ def steady_output(model, u: np.ndarray, n_outputs: int | None = None,
     if y.ndim == 1:
         y = y[:, None]
     if y.ndim != 2 or y.shape[0] != u.shape[0]:
-        raise ValueError(f"`{name}` must return one row per sample ({u.shape[0]}); "
-                         f"got shape {y.shape}.")
+        raise ValueError(
+            f"`{name}` must return one row per sample ({u.shape[0]}); got shape {y.shape}."
+        )
     if n_outputs is not None and y.shape[1] != n_outputs:
-        raise ValueError(f"`{name}` must return {n_outputs} output(s) per sample; "
-                         f"got shape {y.shape}.")
+        raise ValueError(
+            f"`{name}` must return {n_outputs} output(s) per sample; got shape {y.shape}."
+        )
     if not np.all(np.isfinite(y)):
         bad = int(np.count_nonzero(~np.isfinite(y)))
-        raise ValueError(f"`{name}` returned {bad} NaN or infinite value(s) for `u`; "
-                         "the steady state must be finite along the input.")
+        raise ValueError(
+            f"`{name}` returned {bad} NaN or infinite value(s) for `u`; "
+            "the steady state must be finite along the input."
+        )
     return y
 
 
@@ -177,7 +191,7 @@ def lti_response(h: np.ndarray, x: np.ndarray, method: str = "fft") -> np.ndarra
     n_out = h.shape[1]
     if method == "direct":
         y = np.zeros((n, n_out))
-        hh = h[: n]
+        hh = h[:n]
         for o in range(n_out):
             for i in range(h.shape[2]):
                 y[:, o] += np.convolve(x[:, i], hh[:, o, i])[:n]
@@ -209,8 +223,7 @@ def quadratic_factors(k2: np.ndarray):
     return out
 
 
-def quadratic_response(k2: np.ndarray, x: np.ndarray, chunk: int = 64,
-                       factors=None) -> np.ndarray:
+def quadratic_response(k2: np.ndarray, x: np.ndarray, chunk: int = 64, factors=None) -> np.ndarray:
     """Discrete second-order Volterra term.
 
     ``y[n, o] = sum_{a,b<M} sum_{i,j} k2[a, b, o, i, j] x[n-a, i] x[n-b, j]``,

@@ -85,8 +85,9 @@ class KernelSurrogate(BaseEstimator):
     def _as_kernels(kernels, n):
         K = check_array(kernels, "kernels", ndim=(2, 3, 4))
         if K.shape[0] != n:
-            raise ValueError(f"`kernels` must have one kernel per condition ({n}); "
-                             f"got shape {K.shape}.")
+            raise ValueError(
+                f"`kernels` must have one kernel per condition ({n}); got shape {K.shape}."
+            )
         if K.ndim == 2:
             K = K[:, :, None, None]
         elif K.ndim == 3:
@@ -148,8 +149,9 @@ class KernelSurrogate(BaseEstimator):
         """Return a :class:`StepResponseModel` with the kernels predicted at one condition."""
         check_is_fitted(self)
         H = self.predict_kernels(self._conditions(condition, "condition")[:1])[0]
-        return StepResponseModel(H, dt=self.dt_, y0=y0, input_ref=input_ref, kind=self.kind,
-                                 method=method).fit()
+        return StepResponseModel(
+            H, dt=self.dt_, y0=y0, input_ref=input_ref, kind=self.kind, method=method
+        ).fit()
 
     def predict_trajectory(self, u, conditions, y0=None, input_ref="initial", anchor="current"):
         """Eq. 6.1 with condition-dependent step responses along a trajectory.
@@ -182,8 +184,10 @@ class KernelSurrogate(BaseEstimator):
         s = as_signal(u, "u", n_in)
         C = self._conditions(conditions)
         if C.shape[0] != s.shape[0]:
-            raise ValueError(f"`conditions` must have one row per sample of `u` ({s.shape[0]}); "
-                             f"got {C.shape[0]}.")
+            raise ValueError(
+                f"`conditions` must have one row per sample of `u` ({s.shape[0]}); "
+                f"got {C.shape[0]}."
+            )
         ref = StepResponseModel._check_ref(input_ref, n_in)
         x = s - (s[0] if isinstance(ref, str) else ref)
         du = np.diff(x, axis=0, prepend=0.0)
@@ -198,10 +202,10 @@ class KernelSurrogate(BaseEstimator):
         if n >= L:
             # lags >= L - 1 see the held final value H[L - 1]
             if anchor == "current":
-                y[L - 1:] += np.einsum("noi,ni->no", H[L - 1:, L - 1], x[: n - L + 1])
+                y[L - 1 :] += np.einsum("noi,ni->no", H[L - 1 :, L - 1], x[: n - L + 1])
             else:
                 c = np.cumsum(np.einsum("noi,ni->no", H[:, L - 1], du), axis=0)
-                y[L - 1:] += c[: n - L + 1]
+                y[L - 1 :] += c[: n - L + 1]
         y0a = StepResponseModel._check_y0(y0, n_out)
         return y + y0a[0]
 
@@ -218,11 +222,15 @@ class KernelSurrogate(BaseEstimator):
         from romkit.validation import leave_one_out
 
         K = self.kernels_
-        res = leave_one_out(self._make_regressor(), self.conditions_, K.reshape(K.shape[0], -1),
-                            method=method, executor=executor)
+        res = leave_one_out(
+            self._make_regressor(),
+            self.conditions_,
+            K.reshape(K.shape[0], -1),
+            method=method,
+            executor=executor,
+        )
         pred = np.asarray(res.predictions).reshape(K.shape)
         num = np.linalg.norm(pred - K, axis=1)
         den = np.linalg.norm(K, axis=1)
         rel = num / np.where(den > 0, den, 1.0)
-        return KernelLOOResult(predictions=pred, kernels=K, relative_errors=rel,
-                               method=res.method)
+        return KernelLOOResult(predictions=pred, kernels=K, relative_errors=rel, method=res.method)

@@ -32,8 +32,10 @@ def _as_kernel2(value, n_out, n_in):
     elif arr.ndim == 3:
         arr = arr[:, :, :, None, None]
     if arr.shape[2:] != (n_out, n_in, n_in):
-        raise ValueError(f"`kernel2` must be (M, M, {n_out}, {n_in}, {n_in}) to match `kernel1`; "
-                         f"got shape {arr.shape}.")
+        raise ValueError(
+            f"`kernel2` must be (M, M, {n_out}, {n_in}, {n_in}) to match `kernel1`; "
+            f"got shape {arr.shape}."
+        )
     return arr
 
 
@@ -82,13 +84,18 @@ class TimeVolterra(BaseEstimator):
 
     def _setup(self):
         if self.kernel1 is None:
-            raise ValueError("`kernel1` must be given; got None. Use TimeVolterra.from_simulator "
-                             "to identify the kernels.")
+            raise ValueError(
+                "`kernel1` must be given; got None. Use TimeVolterra.from_simulator "
+                "to identify the kernels."
+            )
         k1 = as_kernel3(self.kernel1, "kernel1")
         self.kernel1_ = k1
         self.n_outputs_, self.n_inputs_ = k1.shape[1], k1.shape[2]
-        self.kernel2_ = (None if self.kernel2 is None
-                         else _as_kernel2(self.kernel2, self.n_outputs_, self.n_inputs_))
+        self.kernel2_ = (
+            None
+            if self.kernel2 is None
+            else _as_kernel2(self.kernel2, self.n_outputs_, self.n_inputs_)
+        )
         self.dt_ = resolve_dt(self.dt)
         self._y0 = StepResponseModel._check_y0(self.y0, self.n_outputs_)
         self._ref = check_reference(self.input_ref, self.n_inputs_)
@@ -189,11 +196,15 @@ class TimeVolterra(BaseEstimator):
             raise ValueError(f"`amplitude` must be a finite nonzero number; got {amplitude!r}.")
         M = n_steps if memory is None else int(check_positive(memory, "memory"))
         if M > n_steps or M != memory and memory is not None:
-            raise ValueError(f"`memory` must be an integer in [1, n_steps={n_steps}]; "
-                             f"got {memory!r}.")
+            raise ValueError(
+                f"`memory` must be an integer in [1, n_steps={n_steps}]; got {memory!r}."
+            )
         dt = resolve_dt(dt)
-        u_ref = np.zeros(1) if u_ref is None else np.atleast_1d(
-            check_array(u_ref, "u_ref", ndim=(0, 1)))
+        u_ref = (
+            np.zeros(1)
+            if u_ref is None
+            else np.atleast_1d(check_array(u_ref, "u_ref", ndim=(0, 1)))
+        )
         n_in = u_ref.shape[0]
         base = np.tile(u_ref, (n_steps, 1))
         y_b = as_signal(simulate(base.copy()), "simulate(u_ref)")

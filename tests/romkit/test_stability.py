@@ -350,7 +350,7 @@ def test_edsd_resumes_after_the_process_is_killed(tmp_path):
     from pathlib import Path
 
     ck = tmp_path / "killed.json"
-    root = str(Path(__file__).resolve().parents[1])
+    root = str(Path(__file__).resolve().parents[2])
     script = _KILL_SCRIPT.format(root=root, bounds=BOUNDS3, ck=str(ck))
     proc = subprocess.Popen([sys.executable, "-c", script])
     try:

@@ -129,8 +129,9 @@ def _linear_field_problem(n=15, N=50, seed=3):
 def test_surrogate_predicts_fields_and_integrals():
     X, Y = _linear_field_problem()
     L = np.vstack([np.full(Y.shape[1], 1.0 / Y.shape[1]), np.linspace(0, 1, Y.shape[1])])
-    sur = PODSurrogate(basis=PODBasis(energy=1 - 1e-12), regressor=LinearRegression(),
-                       functionals=L).fit(X, Y)
+    sur = PODSurrogate(
+        basis=PODBasis(energy=1 - 1e-12), regressor=LinearRegression(), functionals=L
+    ).fit(X, Y)
     assert sur.basis_.n_components_ == 3
     Xt, Yt = _linear_field_problem(n=5, seed=9)
     np.testing.assert_allclose(sur.predict(Xt), Yt, atol=1e-9)

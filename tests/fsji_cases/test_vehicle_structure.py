@@ -74,8 +74,9 @@ def test_blend_eq_7_1_end_points_and_normalization(veh):
     np.testing.assert_allclose(np.diag(vec.T @ _mass_matrix(st) @ vec), 1.0, rtol=1e-12)
     # shape is the normalized linear combination
     raw = m1.shapes + 0.4 * (m2.shapes - m1.shapes)
-    np.testing.assert_allclose(bh.shapes / raw, np.broadcast_to(bh.shapes[0] / raw[0], raw.shape),
-                               rtol=1e-9)
+    np.testing.assert_allclose(
+        bh.shapes / raw, np.broadcast_to(bh.shapes[0] / raw[0], raw.shape), rtol=1e-9
+    )
     assert bh.freqs_hz[0] == 25.0
     assert m1.freqs_hz[1] < bh.freqs_hz[1] < m2.freqs_hz[1]
 
@@ -90,7 +91,8 @@ def test_stiffness_scaling_and_percent(veh):
     # Table 7.4's reference is 40 Hz: 10-100 % <-> 13-40 Hz
     assert f1_for_stiffness_percent(10.0, base_hz=40.0) == pytest.approx(12.65, abs=0.01)
     assert BeamStructure(veh, f1_hz=f1_for_stiffness_percent(50)).modes(1).stiffness_percent == (
-        pytest.approx(50.0))
+        pytest.approx(50.0)
+    )
 
 
 def test_hermite_interpolation_is_consistent(veh):

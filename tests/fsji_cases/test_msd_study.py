@@ -36,11 +36,25 @@ def tiny_run(tmp_path_factory):
 def test_tables_written_and_consistent(tiny_run):
     out, tables, ex = tiny_run
     assert len(ex.submitted) == 3 * len(study.GROUPS)
-    for name in ("errors", "summary", "time_histories", "steady_state", "unit_responses",
-                 "volterra_kernel", "step_variation", "integrator_error", "system"):
+    for name in (
+        "errors",
+        "summary",
+        "time_histories",
+        "steady_state",
+        "unit_responses",
+        "volterra_kernel",
+        "step_variation",
+        "integrator_error",
+        "system",
+    ):
         assert (out / f"{name}.csv").exists(), name
-        pd.testing.assert_frame_equal(pd.read_csv(out / f"{name}.csv"), tables[name],
-                                      check_dtype=False, check_exact=False, rtol=1e-9)
+        pd.testing.assert_frame_equal(
+            pd.read_csv(out / f"{name}.csv"),
+            tables[name],
+            check_dtype=False,
+            check_exact=False,
+            rtol=1e-9,
+        )
     errors = tables["errors"]
     assert list(errors.columns) == ["case", "A0", "A1", "model", "signal", "error"]
     assert len(errors) == 3 * 7 * TINY.n_test
@@ -70,8 +84,13 @@ def test_reference_in_time_histories_matches_simulation(tiny_run):
 def test_figures_drawn(tiny_run):
     out, _, _ = tiny_run
     pngs = {p.name for p in out.glob("*.png")}
-    for stem in ("fig6_10_steady_state", "fig6_12_volterra_kernel", "fig6_14_linearity",
-                 "fig6_16_models_case0_A0_0.1", "fig6_26_errors_case2_A0_1"):
+    for stem in (
+        "fig6_10_steady_state",
+        "fig6_12_volterra_kernel",
+        "fig6_14_linearity",
+        "fig6_16_models_case0_A0_0.1",
+        "fig6_26_errors_case2_A0_1",
+    ):
         assert f"{stem}.png" in pngs, sorted(pngs)
 
 
@@ -113,8 +132,14 @@ def test_corrected_models_share_the_uncorrected_fit():
     force = study.case_signals(TINY, 1, "train")
     y = study._reference(TINY, force)
     u = force[:, :: TINY.decimation]
-    est = EffectiveDynamics(order=1, kernel=TINY.ed_kernel, tail=TINY.ed_tail, ridge=TINY.ridge,
-                            steady_model=study._SteadyModel(TINY.system), dt=TINY.sample_dt)
+    est = EffectiveDynamics(
+        order=1,
+        kernel=TINY.ed_kernel,
+        tail=TINY.ed_tail,
+        ridge=TINY.ridge,
+        steady_model=study._SteadyModel(TINY.system),
+        dt=TINY.sample_dt,
+    )
     est.fit(list(u[:, :, None]), list(y[:, :, None]))
     test_u = study.case_signals(TINY, 1, "test")[:, :: TINY.decimation]
     direct = np.stack([est.predict_frequency(row[:, None])[:, 0] for row in test_u])

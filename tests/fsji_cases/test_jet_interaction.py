@@ -51,7 +51,7 @@ def test_separation_angle_against_pygasflow_and_notes():
         assert got == pytest.approx(want, abs=0.01)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        from pygasflow import shockwave_solver
+        shockwave_solver = pytest.importorskip("pygasflow").shockwave_solver
 
         beta = math.degrees(math.asin(math.sqrt(1 + 2.4 / 2.8 * 1.0) / 2.0))
         ref = shockwave_solver("mu", 2.0, "beta", beta, to_dict=True)
@@ -369,8 +369,13 @@ def test_amplification_on_the_vehicles_and_svm():
     assert r.thrust_moment == 0.0 and np.isnan(r.k_moment) and np.isfinite(r.k_normal)
     with pytest.raises(ValueError, match="direction"):
         amplification_factors(
-            aero, dataclasses.replace(noz, direction=(0.0, 0.0, 0.0)),
-            mach=3.0, p_inf=4500.0, T_inf=217.0, alpha=0.0, p0=1e6,
+            aero,
+            dataclasses.replace(noz, direction=(0.0, 0.0, 0.0)),
+            mach=3.0,
+            p_inf=4500.0,
+            T_inf=217.0,
+            alpha=0.0,
+            p0=1e6,
         )
     df = pd.DataFrame(
         {"a": [-2.0, -1.0, 1.0, 2.0], "b": [0.0, 1.0, 0.0, 1.0], "K": [0.5, 0.8, 1.2, 1.5]}

@@ -12,8 +12,11 @@ def _linear_step(t, sys, f0):
     wn = math.sqrt(sys.k0 / sys.mass)
     z = sys.beta * sys.k0 / (2 * math.sqrt(sys.k0 * sys.mass))
     wd = wn * math.sqrt(1 - z * z)
-    return f0 / sys.k0 * (1 - np.exp(-z * wn * t) * (np.cos(wd * t) + z / math.sqrt(1 - z * z)
-                                                      * np.sin(wd * t)))
+    return (
+        f0
+        / sys.k0
+        * (1 - np.exp(-z * wn * t) * (np.cos(wd * t) + z / math.sqrt(1 - z * z) * np.sin(wd * t)))
+    )
 
 
 def _linear_free(t, sys, x0, v0):
@@ -118,11 +121,13 @@ def test_relative_error():
 
 @pytest.mark.parametrize(
     "kwargs,match",
-    [({"mass": 0.0}, "`mass` must be a finite number > 0; got 0.0"),
-     ({"mass": -1.0}, "`mass`"),
-     ({"k0": float("nan")}, "`k0`"),
-     ({"k2": -1.0}, "`k2` must be a finite number >= 0"),
-     ({"frequency": 0}, "`frequency`")],
+    [
+        ({"mass": 0.0}, "`mass` must be a finite number > 0; got 0.0"),
+        ({"mass": -1.0}, "`mass`"),
+        ({"k0": float("nan")}, "`k0`"),
+        ({"k2": -1.0}, "`k2` must be a finite number >= 0"),
+        ({"frequency": 0}, "`frequency`"),
+    ],
 )
 def test_bad_system_parameters(kwargs, match):
     with pytest.raises(ValueError, match=match):

@@ -95,8 +95,7 @@ def test_step_convolution_matches_lsim_continuous_zoh():
 def test_from_simulator_eq61_about_trim_and_list_io():
     u_ref = np.array([0.3, -0.2])
     n = 300
-    model = StepResponseModel.from_simulator(
-        lambda u: dsim(u) + 5.0, u_ref, [0.01, 0.02], n, DT)
+    model = StepResponseModel.from_simulator(lambda u: dsim(u) + 5.0, u_ref, [0.01, 0.02], n, DT)
     # the reference run is not at equilibrium: its trajectory is the baseline
     assert model.reference_response_.shape == (n, 3)
     u = u_ref + 0.05 * RNG.standard_normal((n, 2))
@@ -108,8 +107,9 @@ def test_from_simulator_eq61_about_trim_and_list_io():
     u2 = np.linspace(0, 1, 50)[:, None] * np.array([1.0, -1.0]) + 2.0
     y0 = np.array([1.0, 2.0, 3.0])
     m61 = StepResponseModel(H, dt=DT, y0=y0, input_ref="initial")
-    direct = np.array([y0 + sum(H[nn - k] @ (u2[k] - u2[k - 1]) for k in range(1, nn + 1))
-                       for nn in range(50)])
+    direct = np.array(
+        [y0 + sum(H[nn - k] @ (u2[k] - u2[k - 1]) for k in range(1, nn + 1)) for nn in range(50)]
+    )
     np.testing.assert_allclose(m61.predict(u2), direct, atol=1e-12)
 
 
@@ -297,8 +297,9 @@ def test_dual_and_primal_agree_with_ridge():
         np.testing.assert_allclose(few.kernel1_freq_[k, 0, 0], c[lin[cols]][0], rtol=1e-6)
         m_, l_ = table["m"][cols][1], table["l"][cols][1]
         fac = table["fac"][cols][1]
-        np.testing.assert_allclose(few.kernel2_freq_[m_, l_, 0, 0, 0], 2 * n * c[1] / fac,
-                                   rtol=1e-6)
+        np.testing.assert_allclose(
+            few.kernel2_freq_[m_, l_, 0, 0, 0], 2 * n * c[1] / fac, rtol=1e-6
+        )
 
 
 def test_edc_steady_state_correction_sets_the_mean():
@@ -420,8 +421,9 @@ def test_edv_tail_fit_on_records_cut_mid_motion():
     err = {}
     for tail in ("zero", "fit"):
         # free run of a long record: the causal part of the kernels (see `causal`)
-        ed = EffectiveDynamics(order=2, tail=tail, warmup=L if tail == "fit" else 0,
-                               n_iter=40, causal=True).fit(U, Y)
+        ed = EffectiveDynamics(
+            order=2, tail=tail, warmup=L if tail == "fit" else 0, n_iter=40, causal=True
+        ).fit(U, Y)
         err[tail] = np.linalg.norm(ed.predict(u_test) - y_test) / np.linalg.norm(y_test)
     assert err["fit"] < err["zero"] / 5
     with pytest.raises(ValueError, match="`warmup` > 0 needs tail='fit'"):
@@ -450,19 +452,33 @@ def test_quadratic_response_fft_matches_direct_double_sum():
     _, h2 = random_kernels(7, 2, 3)
     for n in (5, 40):  # shorter and longer than the kernel memory
         x = RNG.standard_normal((n, 3))
-        np.testing.assert_allclose(quadratic_response(h2, x, chunk=4),
-                                   quadratic_response_direct(h2, x), atol=1e-12)
+        np.testing.assert_allclose(
+            quadratic_response(h2, x, chunk=4), quadratic_response_direct(h2, x), atol=1e-12
+        )
 
 
 def test_all_models_follow_the_estimator_contract():
-    models = [StepResponseModel(np.ones(4), dt=0.5, y0=[2.0], input_ref="initial",
-                                kind="impulse", method="direct"),
-              NonlinearCorrection(delta=0.1),
-              TimeVolterra(np.ones(3), np.eye(3), dt=0.2, y0=[1.0], input_ref=[0.5]),
-              EffectiveDynamics(order=2, kernel="step", ridge=1e-3, n_freq=4, memory=6,
-                                tail="fit", input_ref=[1.0], dt=0.1, n_iter=7, warmup=2,
-                                causal=True),
-              KernelSurrogate(regressor=LinearRegression(), kind="impulse", dt=0.3)]
+    models = [
+        StepResponseModel(
+            np.ones(4), dt=0.5, y0=[2.0], input_ref="initial", kind="impulse", method="direct"
+        ),
+        NonlinearCorrection(delta=0.1),
+        TimeVolterra(np.ones(3), np.eye(3), dt=0.2, y0=[1.0], input_ref=[0.5]),
+        EffectiveDynamics(
+            order=2,
+            kernel="step",
+            ridge=1e-3,
+            n_freq=4,
+            memory=6,
+            tail="fit",
+            input_ref=[1.0],
+            dt=0.1,
+            n_iter=7,
+            warmup=2,
+            causal=True,
+        ),
+        KernelSurrogate(regressor=LinearRegression(), kind="impulse", dt=0.3),
+    ]
     for m in models:
         c = clone(m)
         assert type(c) is type(m) and c.get_params().keys() == m.get_params().keys()
@@ -478,8 +494,9 @@ def test_all_models_follow_the_estimator_contract():
     ed = EffectiveDynamics(order=1, tail="fit", input_ref=[3.0], n_iter=300)
     assert ed.fit(U, Y) is ed and not hasattr(EffectiveDynamics(), "kernel1_")
     u = RNG.standard_normal((30, 1)) + 3.0
-    np.testing.assert_allclose(ed.predict(u)[:, 0], np.convolve(u[:, 0] - 3.0, [1.0, 0.5])[:30],
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        ed.predict(u)[:, 0], np.convolve(u[:, 0] - 3.0, [1.0, 0.5])[:30], atol=1e-9
+    )
 
 
 # ------------------------------------------- predict (time) == predict_frequency (regression)
@@ -527,13 +544,13 @@ def test_ed_time_prediction_equals_frequency_product_on_nonlinear_system(tail):
     u_test = drifting_multisines(3, n)
     ptp = np.ptp(cubic_oscillator(u_test))
     for u in u_test:
-        np.testing.assert_allclose(ed.predict(u), ed.predict_frequency(u), rtol=0,
-                                   atol=1e-10 * ptp)
+        np.testing.assert_allclose(ed.predict(u), ed.predict_frequency(u), rtol=0, atol=1e-10 * ptp)
     # shorter input: the same model with the input taken zero after its end
     short = u_test[0, :30]
     padded = np.r_[short, np.zeros(n - 30)]
-    np.testing.assert_allclose(ed.predict(short), ed.predict_frequency(padded)[:30], rtol=0,
-                               atol=1e-10 * ptp)
+    np.testing.assert_allclose(
+        ed.predict(short), ed.predict_frequency(padded)[:30], rtol=0, atol=1e-10 * ptp
+    )
     assert ed.kernel1_two_sided_.shape == (2 * n - 1, 1, 1)
     np.testing.assert_array_equal(ed.lags_, np.arange(-(n - 1), n))
     ed.set_params(causal="yes")
@@ -585,8 +602,17 @@ def test_steady_model_output_is_validated_not_propagated_as_nan():
 
 @pytest.mark.parametrize(
     ("param", "value"),
-    [("memory", "a"), ("memory", 0), ("n_freq", "a"), ("n_freq", -1), ("n_iter", "x"),
-     ("n_iter", 0), ("warmup", None), ("warmup", 2.5), ("warmup", 24)],
+    [
+        ("memory", "a"),
+        ("memory", 0),
+        ("n_freq", "a"),
+        ("n_freq", -1),
+        ("n_iter", "x"),
+        ("n_iter", 0),
+        ("warmup", None),
+        ("warmup", 2.5),
+        ("warmup", 24),
+    ],
 )
 def test_effective_dynamics_integer_parameters_name_the_argument(param, value):
     rng = np.random.default_rng(8)

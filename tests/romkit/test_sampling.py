@@ -24,10 +24,16 @@ def test_lhs_in_bounds_latin_and_seeded():
 
 
 def test_maximin_improves_min_distance():
-    plain = [S.scale_from_bounds(S.latin_hypercube(20, BOUNDS, random_state=s), BOUNDS)
-             for s in range(10)]
-    mm = [S.scale_from_bounds(S.latin_hypercube(20, BOUNDS, optimization="maximin",
-                                                random_state=s), BOUNDS) for s in range(10)]
+    plain = [
+        S.scale_from_bounds(S.latin_hypercube(20, BOUNDS, random_state=s), BOUNDS)
+        for s in range(10)
+    ]
+    mm = [
+        S.scale_from_bounds(
+            S.latin_hypercube(20, BOUNDS, optimization="maximin", random_state=s), BOUNDS
+        )
+        for s in range(10)
+    ]
     assert np.mean([pdist(u).min() for u in mm]) > np.mean([pdist(u).min() for u in plain])
     assert all(_is_latin(S.scale_to_bounds(u, BOUNDS), BOUNDS) for u in mm)
     cd = S.latin_hypercube(20, BOUNDS, optimization="random-cd")

@@ -56,7 +56,7 @@ def test_closed_form_loo_equals_refit(data2d, corr, poly):
     brute = np.empty(len(y))
     for i in range(len(y)):
         keep = np.arange(len(y)) != i
-        brute[i] = Kriging(**kw).fit(X[keep], y[keep]).predict(X[i:i + 1])[0]
+        brute[i] = Kriging(**kw).fit(X[keep], y[keep]).predict(X[i : i + 1])[0]
     np.testing.assert_allclose(loo, brute, rtol=1e-8, atol=1e-8 * np.ptp(y))
 
 
@@ -72,7 +72,7 @@ def test_closed_form_loo_with_normalization_and_multi_output(data2d):
         # predictions are invariant to the affine normalization once theta is rescaled
         th_i = theta * (X[keep].std(axis=0, ddof=1) / sd) ** 2
         ki = Kriging(poly=1, theta0=th_i, optimize=False, nugget=1e-10).fit(X[keep], Y[keep])
-        np.testing.assert_allclose(loo[i], ki.predict(X[i:i + 1])[0], rtol=1e-8, atol=1e-8)
+        np.testing.assert_allclose(loo[i], ki.predict(X[i : i + 1])[0], rtol=1e-8, atol=1e-8)
 
 
 @pytest.mark.parametrize("output_variance", ["pooled", "separate"])
@@ -310,8 +310,9 @@ def test_normalization_is_scale_free_at_extreme_magnitudes(data2d, scale):
     ref = Kriging(**kw).fit(X, Y).predict(X[:5] + 0.1)
     k = Kriging(**kw).fit(X * scale, Y * scale)
     np.testing.assert_allclose(k.predict((X[:5] + 0.1) * scale) / scale, ref, rtol=1e-9)
-    np.testing.assert_allclose(k.loo_predict() / scale, Kriging(**kw).fit(X, Y).loo_predict(),
-                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(
+        k.loo_predict() / scale, Kriging(**kw).fit(X, Y).loo_predict(), rtol=1e-9, atol=1e-12
+    )
 
 
 @pytest.mark.parametrize(

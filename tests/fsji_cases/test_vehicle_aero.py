@@ -41,9 +41,16 @@ def _fake_modes(shape_fn, slope_fn):
     """A single 'mode' with a prescribed shape (for rigid-motion checks)."""
     x = np.linspace(0.0, 3.0, 41)
     return Modes(
-        freqs_hz=np.array([10.0]), x_nodes=x, shapes=shape_fn(x)[:, None],
-        slopes=slope_fn(x)[:, None], damping_ratio=np.array([0.0]), config=1, sigma=0.0,
-        stiffness_percent=100.0, ei_max=1.0, mass_per_length=85 / 3,
+        freqs_hz=np.array([10.0]),
+        x_nodes=x,
+        shapes=shape_fn(x)[:, None],
+        slopes=slope_fn(x)[:, None],
+        damping_ratio=np.array([0.0]),
+        config=1,
+        sigma=0.0,
+        stiffness_percent=100.0,
+        ei_max=1.0,
+        mass_per_length=85 / 3,
     )
 
 
@@ -147,8 +154,9 @@ def test_local_piston_theory(veh, modes):
     np.testing.assert_allclose(ld.panel_pressure[cyl] / P, expect, rtol=1e-9)
     lin = a1.loads(3.0, P, T, 0.0, 0.0, np.zeros(3), ed).panel_pressure[cyl] / P
     np.testing.assert_allclose(lin, 1 + g * u, rtol=1e-9)
-    np.testing.assert_allclose(a0.loads(3.0, P, T, 0.0, 0.0, np.zeros(3), ed).panel_pressure,
-                               steady.panel_pressure)
+    np.testing.assert_allclose(
+        a0.loads(3.0, P, T, 0.0, 0.0, np.zeros(3), ed).panel_pressure, steady.panel_pressure
+    )
     # pitch damping: nose-up rate gives a nose-down moment (Cm_q < 0)
     qd = a3.loads(3.0, P, T, 0.0, 0.5)
     assert qd.Cm < 0
@@ -176,8 +184,11 @@ def test_pressure_modifier_plug_in(veh):
     ld = a.loads(3.0, P, T, 0.1, jets=[jet])
     mesh, flow, jets = calls["args"]
     assert mesh is a.mesh and jets == [jet]
-    assert flow.mach == 3.0 and flow.alpha == 0.1 and flow.velocity == pytest.approx(
-        3.0 * math.sqrt(1.4 * 287.05 * T))
+    assert (
+        flow.mach == 3.0
+        and flow.alpha == 0.1
+        and flow.velocity == pytest.approx(3.0 * math.sqrt(1.4 * 287.05 * T))
+    )
     assert ld.normal_force == pytest.approx(2 * base.normal_force)
     bad = AeroModel(veh, pressure_modifier=lambda m, f, p, j: p[:10])
     with pytest.raises(ValueError, match="pressure_modifier"):
@@ -216,8 +227,14 @@ def test_bad_state_is_rejected(aero):
 
 
 def test_static_sweep_reproduces_fig_7_3_and_7_4_trends():
-    df = static_sweep(alphas_deg=[0.0, 10.0, 40.0], tip_deflections=(0.0, 0.05),
-                      sigmas=(0.0, 1.0), sigma_tip_deflections=(0.05,), n_x=40, n_phi=12)
+    df = static_sweep(
+        alphas_deg=[0.0, 10.0, 40.0],
+        tip_deflections=(0.0, 0.05),
+        sigmas=(0.0, 1.0),
+        sigma_tip_deflections=(0.05,),
+        n_x=40,
+        n_phi=12,
+    )
     assert set(df.study) == {"deflection", "sigma"} and np.all(df.s_ref == 1.0)
     d = df[df.study == "deflection"].set_index(["tip_deflection_sigma0", "alpha_deg"])
     np.testing.assert_allclose(d.loc[(0.05, 0.0), "tip_deflection"], 0.05, rtol=1e-9)
@@ -251,8 +268,9 @@ def test_fast_ring_path_matches_generic_exact_path(factory, modes):
             assert abs(lf.normal_force - le.normal_force) < 5e-4 * scale
             assert abs(lf.axial_force - le.axial_force) < 5e-4 * scale
             assert abs(lf.pitch_moment - le.pitch_moment) < 5e-4 * scale * veh.length
-            np.testing.assert_allclose(lf.generalized_forces, le.generalized_forces,
-                                       atol=5e-4 * scale)
+            np.testing.assert_allclose(
+                lf.generalized_forces, le.generalized_forces, atol=5e-4 * scale
+            )
 
 
 def test_piston_theory_damps_the_bending_modes(veh, modes):
@@ -334,7 +352,6 @@ def test_top_bottom_mirror_symmetry_property(veh, modes):
         assert abs(up.normal_force + dn.normal_force) < 1e-9 * scale
         assert abs(up.axial_force - dn.axial_force) < 1e-9 * scale
         assert abs(up.pitch_moment + dn.pitch_moment) < 1e-9 * scale * veh.length
-        np.testing.assert_allclose(up.generalized_forces, -dn.generalized_forces,
-                                   atol=1e-9 * scale)
+        np.testing.assert_allclose(up.generalized_forces, -dn.generalized_forces, atol=1e-9 * scale)
 
     check()
