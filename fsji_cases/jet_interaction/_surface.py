@@ -15,7 +15,8 @@ contract). For each active jet it
    stream-wise / span-wise coordinates: the body unrolled to (x, arc length
    around the body) and rotated by the surface-flow angle at the jet,
    psi = atan(sin(alpha) sin(phi_j) / cos(alpha)) (the cross-flow component of
-   the free stream; psi = 0 for jets on the windward or leeward ray);
+   the free stream; psi = 0 for jets on the windward or leeward ray); with a
+   3-D ``flow.direction`` (sideslip) psi = atan2(V . e_phi, V . e_x);
 4. keeps the interaction on the jet's side of the body (panels whose outward
    normal does not face away from the normal at the jet; ``jet_side_only``);
 5. multiplies the jet-off pressure of every panel by p/p_1 (several jets:
@@ -250,7 +251,12 @@ class JetInteractionModifier:
         if explicit is not None and np.isfinite(float(explicit)):
             phi_j = float(explicit)
         radius = float(geo.rho[i0])
-        p1 = float(np.asarray(p_local, float)[i0])
+        # panels tied for the best alignment (the mirror pair either side of a ray
+        # between two sectors): their mean pressure, so that the port/starboard mirror
+        # of a flow gives the mirrored interaction (equal to the single panel's value
+        # in a pitch-plane flow, where the pair has equal pressures)
+        tied = ring[dots >= dots[best] - 1e-12]
+        p1 = float(np.mean(np.asarray(p_local, float)[tied]))
         floored = False
         if self.local_conditions:
             g = free.gamma
@@ -264,11 +270,17 @@ class JetInteractionModifier:
         else:
             local = free
         alpha = float(_get(flow, "alpha", default=0.0))
-        psi = (
-            math.atan2(math.sin(alpha) * math.sin(phi_j), math.cos(alpha))
-            if self.align_with_crossflow
-            else 0.0
-        )
+        direction = _get(flow, "direction")
+        if not self.align_with_crossflow:
+            psi = 0.0
+        elif direction is not None:
+            # 3-D flow (sideslip): surface-flow angle from the unit free-stream direction,
+            # atan2(V . e_phi, V . e_x), e_phi = (0, cos phi, sin phi); equals the
+            # pitch-plane formula below when V = (cos a, 0, sin a)
+            v = np.asarray(direction, dtype=float).ravel()
+            psi = math.atan2(v[1] * math.cos(phi_j) + v[2] * math.sin(phi_j), v[0])
+        else:
+            psi = math.atan2(math.sin(alpha) * math.sin(phi_j), math.cos(alpha))
         return JetOnSurface(i0, xj, phi_j, radius, local, floored, psi, tuple(d.tolist()))
 
     def jet_ratio(self, mesh, flow, p_local, jet):

@@ -1,7 +1,7 @@
 """The slender high-speed vehicle: geometry, atmosphere, beam modes, panel aerodynamics, flight.
 
 Public names are re-exported lazily from the submodules ``geometry``,
-``structure``, ``aero`` and ``flight`` (the flexible flight simulator); the
+``structure``, ``aero``, ``aero3d`` (3-D loads) and ``flight`` (the flexible flight simulator); the
 atmosphere (``atmosphere``, ``atmosphere_fast``, ``AtmosphereState``) is imported
 directly, as it is light and the function shadows its submodule's name.
 """
@@ -32,6 +32,8 @@ _NAMES = {
     "JetState": "aero",
     "static_margin": "aero",
     "static_sweep": "aero",
+    "AeroModel3D": "aero3d",
+    "Loads3D": "aero3d",
     "CombinedSchedule": "flight",
     "DACSPulse": "flight",
     "FlightCase": "flight",

@@ -1,0 +1,625 @@
+"""3-D steady panel loads: incidence AND sideslip, bending in both planes, three jets.
+
+This extends :class:`~fsji_cases.vehicle.aero.AeroModel` (shock-expansion + local
+piston theory, dissertation Sec. 2.1) from the pitch plane to any flow direction,
+as the 9-input steady model of dissertation Sec. 6.1 (Tables 6.1, 6.2) needs.
+
+Public API (stable; the steady ROM of issue 12 is built on it)
+---------------------------------------------------------------
+``AeroModel3D(vehicle, modes, **AeroModel_options)``, then::
+
+    ld = model.loads(altitude, mach, alpha, beta,
+                     eta=..., eta_lat=...,            # modal displacements (k,) each
+                     jets={"attitude": p0, "divert": p0, "divert_2": p0})  # Pa, signed
+    ld.p_over_q        # (n_panels,) panel pressure / free-stream dynamic pressure
+    ld.coefficients    # dict C_X, C_Y, C_Z, C_MX, C_MY, C_MZ (S_ref 0.39 m^2, L_ref 3 m)
+    ld.generalized_forces   # (2k,) [longitudinal modes..., lateral modes...] (N sqrt(kg))
+
+``model.table(conditions)`` evaluates a DataFrame of conditions (columns
+``altitude, mach, alpha, beta`` and optionally ``tip_long, tip_lat`` (fractions of
+L), ``eta_0.. / eta_lat_0..``, ``attitude, divert, divert_2`` (Pa)) and returns one
+row of coefficients and generalized forces per condition (``pressures=True`` also
+returns the (n_conditions, n_panels) p/q matrix). Angles are in radians.
+
+Conventions
+-----------
+* Geometry and panel data live in the vehicle's axes (x aft, y starboard, z up;
+  :mod:`fsji_cases.vehicle.geometry`). The six coefficients are given in the
+  dissertation's body frame (Sec. 6.1: x out of the nose, y starboard, z down,
+  right-handed): ``C_X = -F_x/(q S)``, ``C_Y = F_y/(q S)``, ``C_Z = -F_z/(q S)``,
+  ``C_MX = -M_x/(q S L)`` (roll, starboard down > 0), ``C_MY = M_y/(q S L)``
+  (pitch, nose up > 0), ``C_MZ = -M_z/(q S L)`` (yaw, nose to starboard > 0),
+  moments about the c.g. on the axis. Today's names are kept: ``CN = -C_Z``,
+  ``CA = -C_X``, ``Cm = C_MY``; ``CL = CN cos a - CA sin a`` and
+  ``CD = CN sin a + CA cos a`` (stability axes).
+* Flow direction. ``angles="polar"`` (default) reads ``(alpha, beta)`` as the
+  polar chart of total incidence ``sigma`` and roll ``phi_r`` that the dissertation
+  uses for Tables 6.1 -> 6.2 (and :mod:`romkit.sampling` implements):
+  ``alpha = sigma cos(phi_r)``, ``beta = sigma sin(phi_r)``, so ``sigma =
+  hypot(alpha, beta)`` and the free stream in vehicle axes is
+  ``V/|V| = (cos sigma, -sin sigma sin phi_r, sin sigma cos phi_r)``.
+  ``angles="aircraft"`` reads them as the usual aerodynamic angles,
+  ``V/|V| = (cos a cos b, -sin b, sin a cos b)``. Both agree for ``beta = 0``
+  (then the direction is exactly today's ``(cos a, 0, sin a)``) and to first order
+  in the angles. Positive beta = wind from starboard.
+* Lateral bending uses the same beam and mode shapes as the longitudinal plane
+  (an axisymmetric beam): ``v(x) = phi(x) @ eta_lat`` toward starboard (+y),
+  section rotation ``v'(x)``; the generalized force of lateral mode i is
+  ``sum_panels F_y phi_i(x)``, that of longitudinal mode i ``sum F_z phi_i(x)``.
+* Jets (Sec. 6.1, Table 6.2): ``attitude``, ``divert`` (= divert 1, +30 deg from
+  the bottom ray, negative roll), ``divert_2`` (-30 deg, positive roll), all
+  exhausting downward (-z, the dissertation's +z surface). A negative total
+  pressure puts the jet on the opposite side: its nozzle rotated by 180 deg about
+  the body axis (top surface, exhausting +z). Jet interaction goes through the
+  ``pressure_modifier`` (default the semi-empirical
+  :class:`~fsji_cases.jet_interaction.JetInteractionModifier`); the jet total
+  temperature is ``jet_T0`` (300 K, as in the flight studies). Loads are the
+  surface-pressure loads only; the ideal jet thrust is not included (see
+  :func:`jet_thrust_loads`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from fsji_cases.vehicle.aero import (
+    MACH_MIN,
+    R_AIR,
+    AeroModel,
+    FlowState,
+    JetState,
+    _finite_scalar,
+)
+
+__all__ = [
+    "ANGLE_CONVENTIONS",
+    "COEFFICIENTS",
+    "JET_NAMES",
+    "AeroModel3D",
+    "FlowState3D",
+    "Loads3D",
+    "alpha_beta_from_incidence",
+    "flow_direction",
+    "incidence_roll",
+    "jet_thrust_loads",
+    "opposite_nozzle",
+    "roll_matrix",
+]
+
+#: The three reference jets of Sec. 6.1, in the order of Table 6.2.
+JET_NAMES = ("attitude", "divert", "divert_2")
+#: The six load coefficients (dissertation body frame: x nose, y starboard, z down).
+COEFFICIENTS = ("C_X", "C_Y", "C_Z", "C_MX", "C_MY", "C_MZ")
+ANGLE_CONVENTIONS = ("polar", "aircraft")
+#: Dissertation frame from vehicle axes (x aft, y starboard, z up): rotation by pi about y.
+_TO_DISSERTATION = np.array([-1.0, 1.0, -1.0])
+
+
+def flow_direction(alpha, beta=0.0, angles="polar") -> np.ndarray:
+    """Return the unit free-stream direction in vehicle axes (x aft, y starboard, z up).
+
+    Parameters
+    ----------
+    alpha, beta : float
+        Angle of attack and sideslip (rad); see the module docstring for ``angles``.
+    angles : {"polar", "aircraft"}
+
+    Returns
+    -------
+    ndarray (3,)
+        ``(cos a, 0, sin a)`` exactly when ``beta == 0`` (either convention).
+    """
+    if angles not in ANGLE_CONVENTIONS:
+        raise ValueError(f"`angles` must be one of {ANGLE_CONVENTIONS}; got {angles!r}.")
+    a = _finite_scalar(alpha, "alpha")
+    b = _finite_scalar(beta, "beta")
+    if b == 0.0:
+        return np.array([math.cos(a), 0.0, math.sin(a)])
+    if angles == "aircraft":
+        cb = math.cos(b)
+        return np.array([math.cos(a) * cb, -math.sin(b), math.sin(a) * cb])
+    sigma = math.hypot(a, b)
+    s = math.sin(sigma) / sigma
+    return np.array([math.cos(sigma), -b * s, a * s])
+
+
+def incidence_roll(alpha, beta=0.0, angles="polar") -> tuple[float, float]:
+    """Total incidence ``sigma`` in [0, pi] and roll ``phi_r`` of a flow direction (rad).
+
+    ``V = (cos sigma, -sin sigma sin phi_r, sin sigma cos phi_r)``: the flow at
+    (sigma, phi_r) is the flow at (alpha = sigma, beta = 0) rotated by ``phi_r``
+    about the body axis (:func:`roll_matrix`).
+    """
+    v = flow_direction(alpha, beta, angles)
+    sigma = math.atan2(math.hypot(v[1], v[2]), v[0])
+    roll = math.atan2(-v[1], v[2]) if sigma > 0 else 0.0
+    return sigma, roll
+
+
+def alpha_beta_from_incidence(sigma, roll, angles="polar") -> tuple[float, float]:
+    """Invert :func:`incidence_roll` (rad); polar: ``(sigma cos phi_r, sigma sin phi_r)``."""
+    sigma = _finite_scalar(sigma, "sigma")
+    roll = _finite_scalar(roll, "roll")
+    if angles == "polar":
+        return sigma * math.cos(roll), sigma * math.sin(roll)
+    if angles != "aircraft":
+        raise ValueError(f"`angles` must be one of {ANGLE_CONVENTIONS}; got {angles!r}.")
+    v = np.array([math.cos(sigma), -math.sin(sigma) * math.sin(roll)])
+    vz = math.sin(sigma) * math.cos(roll)
+    beta = math.asin(max(-1.0, min(1.0, -v[1])))
+    return math.atan2(vz, v[0]), beta
+
+
+def roll_matrix(angle) -> np.ndarray:
+    """Rotation about the body x axis by ``angle`` (rad), vehicle axes: z -> (-sin, cos)."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def opposite_nozzle(nozzle):
+    """Return the nozzle rotated by 180 deg about the body axis (negative throttle, Table 6.2)."""
+    d = tuple(float(v) for v in nozzle.direction)
+    return dataclasses.replace(
+        nozzle,
+        name=f"{nozzle.name}_opposite",
+        phi=float(np.remainder(nozzle.phi + math.pi, 2.0 * math.pi)),
+        direction=(d[0], -d[1], -d[2]),
+    )
+
+
+@dataclass(frozen=True)
+class FlowState3D(FlowState):
+    """:class:`FlowState` plus sideslip and the unit flow ``direction`` (vehicle axes)."""
+
+    beta: float = 0.0
+    direction: tuple = (1.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Loads3D:
+    """Steady 3-D loads at one flight condition.
+
+    Attributes
+    ----------
+    force, moment : ndarray (3,)
+        Surface-pressure force (N) and moment about the c.g. (N m), vehicle axes
+        (x aft, y starboard, z up).
+    coefficients : dict
+        ``C_X, C_Y, C_Z, C_MX, C_MY, C_MZ`` in the dissertation body frame, plus
+        ``CN, CA, Cm, CL, CD`` (module docstring).
+    generalized_forces : ndarray (2k,)
+        Longitudinal modes then lateral modes.
+    panel_pressure, p_over_q, cp : ndarray (n_panels,)
+        Pressure (Pa), ``p / q_inf`` and ``(p - p_inf) / q_inf``.
+    dynamic_pressure, p_inf, mach : float
+    s_ref, l_ref : float
+    """
+
+    force: np.ndarray
+    moment: np.ndarray
+    coefficients: dict
+    generalized_forces: np.ndarray
+    panel_pressure: np.ndarray
+    p_over_q: np.ndarray
+    cp: np.ndarray
+    dynamic_pressure: float
+    p_inf: float
+    mach: float
+    s_ref: float
+    l_ref: float
+
+    def __getattr__(self, name):
+        # C_X ... CD as attributes
+        coeffs = self.__dict__.get("coefficients")
+        if coeffs is not None and name in coeffs:
+            return coeffs[name]
+        raise AttributeError(name)
+
+
+@dataclass(frozen=True)
+class _PanelState:
+    """Quasi-steady per-panel state (before piston rate terms and jets)."""
+
+    sin_d: np.ndarray
+    p: np.ndarray
+    a_l: np.ndarray
+    normals: np.ndarray  # deformed
+    positions: np.ndarray  # deformed, relative to the c.g.
+    mach: float
+    p_inf: float
+    a_inf: float
+    gamma: float
+    direction: np.ndarray
+
+
+class AeroModel3D(AeroModel):
+    """Shock-expansion + local piston theory at any flow direction, bending in two planes.
+
+    Parameters
+    ----------
+    vehicle, modes
+        As :class:`AeroModel`; the modes serve both bending planes.
+    angles : {"polar", "aircraft"}, default "polar"
+        Meaning of ``(alpha, beta)`` (module docstring).
+    jet_T0 : float, default 300
+        Jet total temperature (K).
+    pressure_modifier : callable, optional
+        Default :class:`~fsji_cases.jet_interaction.JetInteractionModifier` ().
+    **kwargs
+        The other :class:`AeroModel` options (``n_x``, ``n_phi``, ``windward``,
+        ``leeward``, ``piston_order``, ``s_ref``, ``l_ref``, ``tabulated``).
+
+    Examples
+    --------
+    >>> from fsji_cases.vehicle import Vehicle
+    >>> m = AeroModel3D(Vehicle.baseline())
+    >>> ld = m.loads(21300.0, 3.0, 0.05, 0.02)
+    >>> ld.coefficients["C_Z"] < 0 and ld.coefficients["C_Y"] < 0
+    True
+    """
+
+    def __init__(self, vehicle, modes=None, *, angles="polar", jet_T0=300.0, **kwargs):
+        if kwargs.get("pressure_modifier") is None:
+            from fsji_cases.jet_interaction import JetInteractionModifier
+
+            kwargs["pressure_modifier"] = JetInteractionModifier()
+        super().__init__(vehicle, modes, **kwargs)
+        if angles not in ANGLE_CONVENTIONS:
+            raise ValueError(f"`angles` must be one of {ANGLE_CONVENTIONS}; got {angles!r}.")
+        self.angles = angles
+        self.jet_T0 = _finite_scalar(jet_T0, "jet_T0")
+        if self.jet_T0 <= 0:
+            raise ValueError(f"`jet_T0` must be > 0 K; got {jet_T0!r}.")
+        m = self.mesh_
+        self._n0 = np.ascontiguousarray(m.normals)
+        rel = m.centroids.copy()
+        rel[:, 0] -= self.x_cg_
+        self._r0 = rel
+        self._nozzles = {n: vehicle.jets[n] for n in JET_NAMES if n in vehicle.jets}
+        self._opposite = {n: opposite_nozzle(z) for n, z in self._nozzles.items()}
+
+    # -- inputs --------------------------------------------------------------
+    def _modal(self, eta, name):
+        if eta is None:
+            return None
+        k = self.n_modes_
+        if k == 0:
+            raise ValueError(f"`{name}` given but the model has no `modes`.")
+        arr = np.asarray(eta, dtype=float).reshape(-1)
+        if arr.shape != (k,) or not np.all(np.isfinite(arr)):
+            raise ValueError(f"`{name}` must be {k} finite modal values; got {eta!r}.")
+        return arr
+
+    def jet_states(self, jets) -> list:
+        """``JetState`` list from ``{name: signed p0 (Pa)}`` or a 3-sequence (Table 6.2 order).
+
+        Zero (or None) is off; a negative value fires the opposite-side nozzle.
+        """
+        if jets is None:
+            return []
+        if not hasattr(jets, "items"):
+            vals = list(np.asarray(jets, dtype=float).reshape(-1))
+            if len(vals) != len(JET_NAMES):
+                raise ValueError(
+                    f"`jets` as a sequence must give {len(JET_NAMES)} total pressures "
+                    f"{JET_NAMES} (Pa); got {jets!r}."
+                )
+            jets = dict(zip(JET_NAMES, vals, strict=True))
+        out = []
+        for name, p0 in jets.items():
+            if name not in self._nozzles:
+                raise ValueError(f"Unknown jet {name!r}; the vehicle has {tuple(self._nozzles)}.")
+            if p0 is None:
+                continue
+            p0 = _finite_scalar(p0, f"jets[{name!r}]")
+            if p0 == 0.0:
+                continue
+            nozzle = self._nozzles[name] if p0 > 0 else self._opposite[name]
+            out.append(JetState(nozzle, abs(p0), self.jet_T0))
+        return out
+
+    def _free_stream(self, altitude, mach, p_inf, T_inf, gamma):
+        mach = _finite_scalar(mach, "mach")
+        if mach <= MACH_MIN:
+            raise ValueError(f"`mach` must be > {MACH_MIN} (supersonic range); got {mach}.")
+        if altitude is not None:
+            from fsji_cases.vehicle.atmosphere import atmosphere
+
+            atm = atmosphere(_finite_scalar(altitude, "altitude"))
+            p_inf, T_inf = float(atm.pressure), float(atm.temperature)
+        p_inf = _finite_scalar(p_inf, "p_inf")
+        T_inf = _finite_scalar(T_inf, "T_inf")
+        if p_inf <= 0 or T_inf <= 0:
+            raise ValueError(f"`p_inf` and `T_inf` must be > 0; got p_inf={p_inf}, T_inf={T_inf}.")
+        gamma = _finite_scalar(gamma, "gamma")
+        if gamma <= 1.0:
+            raise ValueError(f"`gamma` must be > 1; got {gamma}.")
+        return mach, p_inf, T_inf, gamma
+
+    # -- kernels ---------------------------------------------------------------
+    def panel_state(
+        self, mach, p_inf, T_inf, alpha, beta=0.0, eta=None, eta_lat=None, *, gamma=1.4
+    ) -> _PanelState:
+        """Quasi-steady panel pressures and local sound speed (no rates, no jets)."""
+        eta = self._modal(eta, "eta")
+        eta_lat = self._modal(eta_lat, "eta_lat")
+        v = flow_direction(alpha, beta, self.angles)
+        n = self._n0
+        r = self._r0
+        if eta is not None or eta_lat is not None:
+            n = n.copy()
+            r = r.copy()
+        if eta is not None:  # longitudinal: rotation in the x-z plane by w'(x)
+            s = self.dphi_panels_ @ eta
+            c, sn = np.cos(s), np.sin(s)
+            nx, nz = n[:, 0] * c - n[:, 2] * sn, n[:, 2] * c + n[:, 0] * sn
+            n[:, 0], n[:, 2] = nx, nz
+            r[:, 0] = r[:, 0] - r[:, 2] * s
+            r[:, 2] = r[:, 2] + self.phi_panels_ @ eta
+        if eta_lat is not None:  # lateral: rotation in the x-y plane by v'(x)
+            s = self.dphi_panels_ @ eta_lat
+            c, sn = np.cos(s), np.sin(s)
+            nx, ny = n[:, 0] * c - n[:, 1] * sn, n[:, 1] * c + n[:, 0] * sn
+            n[:, 0], n[:, 1] = nx, ny
+            r[:, 0] = r[:, 0] - r[:, 1] * s
+            r[:, 1] = r[:, 1] + self.phi_panels_ @ eta_lat
+        sin_d = -((v[0] * n[:, 0] + v[1] * n[:, 1]) + v[2] * n[:, 2])
+        a_inf = math.sqrt(gamma * R_AIR * T_inf)
+        p, a_l = self._pressure_at(mach, gamma, sin_d, p_inf, a_inf, True)
+        return _PanelState(sin_d, p, a_l, n, r, mach, p_inf, a_inf, gamma, v)
+
+    def rate_velocity(self, rates=(0.0, 0.0, 0.0), eta_dot=None, eta_lat_dot=None):
+        """Surface normal velocity into the fluid (m/s) from body rates and modal rates.
+
+        ``rates = (p, q, r)`` in the dissertation body frame (roll, pitch nose up,
+        yaw nose right; rad/s); ``w = (omega x r) . n + phi (eta_dot n_z +
+        eta_lat_dot n_y)`` on the undeformed surface, as in :class:`AeroModel`.
+        """
+        rates = np.asarray(rates, dtype=float).reshape(-1)
+        if rates.shape != (3,) or not np.all(np.isfinite(rates)):
+            raise ValueError(f"`rates` must be 3 finite body rates (p, q, r); got {rates!r}.")
+        eta_dot = self._modal(eta_dot, "eta_dot")
+        eta_lat_dot = self._modal(eta_lat_dot, "eta_lat_dot")
+        om = rates * np.array([-1.0, 1.0, -1.0])  # dissertation frame -> vehicle axes
+        w = np.zeros(self._n0.shape[0])
+        if np.any(om != 0.0):
+            vel = np.cross(np.broadcast_to(om, self._r0.shape), self._r0)
+            w = np.einsum("ij,ij->i", vel, self._n0)
+        if eta_dot is not None:
+            w = w + (self.phi_panels_ @ eta_dot) * self._n0[:, 2]
+        if eta_lat_dot is not None:
+            w = w + (self.phi_panels_ @ eta_lat_dot) * self._n0[:, 1]
+        return w
+
+    def apply_jets(self, st: _PanelState, p, T_inf, alpha, beta, jets):
+        """Jet-interaction pressures through the pressure modifier (``jets``: JetState list)."""
+        if not jets:
+            return p
+        qdyn = 0.5 * st.gamma * st.p_inf * st.mach**2
+        flow = FlowState3D(
+            st.mach,
+            st.p_inf,
+            T_inf,
+            st.gamma,
+            float(alpha),
+            st.mach * st.a_inf,
+            st.p_inf / (R_AIR * T_inf),
+            st.a_inf,
+            qdyn,
+            beta=float(beta),
+            direction=tuple(float(x) for x in st.direction),
+        )
+        out = np.asarray(self.pressure_modifier(self.mesh_, flow, p, list(jets)), dtype=float)
+        if out.shape != p.shape or not np.all(np.isfinite(out)):
+            raise ValueError(
+                f"`pressure_modifier` must return {p.shape[0]} finite panel pressures; "
+                f"got shape {out.shape}."
+            )
+        return out
+
+    def integrate(self, p, st: _PanelState, alpha=0.0):
+        """Integrate panel pressures ``p``: forces, moments, coefficients, generalized forces."""
+        fa = -(p - st.p_inf) * self._area
+        f = fa[:, None] * st.normals
+        force = f.sum(axis=0)
+        moment = np.cross(st.positions, f).sum(axis=0)
+        if self.n_modes_:
+            gen = np.concatenate([f[:, 2] @ self.phi_panels_, f[:, 1] @ self.phi_panels_])
+        else:
+            gen = np.zeros(0)
+        qdyn = 0.5 * st.gamma * st.p_inf * st.mach**2
+        qs = qdyn * self.s_ref_
+        cf = force * _TO_DISSERTATION / qs
+        cm = moment * _TO_DISSERTATION / (qs * self.l_ref_)
+        cn, ca = -cf[2], -cf[0]
+        a = float(alpha)
+        coeffs = {
+            "C_X": float(cf[0]),
+            "C_Y": float(cf[1]),
+            "C_Z": float(cf[2]),
+            "C_MX": float(cm[0]),
+            "C_MY": float(cm[1]),
+            "C_MZ": float(cm[2]),
+            "CN": float(cn),
+            "CA": float(ca),
+            "Cm": float(cm[1]),
+            "CL": float(cn * math.cos(a) - ca * math.sin(a)),
+            "CD": float(cn * math.sin(a) + ca * math.cos(a)),
+        }
+        return force, moment, coeffs, gen, qdyn
+
+    # -- public ------------------------------------------------------------------
+    def loads_at(
+        self,
+        mach,
+        p_inf,
+        T_inf,
+        alpha,
+        beta=0.0,
+        *,
+        eta=None,
+        eta_lat=None,
+        eta_dot=None,
+        eta_lat_dot=None,
+        rates=(0.0, 0.0, 0.0),
+        jets=None,
+        gamma=1.4,
+    ) -> Loads3D:
+        """Compute the loads at a free-stream pressure and temperature (see :meth:`loads`)."""
+        mach, p_inf, T_inf, gamma = self._free_stream(None, mach, p_inf, T_inf, gamma)
+        return self._loads(
+            mach, p_inf, T_inf, gamma, alpha, beta, eta, eta_lat, eta_dot, eta_lat_dot, rates, jets
+        )
+
+    def loads(
+        self,
+        altitude,
+        mach,
+        alpha,
+        beta=0.0,
+        *,
+        eta=None,
+        eta_lat=None,
+        eta_dot=None,
+        eta_lat_dot=None,
+        rates=(0.0, 0.0, 0.0),
+        jets=None,
+        gamma=1.4,
+    ) -> Loads3D:
+        """Steady (quasi-steady with rates) 3-D loads at one flight condition.
+
+        Parameters
+        ----------
+        altitude : float
+            Geometric altitude (m), ICAO standard atmosphere.
+        mach : float
+            Free-stream Mach number (> 1.05).
+        alpha, beta : float
+            Angle of attack and sideslip (rad; convention ``self.angles``).
+        eta, eta_lat : array_like (k,), optional
+            Longitudinal (up) and lateral (starboard) modal displacements.
+        eta_dot, eta_lat_dot : array_like (k,), optional
+            Modal rates (local piston theory).
+        rates : (p, q, r), default 0
+            Body rates (rad/s), dissertation frame (local piston theory).
+        jets : dict or sequence, optional
+            Signed jet total pressures (Pa), see :meth:`jet_states`.
+        gamma : float, default 1.4
+
+        Returns
+        -------
+        Loads3D
+        """
+        mach, p_inf, T_inf, gamma = self._free_stream(altitude, mach, None, None, gamma)
+        return self._loads(
+            mach, p_inf, T_inf, gamma, alpha, beta, eta, eta_lat, eta_dot, eta_lat_dot, rates, jets
+        )
+
+    def _loads(
+        self, mach, p_inf, T_inf, gamma, alpha, beta, eta, eta_lat, eta_dot, eta_ldot, rates, jets
+    ):
+        st = self.panel_state(mach, p_inf, T_inf, alpha, beta, eta, eta_lat, gamma=gamma)
+        p = st.p
+        if self.piston_order:
+            w = self.rate_velocity(rates, eta_dot, eta_ldot)
+            if np.any(w != 0.0):
+                p = self._piston(p, st.a_l, w, gamma)
+        p = self.apply_jets(st, p, T_inf, alpha, beta, self.jet_states(jets))
+        force, moment, coeffs, gen, qdyn = self.integrate(p, st, alpha)
+        return Loads3D(
+            force=force,
+            moment=moment,
+            coefficients=coeffs,
+            generalized_forces=gen,
+            panel_pressure=p,
+            p_over_q=p / qdyn,
+            cp=(p - p_inf) / qdyn,
+            dynamic_pressure=qdyn,
+            p_inf=p_inf,
+            mach=mach,
+            s_ref=self.s_ref_,
+            l_ref=self.l_ref_,
+        )
+
+    def table(self, conditions, *, pressures=False):
+        """Evaluate many conditions (DataFrame or list of dicts) into a table of loads.
+
+        Columns read: ``altitude`` (m), ``mach``, ``alpha``, ``beta`` (rad); optional
+        ``tip_long``, ``tip_lat`` (first-bending tip displacement, fraction of the
+        length, nose up / to starboard) or ``eta_<i>``, ``eta_lat_<i>``; optional
+        ``attitude``, ``divert``, ``divert_2`` (signed jet total pressures, Pa).
+
+        Returns
+        -------
+        DataFrame, or (DataFrame, ndarray (n, n_panels) of p/q) if ``pressures``.
+        The frame holds the input columns, the six coefficients, CN, CA, Cm, CL,
+        CD and ``Q_long_<i>``, ``Q_lat_<i>``.
+        """
+        df = pd.DataFrame(conditions).reset_index(drop=True)
+        missing = [c for c in ("altitude", "mach", "alpha") if c not in df]
+        if missing:
+            raise ValueError(f"`conditions` must have columns {missing}; got {list(df.columns)}.")
+        k = self.n_modes_
+        rows, pq = [], []
+        for rec in df.to_dict("records"):
+            eta = self._eta_from_record(rec, "long")
+            eta_lat = self._eta_from_record(rec, "lat")
+            jets = {n: rec[n] for n in JET_NAMES if n in rec and rec[n] == rec[n]}
+            ld = self.loads(
+                rec["altitude"],
+                rec["mach"],
+                rec["alpha"],
+                rec.get("beta", 0.0),
+                eta=eta,
+                eta_lat=eta_lat,
+                jets=jets or None,
+            )
+            row = dict(ld.coefficients)
+            for i in range(k):
+                row[f"Q_long_{i}"] = float(ld.generalized_forces[i])
+                row[f"Q_lat_{i}"] = float(ld.generalized_forces[k + i])
+            rows.append(row)
+            if pressures:
+                pq.append(ld.p_over_q)
+        out = pd.concat([df, pd.DataFrame(rows)], axis=1)
+        return (out, np.array(pq)) if pressures else out
+
+    def _eta_from_record(self, rec, plane):
+        k = self.n_modes_
+        tip_key = "tip_long" if plane == "long" else "tip_lat"
+        pre = "eta_" if plane == "long" else "eta_lat_"
+        keys = [f"{pre}{i}" for i in range(k)]
+        if k and all(kk in rec for kk in keys):
+            return np.array([rec[kk] for kk in keys], dtype=float)
+        if tip_key in rec and rec[tip_key] == rec[tip_key] and rec[tip_key] != 0.0:
+            if not k:
+                raise ValueError(f"`{tip_key}` given but the model has no `modes`.")
+            return self.modes.eta_for_tip_deflection(rec[tip_key], self.vehicle.length)
+        return None
+
+
+def jet_thrust_loads(model: AeroModel3D, jets, p_inf) -> tuple[np.ndarray, np.ndarray]:
+    """Ideal jet thrust force (N) and moment about the c.g. (N m), vehicle axes.
+
+    Uses :func:`fsji_cases.vehicle.flight.ideal_jet_thrust` per active jet (force
+    along ``-direction`` at the nozzle exit).
+    """
+    from fsji_cases.vehicle.flight import ideal_jet_thrust
+
+    force = np.zeros(3)
+    moment = np.zeros(3)
+    for js in model.jet_states(jets):
+        fn, fa = ideal_jet_thrust(js, p_inf)
+        d = np.asarray(js.nozzle.direction, float)
+        d = d / np.linalg.norm(d)
+        mag = math.hypot(fn, fa) / math.hypot(d[0], d[2])  # the thrust magnitude
+        f = -mag * d
+        pos = js.nozzle.position - np.array([model.x_cg_, 0.0, 0.0])
+        force += f
+        moment += np.cross(pos, f)
+    return force, moment
