@@ -12,6 +12,8 @@ BroadwellEnergy, MomentumEnergy, ThrustEnergy
     Swappable definitions of the blast energy E of Eq. 2.27.
 JetInteractionModifier, JetOnSurface
     The ``pressure_modifier`` plug-in for the vehicle aerodynamics.
+TransientJI
+    Build-up, convection and decay of the JI field (unsteady loads).
 deflection_for_pressure_ratio, prandtl_meyer, prandtl_meyer_expansion_ratio
     Gas-dynamic helpers.
 TABLE_4_1, flat_plate_case, flat_plate_summary, flat_plate_distributions
@@ -50,6 +52,7 @@ from fsji_cases.jet_interaction._model import (
     ThrustEnergy,
 )
 from fsji_cases.jet_interaction._surface import JetInteractionModifier, JetOnSurface
+from fsji_cases.jet_interaction._transient import TransientJI
 
 __all__ = [
     "AmplificationResult",
@@ -69,6 +72,7 @@ __all__ = [
     "MomentumEnergy",
     "SemiEmpiricalJI",
     "ThrustEnergy",
+    "TransientJI",
     "deflection_for_pressure_ratio",
     "flat_plate_case",
     "flat_plate_distributions",

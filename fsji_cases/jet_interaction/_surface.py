@@ -285,6 +285,21 @@ class JetInteractionModifier:
 
     def jet_ratio(self, mesh, flow, p_local, jet):
         """p/p_1 of one jet on every panel of ``mesh`` (vectorized)."""
+        return self.jet_field(mesh, flow, p_local, jet)[0]
+
+    def jet_field(self, mesh, flow, p_local, jet):
+        """p/p_1 of one jet and the local coordinates it was evaluated in.
+
+        Returns
+        -------
+        ratio : ndarray (n_panels,)
+            As :meth:`jet_ratio`.
+        xi : ndarray (n_panels,)
+            Stream-wise distance from the jet centre (m, > 0 downstream), in the
+            local coordinates rotated by the surface-flow angle.
+        params : JIParameters
+        where : JetOnSurface
+        """
         cond, _ = self._jet_conditions(jet)
         where = self.locate(mesh, flow, p_local, jet)
         params = self.model.parameters(where.local_flow, cond)
@@ -306,7 +321,7 @@ class JetInteractionModifier:
         if self.jet_side_only:
             facing = geo.normals @ np.asarray(where.normal) >= -1e-9
             ratio = np.where(facing, ratio, 1.0)
-        return ratio
+        return ratio, xi, params, where
 
     def __call__(self, mesh, flow, p_local, jets):
         """Panel pressures with jet interaction: ``p_local * prod_j (p/p_1)_j``.

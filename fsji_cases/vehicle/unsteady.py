@@ -1,0 +1,660 @@
+"""Unsteady 3-D vehicle loads with physical memory (engineering-level stand-in for CFD).
+
+The dissertation's Ch. 5, Sec. 6.1-6.2 and Sec. 8.2 results come from time-accurate
+FUN3D RANS. This module is the engineering-level stand-in for them: the
+instantaneous model of :mod:`fsji_cases.vehicle.aero3d` (shock-expansion + local
+piston theory + semi-empirical jet interaction) given memory. It is *not* CFD;
+every study built on it says so.
+
+Local indicial aerodynamics
+---------------------------
+In linear supersonic flow a disturbance emitted at the nose at t = 0 reaches a
+surface point a distance x aft between ``x/(U+a)`` and ``x/(U-a)`` (domain of
+dependence). Before, the point sees only its own motion (1-D piston theory is
+exact); after, it is in the new steady state. For a 2-D flat plate whose normal
+velocity steps to ``w0`` (a step in incidence, ``w0 = U alpha``) the exact
+linear solution (the indicial problem of Chang 1948 and Lomax, Heaslet, Fuller &
+Sluder, NACA Rep. 1077, 1952; Bisplinghoff, Ashley & Halfman 1955) is, at each
+point, :func:`indicial_pressure_ratio`
+
+``p'/(rho a w0) = R = (1 + M/B)/2 + [asin(u) - (M/B) asin((1 + M u)/(M + u))]/pi``,
+``u = clip(x/(a t) - M, -1, 1)``, ``B = sqrt(M^2 - 1)``,
+
+which we derived from the retarded-potential (Green's function) solution of the
+2-D convected wave equation (the test checks it against a direct quadrature of
+that solution): R = 1 (piston) for ``t <= x/(U+a)``, ``R = M/B`` (Ackeret) for
+``t >= x/(U-a)``. The chord integral starts at the piston lift 4 alpha/M and ends
+at Ackeret's 4 alpha/B at ``U t/c = M/(M-1)``.
+
+On the vehicle each panel i carries the weight ``A_i(t) = (R - 1)/(M/B - 1)``
+(0 -> 1) with x_i measured from the nose and the local Mach number and sound
+speed of its shock-expansion state at the start of the history (the linearization
+state of the transient; local Mach floored at ``MIN_LOCAL_MACH`` where the panel
+is behind a detached shock, where the domain-of-dependence argument fails). The
+history of the local inclination ``s_i = sin(delta_i)`` (from alpha, beta and the
+modal displacements) is split into the part the steady flow has adapted to,
+``s_eff = s - e``, and the lagging part
+``e_i(t) = sum_k (1 - A_i(t - t_k)) (s_i(t_k) - s_i(t_{k-1}))`` (a convolution,
+evaluated with :func:`scipy.signal.fftconvolve`). The panel pressure is today's
+third-order local piston theory about the *adapted* state,
+``p = P3(p_ss(s_eff), a_l(s_eff), w)``, ``w = U_l(s_eff) sin(delta - delta_eff) +
+w_rates``, with ``U_l`` from the energy equation and ``w_rates`` the body- and
+modal-rate normal velocity of :meth:`AeroModel3D.rate_velocity`. Hence:
+
+* t -> 0+ after a step: ``s_eff`` is the old inclination, p is the local piston
+  theory about the old state;
+* t -> infinity: ``s_eff = s``, p is the shock-expansion steady state at any
+  amplitude (large-incidence nonlinearity kept), i.e. today's model;
+* linearized for a flat plate: ``p - p_0 = rho a w0 R`` exactly;
+* slowly varying input: ``e -> 0``, the quasi-steady (today's) model.
+
+Transient jet interaction: :class:`~fsji_cases.jet_interaction.TransientJI`
+(module :mod:`fsji_cases.jet_interaction._transient` lists its constants).
+
+Simulation API
+--------------
+``UnsteadyLoads(model).simulate(inputs)``: ``inputs`` a DataFrame on a uniform
+time step (column ``time`` or ``dt=``) or a dict of arrays with columns
+``altitude`` (m), ``mach``, ``alpha``, ``beta`` (rad, ``model.angles``),
+``tip_long``/``tip_lat`` (first-bending tip displacement / L) or ``eta_<i>`` /
+``eta_lat_<i>``, ``eta_dot_<i>`` / ``eta_lat_dot_<i>``, body rates ``p, q, r``
+(rad/s, dissertation frame), jets ``attitude``, ``divert``, ``divert_2`` (signed
+total pressure, Pa). Missing columns are 0 (``altitude`` and ``mach`` are
+required). The output is a DataFrame of ``time``, the coefficients of
+:class:`~fsji_cases.vehicle.aero3d.Loads3D` and the generalized forces.
+:meth:`UnsteadyLoads.simulator` wraps it as the ``simulate(u) -> y`` callable of
+``romkit.dynamics`` ``from_simulator`` constructors. The history is assumed to
+start from the steady state of its first sample.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy.signal import fftconvolve
+
+from fsji_cases.vehicle.aero import R_AIR, _finite_scalar
+from fsji_cases.vehicle.aero3d import (
+    COEFFICIENTS,
+    JET_NAMES,
+    AeroModel3D,
+    FlowState3D,
+    flow_direction,
+)
+
+__all__ = [
+    "MIN_LOCAL_MACH",
+    "UnsteadyLoads",
+    "indicial_pressure_ratio",
+    "indicial_weight",
+    "flat_plate_indicial_lift",
+]
+
+#: Floor of the local Mach number used in the indicial kernel (not in the pressures).
+MIN_LOCAL_MACH = 1.2
+
+_OUT_COEFFS = (*COEFFICIENTS, "CN", "CA", "Cm", "CL", "CD")
+
+
+def indicial_pressure_ratio(x, t, mach, a=1.0):
+    """Exact 2-D local indicial pressure ``p'/(rho a w0)`` after a normal-velocity step.
+
+    Parameters
+    ----------
+    x : array_like
+        Distance behind the leading edge (m, > 0).
+    t : array_like
+        Time since the step (s, >= 0).
+    mach : float
+        Mach number (> 1) of the flow over the plate.
+    a : float, default 1
+        Speed of sound (m/s); ``U = mach * a``.
+
+    Returns
+    -------
+    ndarray
+        1 (piston theory) for ``t <= x/(U+a)``, ``M/sqrt(M^2-1)`` (Ackeret) for
+        ``t >= x/(U-a)`` (module docstring for the formula).
+    """
+    m = float(mach)
+    if not m > 1.0:
+        raise ValueError(f"`mach` must be > 1; got {mach!r}.")
+    x, t = np.broadcast_arrays(np.asarray(x, float), np.asarray(t, float))
+    b = math.sqrt(m * m - 1.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.where(t > 0.0, x / (a * np.where(t > 0.0, t, 1.0)) - m, 1.0)
+    u = np.clip(u, -1.0, 1.0)
+    g = np.clip((1.0 + m * u) / (m + u), -1.0, 1.0)
+    return 0.5 * (1.0 + m / b) + (np.arcsin(u) - (m / b) * np.arcsin(g)) / math.pi
+
+
+def indicial_weight(x, t, mach, a=1.0):
+    """Return the indicial weight ``A = (R - 1)/(M/B - 1)``: 0 (piston) -> 1 (steady)."""
+    m = float(mach)
+    r = indicial_pressure_ratio(x, t, m, a)
+    return (r - 1.0) / (m / math.sqrt(m * m - 1.0) - 1.0)
+
+
+def flat_plate_indicial_lift(s, mach, n=2001):
+    """Lift coefficient per radian of a 2-D flat plate after a step in incidence.
+
+    ``C_L(s)/alpha = (4/M) int_0^1 R(x c, t) d(x/c)`` at chord lengths travelled
+    ``s = U t / c`` (both surfaces, linear theory); ``4/M`` at ``s = 0+`` and
+    ``4/sqrt(M^2 - 1)`` for ``s >= M/(M - 1)``.
+    """
+    s = np.atleast_1d(np.asarray(s, float))
+    m = float(mach)
+    xc = (np.arange(n) + 0.5) / n
+    # t = s c / U with c = 1, a = 1 -> U = M
+    r = indicial_pressure_ratio(xc[None, :], s[:, None] / m, m, 1.0)
+    return 4.0 / m * r.mean(axis=1)
+
+
+@dataclass(frozen=True)
+class _Batch:
+    """Quasi-steady data: per time row, and per unique state / geometry."""
+
+    inv: np.ndarray  # (N,) row -> unique state
+    sin_d_u: np.ndarray  # (U, P)
+    geom_u: np.ndarray  # (U,) unique state -> geometry
+    weights: list  # per geometry: (P, 6 + 2k) integration matrix
+    direction: np.ndarray  # (N, 3)
+    p_inf: np.ndarray  # (N,)
+    T_inf: np.ndarray
+    a_inf: np.ndarray
+    mach: np.ndarray
+
+
+class UnsteadyLoads:
+    """Load histories of the vehicle with aerodynamic and jet-interaction memory.
+
+    Parameters
+    ----------
+    model : AeroModel3D
+        The instantaneous 3-D model whose limits this model keeps.
+    memory : bool, default True
+        Local indicial aerodynamics (False: the instantaneous model per step).
+    jet_transient : TransientJI or None, default TransientJI()
+        Transient jet interaction; None = the steady JI field at every step.
+    min_local_mach : float, default MIN_LOCAL_MACH
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd
+    >>> from fsji_cases.vehicle import Vehicle
+    >>> from fsji_cases.vehicle.aero3d import AeroModel3D
+    >>> sim = UnsteadyLoads(AeroModel3D(Vehicle.baseline(), n_x=30, n_phi=8))
+    >>> n = 60
+    >>> u = pd.DataFrame({"time": np.arange(n) * 1e-4, "altitude": 21300.0, "mach": 3.0,
+    ...                   "alpha": np.where(np.arange(n) >= 5, 0.05, 0.0)})
+    >>> y = sim.simulate(u)
+    >>> bool(y.CN.iloc[5] < y.CN.iloc[-1])  # the lift builds up after the step
+    True
+    """
+
+    def __init__(self, model, *, memory=True, jet_transient="default", min_local_mach=None):
+        if not isinstance(model, AeroModel3D):
+            raise ValueError(f"`model` must be an AeroModel3D; got {type(model).__name__}.")
+        from fsji_cases.jet_interaction import TransientJI
+
+        self.model = model
+        self.memory = bool(memory)
+        if jet_transient == "default":
+            jet_transient = TransientJI()
+        if jet_transient is not None:
+            if not isinstance(jet_transient, TransientJI):
+                raise ValueError(
+                    "`jet_transient` must be a TransientJI or None; "
+                    f"got {type(jet_transient).__name__}."
+                )
+            jet_transient.validate()
+        self.jet_transient = jet_transient
+        mlm = MIN_LOCAL_MACH if min_local_mach is None else min_local_mach
+        self.min_local_mach = _finite_scalar(mlm, "min_local_mach")
+        if self.min_local_mach <= 1.0:
+            raise ValueError(f"`min_local_mach` must be > 1; got {min_local_mach!r}.")
+        mesh = model.mesh_
+        self._x = np.maximum(np.asarray(mesh.x, float), 1e-6)
+
+    # -- inputs ------------------------------------------------------------------
+    def _parse(self, inputs, dt):
+        if isinstance(inputs, pd.DataFrame):
+            cols = {c: inputs[c].to_numpy(dtype=float) for c in inputs.columns}
+        elif isinstance(inputs, dict):
+            cols = {c: np.asarray(v, dtype=float) for c, v in inputs.items()}
+        else:
+            raise ValueError(
+                f"`inputs` must be a DataFrame or a dict of arrays; got {type(inputs).__name__}."
+            )
+        lengths = {c: v.shape for c, v in cols.items() if v.ndim != 0}
+        n = max((s[0] for s in lengths.values()), default=1)
+        for c, v in cols.items():
+            if v.ndim == 0:
+                cols[c] = np.full(n, float(v))
+            elif v.shape != (n,):
+                raise ValueError(f"Input `{c}` must be 1-D of length {n}; got shape {v.shape}.")
+            if not np.all(np.isfinite(cols[c])):
+                raise ValueError(f"Input `{c}` must be finite everywhere.")
+        if n < 1:
+            raise ValueError("`inputs` must hold at least one time sample.")
+        for c in ("altitude", "mach"):
+            if c not in cols:
+                raise ValueError(f"`inputs` must have a `{c}` column; got {sorted(cols)}.")
+        known = {"time", "altitude", "mach", "alpha", "beta", "tip_long", "tip_lat", "p", "q", "r"}
+        known |= set(JET_NAMES)
+        k = self.model.n_modes_
+        for pre in ("eta_", "eta_lat_", "eta_dot_", "eta_lat_dot_"):
+            known |= {f"{pre}{i}" for i in range(k)}
+        unknown = sorted(set(cols) - known)
+        if unknown:
+            raise ValueError(f"Unknown input columns {unknown}; known: {sorted(known)}.")
+        if "time" in cols:
+            t = cols["time"]
+            if n > 1:
+                d = np.diff(t)
+                if not np.allclose(d, d[0], rtol=1e-6, atol=0) or d[0] <= 0:
+                    raise ValueError("`time` must be uniformly spaced and increasing.")
+                if dt is not None and not math.isclose(float(dt), d[0], rel_tol=1e-6):
+                    raise ValueError(f"`dt` = {dt} disagrees with the `time` column ({d[0]}).")
+                dt = float(d[0])
+        if dt is None:
+            if n > 1:
+                raise ValueError("Give `dt` or a `time` column for a history of > 1 sample.")
+            dt = 1.0
+        dt = _finite_scalar(dt, "dt")
+        if dt <= 0:
+            raise ValueError(f"`dt` must be > 0; got {dt}.")
+        if "time" not in cols:
+            cols["time"] = np.arange(n) * dt
+        return cols, n, dt
+
+    def _modal(self, cols, n, plane, rate=False):
+        k = self.model.n_modes_
+        pre = {
+            ("long", False): "eta_",
+            ("lat", False): "eta_lat_",
+            ("long", True): "eta_dot_",
+            ("lat", True): "eta_lat_dot_",
+        }[(plane, rate)]
+        keys = [f"{pre}{i}" for i in range(k)]
+        present = [kk in cols for kk in keys]
+        tip = "tip_long" if plane == "long" else "tip_lat"
+        if any(present):
+            return np.stack([cols.get(kk, np.zeros(n)) for kk in keys], axis=1)
+        if not rate and tip in cols and np.any(cols[tip] != 0.0):
+            if not k:
+                raise ValueError(f"`{tip}` given but the model has no `modes`.")
+            unit = self.model.modes.eta_for_tip_deflection(1.0, self.model.vehicle.length)
+            return cols[tip][:, None] * unit[None, :]
+        return None
+
+    # -- quasi-steady batch --------------------------------------------------------
+    def _batch(self, cols, n, gamma):
+        from fsji_cases.vehicle.atmosphere import atmosphere
+
+        m = self.model
+        mach = cols["mach"]
+        if np.any(mach <= 1.05):
+            raise ValueError(f"`mach` must be > 1.05 everywhere; min is {mach.min()}.")
+        alt = cols["altitude"]
+        atm = atmosphere(alt)
+        p_inf = np.asarray(atm.pressure, float).reshape(n)
+        T_inf = np.asarray(atm.temperature, float).reshape(n)
+        a_inf = np.sqrt(gamma * R_AIR * T_inf)
+        alpha = cols.get("alpha", np.zeros(n))
+        beta = cols.get("beta", np.zeros(n))
+        eta = self._modal(cols, n, "long")
+        eta_lat = self._modal(cols, n, "lat")
+        k = m.n_modes_
+        geo_cols = np.concatenate(
+            [
+                np.zeros((n, k)) if eta is None else eta,
+                np.zeros((n, k)) if eta_lat is None else eta_lat,
+            ],
+            axis=1,
+        )
+        state = np.column_stack([alt, mach, alpha, beta, geo_cols])
+        uniq, first, inv = np.unique(state, axis=0, return_index=True, return_inverse=True)
+        inv = inv.reshape(-1)
+        g_uniq, g_inv = np.unique(uniq[:, 4:], axis=0, return_inverse=True)
+        g_inv = g_inv.reshape(-1)
+        normals, weights = [], []
+        area = m._area
+        for g in range(g_uniq.shape[0]):
+            e_l = g_uniq[g, :k] if k else None
+            e_t = g_uniq[g, k:] if k else None
+            nn, rr = self._geometry(e_l, e_t)
+            cols_w = [nn, np.cross(rr, nn)]
+            if k:
+                cols_w += [nn[:, 2:3] * m.phi_panels_, nn[:, 1:2] * m.phi_panels_]
+            weights.append(-area[:, None] * np.concatenate(cols_w, axis=1))
+            normals.append(nn)
+        v = np.array(
+            [flow_direction(alpha[i], beta[i], m.angles) for i in first]
+        )  # per unique state
+        nrm = np.stack(normals)[g_inv]  # (U, P, 3)
+        sin_d_u = -((v[:, 0:1] * nrm[..., 0] + v[:, 1:2] * nrm[..., 1]) + v[:, 2:3] * nrm[..., 2])
+        return _Batch(inv, sin_d_u, g_inv, weights, v[inv], p_inf, T_inf, a_inf, mach)
+
+    def _geometry(self, eta, eta_lat):
+        """Deformed normals and c.g.-relative positions (as AeroModel3D.panel_state)."""
+        m = self.model
+        n = m._n0.copy()
+        r = m._r0.copy()
+        if eta is not None and np.any(eta != 0.0):
+            s = m.dphi_panels_ @ eta
+            c, sn = np.cos(s), np.sin(s)
+            nx, nz = n[:, 0] * c - n[:, 2] * sn, n[:, 2] * c + n[:, 0] * sn
+            n[:, 0], n[:, 2] = nx, nz
+            r[:, 0] = r[:, 0] - r[:, 2] * s
+            r[:, 2] = r[:, 2] + m.phi_panels_ @ eta
+        if eta_lat is not None and np.any(eta_lat != 0.0):
+            s = m.dphi_panels_ @ eta_lat
+            c, sn = np.cos(s), np.sin(s)
+            nx, ny = n[:, 0] * c - n[:, 1] * sn, n[:, 1] * c + n[:, 0] * sn
+            n[:, 0], n[:, 1] = nx, ny
+            r[:, 0] = r[:, 0] - r[:, 1] * s
+            r[:, 1] = r[:, 1] + m.phi_panels_ @ eta_lat
+        return n, r
+
+    def _lookup(self, sin_d, mach, p_inf, a_inf, gamma):
+        """Steady kernels for rows of ``sin_d`` with per-row free streams."""
+        p = np.empty_like(sin_d)
+        a_l = np.empty_like(sin_d)
+        keys = np.stack([mach, p_inf, a_inf], axis=1)
+        uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+        inv = inv.reshape(-1)
+        for g in range(uniq.shape[0]):
+            rows = np.flatnonzero(inv == g)
+            mg, pg, ag = uniq[g]
+            pp, aa = self.model._pressure_at(mg, gamma, sin_d[rows], pg, ag, True)
+            p[rows], a_l[rows] = pp, aa
+        return p, a_l
+
+    def _rate_velocity(self, cols, n):
+        m = self.model
+        rates = np.stack([cols.get(c, np.zeros(n)) for c in ("p", "q", "r")], axis=1)
+        w = np.zeros((n, m._n0.shape[0]))
+        if np.any(rates != 0.0):
+            om = rates * np.array([-1.0, 1.0, -1.0])
+            vel = np.cross(om[:, None, :], m._r0[None, :, :])
+            w = w + np.einsum("tij,ij->ti", vel, m._n0)
+        ed = self._modal(cols, n, "long", rate=True)
+        if ed is not None:
+            w = w + (ed @ m.phi_panels_.T) * m._n0[None, :, 2]
+        el = self._modal(cols, n, "lat", rate=True)
+        if el is not None:
+            w = w + (el @ m.phi_panels_.T) * m._n0[None, :, 1]
+        return w
+
+    # -- memory ----------------------------------------------------------------------
+    def kernel(self, a_l0, a_inf, u_inf, dt, gamma=1.4):
+        """Return the per-panel lag kernel ``1 - A_i(j dt)`` (J, P) at the initial local state."""
+        u_l = np.sqrt(np.maximum(u_inf**2 + 2.0 / (gamma - 1.0) * (a_inf**2 - a_l0**2), 0.0))
+        m_l = np.maximum(u_l / a_l0, self.min_local_mach)
+        t_end = self._x / (a_l0 * (m_l - 1.0))
+        n_lag = int(math.ceil(float(t_end.max()) / dt)) + 2
+        t = np.arange(n_lag)[:, None] * dt
+        b = np.sqrt(m_l * m_l - 1.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.where(t > 0.0, self._x / (a_l0 * np.where(t > 0.0, t, 1.0)) - m_l, 1.0)
+        u = np.clip(u, -1.0, 1.0)
+        g = np.clip((1.0 + m_l * u) / (m_l + u), -1.0, 1.0)
+        r = 0.5 * (1.0 + m_l / b) + (np.arcsin(u) - (m_l / b) * np.arcsin(g)) / math.pi
+        weight = (r - 1.0) / (m_l / b - 1.0)
+        # no clipping: just after the first arrival the exact solution dips below the
+        # piston value (R < 1, A < 0; R ~ 1 - sqrt(2(1 - u))/(pi (M + 1)) near u = 1)
+        kern = 1.0 - weight
+        kern[-1] = 0.0
+        return kern
+
+    def _lagging(self, s, kern):
+        ds = np.diff(s, axis=0, prepend=s[:1])
+        if not np.any(ds):
+            return np.zeros_like(s)
+        nz = np.flatnonzero(np.any(ds != 0.0, axis=1))
+        e = np.zeros_like(s)
+        if nz.size * kern.shape[0] < 4 * s.shape[0] * math.log2(s.shape[0] + kern.shape[0] + 1):
+            for k in nz:  # few steps: direct superposition (exact zeros after the kernel)
+                j = min(kern.shape[0], s.shape[0] - k)
+                e[k : k + j] += kern[:j] * ds[k]
+            return e
+        e = fftconvolve(ds, kern, mode="full", axes=0)[: s.shape[0]]
+        e[np.abs(e) < 1e-13 * float(np.abs(ds).max())] = 0.0  # FFT round-off is not memory
+        return e
+
+    # -- jets ----------------------------------------------------------------------------
+    def _jet_ratio(self, cols, n, dt, b: _Batch, p_qs, gamma):
+        m = self.model
+        jets = {j: cols[j] for j in JET_NAMES if j in cols and np.any(cols[j] != 0.0)}
+        if not jets:
+            return None
+        tji = self.jet_transient
+        state_id = b.inv  # rows with the same quasi-steady state share their JI fields
+        ratio = np.ones((n, m._n0.shape[0]))
+        for name, hist in jets.items():
+            if tji is not None:
+                hist = tji.lag(hist, dt)
+            for side, nozzle in ((1.0, m._nozzles[name]), (-1.0, m._opposite[name])):
+                level = np.maximum(side * hist, 0.0)
+                if np.any(level > 0.0):
+                    ratio *= self._one_jet(nozzle, level, state_id, b, p_qs, gamma, dt)
+        return ratio
+
+    def _one_jet(self, nozzle, level, state_id, b, p_qs, gamma, dt):
+        from fsji_cases.vehicle.aero import JetState
+
+        m = self.model
+        mod = m.pressure_modifier
+        n, npan = level.shape[0], p_qs.shape[1]
+        cache = {}
+
+        def field(lev, i):
+            if lev == 0.0:
+                return None
+            key = (lev, state_id[i])
+            hit = cache.get(key)
+            if hit is None:
+                qd = 0.5 * gamma * b.p_inf[i] * b.mach[i] ** 2
+                flow = FlowState3D(
+                    float(b.mach[i]),
+                    float(b.p_inf[i]),
+                    float(b.T_inf[i]),
+                    gamma,
+                    0.0,
+                    float(b.mach[i] * b.a_inf[i]),
+                    float(b.p_inf[i] / (R_AIR * b.T_inf[i])),
+                    float(b.a_inf[i]),
+                    float(qd),
+                    direction=tuple(float(x) for x in b.direction[i]),
+                )
+                js = JetState(nozzle, float(lev), m.jet_T0, gamma)
+                if hasattr(mod, "jet_field"):
+                    r, xi, params, where = mod.jet_field(m.mesh_, flow, p_qs[state_id[i]], js)
+                    u_j = where.local_flow.velocity
+                    x_s = params.separation_distance
+                else:  # a user modifier without coordinates: steady field only
+                    r = mod(m.mesh_, flow, p_qs[state_id[i]], [js]) / p_qs[state_id[i]]
+                    xi, x_s, u_j = None, None, None
+                if self.jet_transient is not None and xi is not None:
+                    u_j = self.jet_transient.speed(u_j, flow.velocity)
+                hit = (r, xi, x_s, u_j)
+                if len(cache) > 512:
+                    cache.clear()
+                cache[key] = hit
+            return hit
+
+        steps = np.flatnonzero(np.diff(level) != 0.0) + 1
+        out = np.empty((n, npan))
+        if self.jet_transient is None or steps.size == 0:
+            for i in range(n):
+                f = field(level[i], i)
+                out[i] = 1.0 if f is None else f[0]
+            return out
+        tji = self.jet_transient
+
+        def settle_time(inc, i):
+            k, lp, ln = inc
+            big = field(max(ln, lp), i)
+            _, xi, x_s, u_j = big
+            return 0.0 if xi is None else tji.settle_time(xi, x_s, u_j)
+
+        settled = level[0]
+        active = []  # (k, previous level, new level), oldest first
+        ptr = 0
+        for i in range(n):
+            while ptr < steps.size and steps[ptr] <= i:
+                k = steps[ptr]
+                active.append((k, level[k - 1], level[k]))
+                ptr += 1
+            # the oldest increments that are fully established join the settled base
+            while active and (i - active[0][0]) * dt >= settle_time(active[0], i):
+                settled = active.pop(0)[2]
+            base = field(settled, i)
+            r = np.ones(npan) if base is None else base[0].copy()
+            for k, lp, ln in active:
+                fn, fp = field(ln, i), field(lp, i)
+                _, xi, x_s, u_j = fn if ln >= lp else fp
+                tau = (i - k) * dt
+                msk = 1.0 if xi is None else tji.mask(xi, tau, x_s, u_j)
+                rn = 1.0 if fn is None else fn[0]
+                rp = 1.0 if fp is None else fp[0]
+                r += (rn - rp) * msk
+            out[i] = r
+        return out
+
+    # -- public -------------------------------------------------------------------------
+    def simulate(self, inputs, *, dt=None, gamma=1.4, return_pressures=False):
+        """Load histories for input histories on a uniform time step.
+
+        Parameters
+        ----------
+        inputs : DataFrame or dict of arrays
+            Columns listed in the module docstring.
+        dt : float, optional
+            Time step (s) if ``inputs`` has no ``time`` column.
+        gamma : float, default 1.4
+        return_pressures : bool, default False
+            Also return the (n_steps, n_panels) panel pressures p/q.
+
+        Returns
+        -------
+        DataFrame
+            ``time``, C_X, C_Y, C_Z, C_MX, C_MY, C_MZ, CN, CA, Cm, CL, CD,
+            ``Q_long_<i>``, ``Q_lat_<i>`` (and the pressure array if asked).
+        """
+        m = self.model
+        cols, n, dt = self._parse(inputs, dt)
+        b = self._batch(cols, n, gamma)
+        first = np.zeros(b.sin_d_u.shape[0], dtype=np.intp)
+        first[b.inv[::-1]] = np.arange(n)[::-1]  # a row of each unique state
+        p_u, a_u = self._lookup(b.sin_d_u, b.mach[first], b.p_inf[first], b.a_inf[first], gamma)
+        p = p_u[b.inv]
+        a_l = a_u[b.inv]
+        w = self._rate_velocity(cols, n) if m.piston_order else None
+        if self.memory and n > 1:
+            s = b.sin_d_u[b.inv]
+            u_inf = b.mach[0] * b.a_inf[0]
+            kern = self.kernel(a_l[0], b.a_inf[0], u_inf, dt, gamma)
+            e = self._lagging(s, kern)
+            rows = np.flatnonzero(np.any(e != 0.0, axis=1))
+            if rows.size:
+                s_eff = np.clip(s[rows] - e[rows], -1.0, 1.0)
+                pe, ae = self._lookup(s_eff, b.mach[rows], b.p_inf[rows], b.a_inf[rows], gamma)
+                u2 = (b.mach[rows] * b.a_inf[rows]) ** 2
+                u_l = np.sqrt(
+                    np.maximum(
+                        u2[:, None] + 2.0 / (gamma - 1.0) * (b.a_inf[rows, None] ** 2 - ae**2),
+                        0.0,
+                    )
+                )
+                p[rows], a_l[rows] = pe, ae
+                if w is None:
+                    w = np.zeros_like(p)
+                w[rows] += u_l * np.sin(np.arcsin(s[rows]) - np.arcsin(s_eff))
+        if w is not None:
+            rows = np.flatnonzero(np.any(w != 0.0, axis=1))
+            if rows.size:
+                p[rows] = m._piston(p[rows], a_l[rows], w[rows], gamma)
+        ratio = self._jet_ratio(cols, n, dt, b, p_u, gamma)
+        if ratio is not None:
+            p = p * ratio
+        out = self._integrate(b, p, cols, gamma)
+        out.insert(0, "time", cols["time"])
+        if return_pressures:
+            qd = 0.5 * gamma * b.p_inf * b.mach**2
+            return out, p / qd[:, None]
+        return out
+
+    def _integrate(self, b: _Batch, p, cols, gamma):
+        m = self.model
+        k = m.n_modes_
+        dp = p - b.p_inf[:, None]
+        geo = b.geom_u[b.inv]
+        res = np.empty((p.shape[0], 6 + 2 * k))
+        for g, wmat in enumerate(b.weights):
+            rows = np.flatnonzero(geo == g)
+            res[rows] = dp[rows] @ wmat
+        force, moment = res[:, :3], res[:, 3:6]
+        qd = 0.5 * gamma * b.p_inf * b.mach**2
+        qs = qd * m.s_ref_
+        cf = force * np.array([-1.0, 1.0, -1.0]) / qs[:, None]
+        cm = moment * np.array([-1.0, 1.0, -1.0]) / (qs[:, None] * m.l_ref_)
+        alpha = cols.get("alpha", np.zeros(len(qd)))
+        cn, ca = -cf[:, 2], -cf[:, 0]
+        data = {
+            "C_X": cf[:, 0],
+            "C_Y": cf[:, 1],
+            "C_Z": cf[:, 2],
+            "C_MX": cm[:, 0],
+            "C_MY": cm[:, 1],
+            "C_MZ": cm[:, 2],
+            "CN": cn,
+            "CA": ca,
+            "Cm": cm[:, 1],
+            "CL": cn * np.cos(alpha) - ca * np.sin(alpha),
+            "CD": cn * np.sin(alpha) + ca * np.cos(alpha),
+        }
+        for i in range(k):
+            data[f"Q_long_{i}"] = res[:, 6 + i]
+            data[f"Q_lat_{i}"] = res[:, 6 + k + i]
+        return pd.DataFrame(data)
+
+    def simulator(self, inputs, outputs=("CL", "Cm"), base=None, dt=1e-4):
+        """Return ``simulate(u (n_steps, n_inputs)) -> y (n_steps, n_outputs)`` for romkit.
+
+        Parameters
+        ----------
+        inputs : sequence of str
+            Input columns carried by the columns of ``u`` (e.g. ``("alpha",
+            "tip_long", "attitude")``).
+        outputs : sequence of str
+            Output columns of :meth:`simulate`.
+        base : dict, optional
+            Constant values of the other inputs (default Mach 3 at 21.3 km, the
+            Sec. 8.2 reference condition).
+        dt : float, default 1e-4
+            Time step (s) of ``u``.
+        """
+        inputs = tuple(inputs)
+        outputs = tuple(outputs)
+        base = {"altitude": 21336.0, "mach": 3.0} if base is None else dict(base)
+
+        def simulate(u):
+            u = np.asarray(u, dtype=float)
+            if u.ndim == 1:
+                u = u[:, None]
+            if u.ndim != 2 or u.shape[1] != len(inputs):
+                raise ValueError(
+                    f"`u` must be (n_steps, {len(inputs)}) for inputs {inputs}; got {u.shape}."
+                )
+            cols = {k: np.full(u.shape[0], float(v)) for k, v in base.items()}
+            for j, name in enumerate(inputs):
+                cols[name] = cols.get(name, 0.0) + u[:, j]
+            y = self.simulate(cols, dt=dt)
+            return y.loc[:, list(outputs)].to_numpy()
+
+        return simulate
