@@ -24,7 +24,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from romkit.utils import check_array, check_positive
+from romkit.utils import Interval, check_array, check_positive, check_random_state, check_scalar
 
 __all__ = [
     "MSDStudyConfig",
@@ -355,9 +355,7 @@ class _Simulator:
 
 
 def _check_count(value, name: str, minimum: int) -> int:
-    if isinstance(value, bool) or int(value) != value or int(value) < minimum:
-        raise ValueError(f"`{name}` must be an integer >= {minimum}; got {value!r}.")
-    return int(value)
+    return check_scalar(value, name, Interval(int, minimum, None, integral_floats=True))
 
 
 def force_signals(
@@ -422,7 +420,7 @@ def force_signals(
         raise ValueError(f"`A1` must be a number; got {A1!r}.") from None
     if not np.isfinite(A1):
         raise ValueError(f"`A1` must be finite; got {A1!r}.")
-    rng = np.random.default_rng(rng)
+    rng = check_random_state(rng, "rng")
     t = np.arange(n_steps) * dt
     omega = 2.0 * np.pi * np.linspace(0.5 * f, 10.0 * f, n_components)
     a = rng.uniform(0.0, 1.0, size=(n_signals, n_components)) * omega

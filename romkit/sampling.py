@@ -25,12 +25,11 @@ ranges exactly (each output in ``[-max, max]``).
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
-from romkit.utils import check_array
+from romkit.utils import Interval, check_array, check_random_state, check_scalar
 
 __all__ = [
     "FSJI_INPUTS",
@@ -95,9 +94,7 @@ def _check_bounds(bounds) -> np.ndarray:
 
 
 def _check_n(n, name="n") -> int:
-    if not isinstance(n, numbers.Integral) or isinstance(n, bool) or n < 1:
-        raise ValueError(f"`{name}` must be a positive integer; got {n!r}.")
-    return int(n)
+    return check_scalar(n, name, Interval(int, 1, None))
 
 
 def scale_to_bounds(U, bounds) -> np.ndarray:
@@ -185,7 +182,7 @@ def latin_hypercube(
 
     n = _check_n(n)
     b = _check_bounds(bounds)
-    rng = np.random.default_rng(random_state)
+    rng = check_random_state(random_state)
     d = b.shape[0]
     if optimization is None:
         U = qmc.LatinHypercube(d=d, rng=rng).random(n)
@@ -234,7 +231,7 @@ def halton(n, bounds, *, scramble: bool = True, random_state=0) -> np.ndarray:
 
     n = _check_n(n)
     b = _check_bounds(bounds)
-    U = qmc.Halton(d=b.shape[0], scramble=bool(scramble), rng=np.random.default_rng(random_state))
+    U = qmc.Halton(d=b.shape[0], scramble=bool(scramble), rng=check_random_state(random_state))
     return scale_to_bounds(U.random(n), b)
 
 

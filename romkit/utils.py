@@ -1,5 +1,10 @@
 """Shared utilities: input checks, executors and atomic file writes.
 
+Scalar parameters are checked against declarative constraints
+(:class:`Interval`, :class:`Options`, :func:`validate_params`,
+:func:`check_scalar`, :func:`check_random_state`; see
+``romkit._param_validation`` for the rules and the message style).
+
 These are used across romkit and by packages built on it (fsji_cases). They
 are public so that downstream code does not need private imports.
 """
@@ -16,7 +21,17 @@ from typing import Any
 
 import numpy as np
 
+from romkit._param_validation import (
+    Interval,
+    Options,
+    check_random_state,
+    check_scalar,
+    validate_params,
+)
+
 __all__ = [
+    "Interval",
+    "Options",
     "SerialExecutor",
     "atomic_write_bytes",
     "atomic_write_text",
@@ -25,8 +40,11 @@ __all__ = [
     "atomic_save_npz",
     "check_array",
     "check_positive",
+    "check_random_state",
+    "check_scalar",
     "executor_map",
     "make_executor",
+    "validate_params",
 ]
 
 
@@ -88,22 +106,36 @@ def check_array(
     return arr
 
 
-def check_positive(value: Any, name: str, *, strict: bool = True) -> float:
+def check_positive(
+    value: Any, name: str, *, strict: bool = True, owner: str | None = None
+) -> float:
     """Return ``float(value)`` after checking it is finite and positive.
+
+    A shortcut for ``check_scalar(value, name, Interval(float, 0, None,
+    closed="neither" if strict else "left"))``.
+
+    Parameters
+    ----------
+    value : float
+    name : str
+        Argument name used in error messages.
+    strict : bool, default True
+        ``> 0`` when True, ``>= 0`` when False.
+    owner : str, optional
+        Function or class named in the message.
+
+    Returns
+    -------
+    float
 
     Raises
     ------
     ValueError
-        If the value is not a finite number ``> 0`` (``>= 0`` when ``strict`` is False).
+        If the value is not a finite real number ``> 0`` (``>= 0`` when
+        ``strict`` is False); strings are not converted.
     """
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"`{name}` must be a number; got {value!r}.") from None
-    if not np.isfinite(v) or (v <= 0 if strict else v < 0):
-        rule = "> 0" if strict else ">= 0"
-        raise ValueError(f"`{name}` must be a finite number {rule}; got {value!r}.")
-    return v
+    rule = Interval(float, 0, None, closed="neither" if strict else "left")
+    return check_scalar(value, name, rule, owner=owner)
 
 
 # --------------------------------------------------------------------------

@@ -21,7 +21,6 @@ bootstrap_median_ci
 
 from __future__ import annotations
 
-import numbers
 from concurrent.futures import Executor
 from dataclasses import dataclass
 
@@ -29,7 +28,7 @@ import numpy as np
 import pandas as pd
 from sklearn.base import clone
 
-from romkit.utils import check_array, executor_map
+from romkit.utils import Interval, check_array, check_random_state, check_scalar, executor_map
 
 __all__ = [
     "LeaveOneOutResult",
@@ -331,16 +330,13 @@ def bootstrap_median_ci(
         Columns ``metric, n, median, lower, upper``, one row per metric.
     """
     metrics = _as_metric_dict(errors)
-    if not isinstance(level, numbers.Real) or not 0.0 < float(level) < 1.0:
-        raise ValueError(f"`level` must be in (0, 1); got {level!r}.")
-    if n_resamples is not None and (
-        not isinstance(n_resamples, numbers.Integral)
-        or isinstance(n_resamples, bool)
-        or n_resamples < 1
-    ):
-        raise ValueError(f"`n_resamples` must be a positive integer or None; got {n_resamples!r}.")
-    rng = np.random.default_rng(random_state)
-    alpha = (1.0 - float(level)) / 2.0
+    owner = "bootstrap_median_ci"
+    level = check_scalar(level, "level", Interval(float, 0, 1, closed="neither"), owner=owner)
+    n_resamples = check_scalar(
+        n_resamples, "n_resamples", [None, Interval(int, 1, None)], owner=owner
+    )
+    rng = check_random_state(random_state, owner=owner)
+    alpha = (1.0 - level) / 2.0
     rows = []
     for name, e in metrics.items():
         n = e.size

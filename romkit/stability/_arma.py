@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 
 from romkit.stability._modal import ModalStability, _check_dt, _from_discrete
-from romkit.utils import check_array
+from romkit.utils import Interval, check_array, check_scalar
 
 __all__ = ["arma_stability", "companion_matrix"]
 
@@ -38,18 +38,20 @@ def companion_matrix(ar_params) -> np.ndarray:
     return a
 
 
+_OWNER = "arma_stability"
+
+
 def _check_order(order) -> tuple[int, int]:
     try:
         p, q = order
-        ok = int(p) == p and int(q) == q and p >= 1 and q >= 0
     except (TypeError, ValueError):
-        ok = False
-    if not ok:
         raise ValueError(
             "`order` must be a pair (M, N) of integers with M >= 1 autoregressive and "
             f"N >= 0 moving-average coefficients; got {order!r}."
-        )
-    return int(p), int(q)
+        ) from None
+    p = check_scalar(p, "order[0]", Interval(int, 1, None, integral_floats=True), owner=_OWNER)
+    q = check_scalar(q, "order[1]", Interval(int, 0, None, integral_floats=True), owner=_OWNER)
+    return p, q
 
 
 def arma_stability(y, dt, order=(2, 1), *, remove_mean: bool = False) -> ModalStability:

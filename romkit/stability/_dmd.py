@@ -7,26 +7,18 @@ import warnings
 import numpy as np
 
 from romkit.stability._modal import ModalStability, _check_dt, _from_discrete
-from romkit.utils import check_array
+from romkit.utils import Interval, check_array, check_scalar
 
 __all__ = ["dmd_stability"]
 
 
+#: -1 keeps all singular values, 0 is the optimal hard threshold, a positive
+#: integer is a rank, a float in (0, 1) an energy fraction.
+_SVD_RANK = [Interval(int, -1, None), Interval(float, 0.0, 1.0, closed="neither")]
+
+
 def _check_rank(svd_rank):
-    if isinstance(svd_rank, bool):
-        ok = False
-    elif isinstance(svd_rank, int | np.integer):
-        ok = svd_rank >= -1
-    elif isinstance(svd_rank, float):
-        ok = 0.0 < svd_rank < 1.0
-    else:
-        ok = False
-    if not ok:
-        raise ValueError(
-            "`svd_rank` must be -1 (keep all singular values), 0 (optimal hard threshold), "
-            f"a positive integer rank, or an energy fraction in (0, 1); got {svd_rank!r}."
-        )
-    return svd_rank
+    return check_scalar(svd_rank, "svd_rank", _SVD_RANK, owner="dmd_stability")
 
 
 def dmd_stability(X, dt, svd_rank=-1, *, delays: int = 0) -> ModalStability:

@@ -8,7 +8,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
-from romkit.utils import check_array
+from romkit.utils import Interval, Options, check_array, validate_params
 
 __all__ = ["SVMBoundary", "DecisionGrid", "check_bounds"]
 
@@ -117,6 +117,12 @@ class SVMBoundary(ClassifierMixin, BaseEstimator):
         Misclassified training samples.
     """
 
+    _parameter_constraints = {
+        "kernel": [Options(("rbf", "linear"))],
+        "C": [Interval(float, 0, None, closed="neither")],
+        "gamma": [Options(("auto",)), Interval(float, 0, None, closed="neither")],
+    }
+
     def __init__(self, kernel="rbf", C=1e5, gamma="auto", bounds=None):
         self.kernel = kernel
         self.C = C
@@ -138,24 +144,10 @@ class SVMBoundary(ClassifierMixin, BaseEstimator):
         """
         from sklearn.svm import SVC
 
-        if self.kernel not in ("rbf", "linear"):
-            raise ValueError(f"`kernel` must be 'rbf' or 'linear'; got {self.kernel!r}.")
-        try:
-            C = float(self.C)
-        except (TypeError, ValueError):
-            C = np.nan
-        if not np.isfinite(C) or C <= 0:
-            raise ValueError(f"`C` must be a finite number > 0; got {self.C!r}.")
-        gamma = self.gamma
-        if not (isinstance(gamma, str) and gamma == "auto"):
-            try:
-                gamma = float(gamma)
-            except (TypeError, ValueError):
-                gamma = np.nan
-            if not np.isfinite(gamma) or gamma <= 0:
-                raise ValueError(
-                    f"`gamma` must be 'auto' or a finite number > 0; got {self.gamma!r}."
-                )
+        params = validate_params(
+            self.get_params(deep=False), self._parameter_constraints, owner="SVMBoundary"
+        )
+        C, gamma = params["C"], params["gamma"]
         X = check_array(X, "X", ndim=2, min_rows=2)
         lab = _check_labels(labels, X.shape[0])
         if np.unique(lab).size < 2:

@@ -122,10 +122,10 @@ def test_relative_error():
 @pytest.mark.parametrize(
     "kwargs,match",
     [
-        ({"mass": 0.0}, "`mass` must be a finite number > 0; got 0.0"),
+        ({"mass": 0.0}, r"`mass` must be a float in the range \(0, inf\); got 0.0"),
         ({"mass": -1.0}, "`mass`"),
         ({"k0": float("nan")}, "`k0`"),
-        ({"k2": -1.0}, "`k2` must be a finite number >= 0"),
+        ({"k2": -1.0}, r"`k2` must be a float in the range \[0, inf\)"),
         ({"frequency": 0}, "`frequency`"),
     ],
 )
@@ -136,7 +136,7 @@ def test_bad_system_parameters(kwargs, match):
 
 def test_bad_simulation_and_signal_arguments():
     s = MSDSystem()
-    with pytest.raises(ValueError, match="`dt` must be a finite number > 0; got 0"):
+    with pytest.raises(ValueError, match=r"`dt` must be a float in the range \(0, inf\); got 0"):
         s.simulate(np.zeros(5), 0)
     with pytest.raises(ValueError, match="`dt`"):
         s.simulate(np.zeros(5), -1e-3)
@@ -146,7 +146,7 @@ def test_bad_simulation_and_signal_arguments():
         s.simulate([0.0, np.nan])
     with pytest.raises(ValueError, match="diverged"):
         s.simulate(np.ones(2000), 0.2)
-    with pytest.raises(ValueError, match="`A0` must be a finite number >= 0; got -0.1"):
+    with pytest.raises(ValueError, match=r"`A0` must be a float in the range \[0, inf\); got -0.1"):
         force_signals(2, 10, 1e-3, A0=-0.1, A1=0.0)
     with pytest.raises(ValueError, match="`n_signals`"):
         force_signals(0, 10, 1e-3, A0=0.1, A1=0.0)

@@ -68,7 +68,7 @@ def test_arma_bad_dt_and_order():
     y, _ = oscillator(2.0, 0.05)
     with pytest.raises(ValueError, match="`dt`"):
         arma_stability(y, 0.0)
-    with pytest.raises(ValueError, match="`order`"):
+    with pytest.raises(ValueError, match=r"`order\[0\]` parameter of arma_stability"):
         arma_stability(y, DT, order=(0, 1))
 
 
@@ -168,7 +168,9 @@ def test_svm_bad_input():
     with pytest.raises(ValueError, match="kernel"):
         SVMBoundary(kernel="poly").fit(X, np.arange(10) % 2)
     for C in ("large", None, -1.0):
-        with pytest.raises(ValueError, match="`C` must be a finite number"):
+        with pytest.raises(
+            ValueError, match="`C` parameter of SVMBoundary must be a float in the range"
+        ):
             SVMBoundary(C=C).fit(X, np.arange(10) % 2)
     from sklearn.exceptions import NotFittedError
 
