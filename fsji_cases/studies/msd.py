@@ -185,6 +185,8 @@ def _effective_dynamics(config: MSDStudyConfig, case_index: int, order: int):
         tail=config.ed_tail,
         n_freq=config.ed_n_freq if order == 2 else None,
         dt=config.sample_dt,
+        causal=False,  # the dissertation's settings (romkit's defaults are for measured data)
+        offset=None,
     )
     return est.fit(list(u_train[:, :, None]), list(y_train[:, :, None]))
 
@@ -409,7 +411,9 @@ def ed_processing_table(config: MSDStudyConfig, case_index: int = 0) -> pd.DataF
     y_tr = _reference(lin, f_tr)
     for kernel in ("step", "impulse"):
         for tail in ("mirror", "zero", "fit"):
-            est = EffectiveDynamics(order=1, kernel=kernel, tail=tail, dt=lin.sample_dt)
+            est = EffectiveDynamics(
+                order=1, kernel=kernel, tail=tail, dt=lin.sample_dt, causal=False, offset=None
+            )
             est.fit(list(f_tr[:, ::dec, None]), list(y_tr[:, :, None]))
             for how, fn in (("frequency", est.predict_frequency), ("time", est.predict)):
                 pred = np.stack([fn(u[:, None])[:, 0] for u in f_te[:, ::dec]])
@@ -425,7 +429,9 @@ def ed_processing_table(config: MSDStudyConfig, case_index: int = 0) -> pd.DataF
                 )
     quiet = np.zeros((f_tr.shape[0], int(round(4.0 / lin.dt))))
     f_long = np.hstack([f_tr, quiet])
-    est = EffectiveDynamics(order=1, kernel="impulse", tail="zero", dt=lin.sample_dt)
+    est = EffectiveDynamics(
+        order=1, kernel="impulse", tail="zero", dt=lin.sample_dt, causal=False, offset=None
+    )
     est.fit(list(f_long[:, ::dec, None]), list(_reference(lin, f_long)[:, :, None]))
     pred = np.stack([est.predict(u[:, None])[:, 0] for u in f_te[:, ::dec]])
     rows.append(

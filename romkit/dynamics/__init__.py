@@ -70,16 +70,21 @@ KernelSurrogate(regressor=None, kind="step", dt=1.0)
     (Eq. 6.1 with condition-dependent kernels) and ``loo()``.
 """
 
+from ._base import Segments, SignalModel, segment_record
 from ._convolution import NonlinearCorrection, StepResponseModel
-from ._effective import EffectiveDynamics
+from ._effective import EffectiveDynamics, IdentifiabilityWarning
 from ._surrogate import KernelLOOResult, KernelSurrogate
 from ._volterra import TimeVolterra
 
 __all__ = [
     "EffectiveDynamics",
+    "IdentifiabilityWarning",
     "KernelLOOResult",
     "KernelSurrogate",
     "NonlinearCorrection",
+    "Segments",
+    "SignalModel",
     "StepResponseModel",
     "TimeVolterra",
+    "segment_record",
 ]

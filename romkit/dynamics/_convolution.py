@@ -3,19 +3,17 @@
 from __future__ import annotations
 
 import numpy as np
-from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted
 
 from romkit.utils import check_array
 
+from ._base import SignalModel, check_y0
 from ._signals import (
     as_kernel3,
     as_signal,
-    as_signal_list,
     check_reference,
     hold_baseline,
     lti_response,
-    pack_output,
     per_channel,
     resolve_dt,
     steady_output,
@@ -25,7 +23,7 @@ _KINDS = ("step", "impulse")
 _METHODS = ("fft", "direct")
 
 
-class StepResponseModel(BaseEstimator):
+class StepResponseModel(SignalModel):
     """Multi-input multi-output Duhamel superposition of step (or impulse) responses.
 
     Implements the discrete Duhamel integral of Eq. 2.3,
@@ -33,8 +31,13 @@ class StepResponseModel(BaseEstimator):
     form with a steady term, Eq. 6.1,
     ``y^j[n] = y^j[0] + sum_i sum_{k=1}^n H_i^j[n-k] (u^i[k] - u^i[k-1])``.
 
-    The model is defined by its kernels (no data fit is needed); ``fit`` only
-    validates them.
+    The model is defined by its kernels (no data fit is needed); ``fit``
+    validates them and prepares the prediction (call it before ``predict``,
+    and again after changing a parameter). Shared signal-model behaviour
+    (signal lists, ``u_past`` context, :meth:`score`, :meth:`rmse`): see
+    :class:`romkit.dynamics.SignalModel`. With ``u_past`` a baseline
+    trajectory ``y0`` starts at the first sample of ``u_past`` and
+    ``input_ref="initial"`` is the first sample of ``u_past``.
 
     Parameters
     ----------
@@ -81,11 +84,13 @@ class StepResponseModel(BaseEstimator):
         self.kind = kind
         self.method = method
 
-    def __sklearn_is_fitted__(self):
-        return self.step_responses is not None
+    def fit(self, U=None, Y=None):
+        """Validate the kernels (the model is defined by them; data are ignored).
 
-    # ------------------------------------------------------------------ setup
-    def _setup(self):
+        Returns
+        -------
+        self
+        """
         if self.step_responses is None:
             raise ValueError(
                 "`step_responses` must be given (an array (n_kernel, n_outputs, "
@@ -108,38 +113,8 @@ class StepResponseModel(BaseEstimator):
         self.dc_gain_ = H[-1].copy()
         self.n_outputs_, self.n_inputs_ = H.shape[1], H.shape[2]
         self.dt_ = resolve_dt(self.dt)
-        self._y0 = self._check_y0(self.y0, self.n_outputs_)
-        self._ref = self._check_ref(self.input_ref, self.n_inputs_)
-
-    @staticmethod
-    def _check_y0(y0, n_out):
-        if y0 is None:
-            return np.zeros((1, n_out))
-        arr = check_array(y0, "y0", ndim=(0, 1, 2))
-        if arr.ndim == 0:
-            arr = np.full((1, n_out), float(arr))
-        elif arr.ndim == 1:
-            if arr.shape[0] != n_out:
-                raise ValueError(
-                    f"`y0` must have {n_out} entries (one per output); got shape {arr.shape}."
-                )
-            arr = arr[None, :]
-        elif arr.shape[1] != n_out:
-            raise ValueError(f"`y0` as a trajectory must be (n, {n_out}); got shape {arr.shape}.")
-        return arr
-
-    @staticmethod
-    def _check_ref(ref, n_in):
-        return check_reference(ref, n_in, allow_initial=True)
-
-    def fit(self, U=None, Y=None):
-        """Validate the kernels (the model is defined by them; data are ignored).
-
-        Returns
-        -------
-        self
-        """
-        self._setup()
+        self._y0 = check_y0(self.y0, self.n_outputs_)
+        self._ref = check_reference(self.input_ref, self.n_inputs_, allow_initial=True)
         return self
 
     # ------------------------------------------------------------ evaluation
@@ -150,26 +125,11 @@ class StepResponseModel(BaseEstimator):
         ref = u[0] if isinstance(self._ref, str) else self._ref
         return u - ref
 
-    def predict(self, u):
-        """Output for one input signal (or a list / 3-D array of them), Eq. 6.1.
-
-        Parameters
-        ----------
-        u : array_like, shape (n_steps, n_inputs), or a list of such arrays
-
-        Returns
-        -------
-        ndarray, shape (n_steps, n_outputs), or a list of them
-        """
-        check_is_fitted(self)
-        self._setup()
-        sigs, form = as_signal_list(u, "u", self.n_inputs_)
-        out = [
-            self._baseline(s.shape[0])
-            + lti_response(self.impulse_responses_, self._deviation(s), self.method)
-            for s in sigs
-        ]
-        return pack_output(out, form)
+    def _predict_one(self, s):
+        """Eq. 6.1 for one validated signal."""
+        return self._baseline(s.shape[0]) + lti_response(
+            self.impulse_responses_, self._deviation(s), self.method
+        )
 
     def steady_state(self, u):
         """Linear steady-state output ``y0_ss + G (u[n] - input_ref)`` at every sample.
@@ -187,7 +147,6 @@ class StepResponseModel(BaseEstimator):
         ndarray, shape (n_steps, n_outputs)
         """
         check_is_fitted(self)
-        self._setup()
         s = as_signal(u, "u", self.n_inputs_)
         return self._y0[-1] + self._deviation(s) @ self.dc_gain_.T
 
@@ -195,7 +154,6 @@ class StepResponseModel(BaseEstimator):
     def time_(self):
         """Time axis of the kernels, ``dt * arange(n_kernel)``."""
         check_is_fitted(self)
-        self._setup()
         return self.dt_ * np.arange(self.step_responses_.shape[0])
 
     # ---------------------------------------------------------- identification
@@ -261,7 +219,7 @@ class StepResponseModel(BaseEstimator):
         return model
 
 
-class NonlinearCorrection(BaseEstimator):
+class NonlinearCorrection(SignalModel):
     """Linear convolution scaled by the nonlinear correction factor (Eq. 2.4-2.6).
 
     ``y_hat[n] = f_c[n] * y[n]`` (Eq. 2.4), ``y`` the linear model output and
@@ -318,6 +276,8 @@ class NonlinearCorrection(BaseEstimator):
                 raise ValueError(f"`delta` must be > 0; got {self.delta!r}.")
         self.linear_model_ = lm
         self.steady_model_ = sm
+        n_in = getattr(lm, "n_inputs_", None)
+        self.n_inputs_ = n_in
         return self
 
     def steady_nonlinear(self, u):
@@ -345,9 +305,19 @@ class NonlinearCorrection(BaseEstimator):
         d = delta * sign
         return (ss_nl + d) / (ss_lin + d)
 
-    def predict(self, u):
-        """Corrected output ``f_c * y_linear`` (Eq. 2.4) for a signal or a list of them."""
-        check_is_fitted(self)
-        sigs, form = as_signal_list(u, "u")
-        out = [self.correction_factor(s) * np.asarray(self.linear_model_.predict(s)) for s in sigs]
-        return pack_output(out, form)
+    def _predict_one(self, s):
+        return self.correction_factor(s) * np.asarray(self.linear_model_.predict(s))
+
+    def predict(self, u, u_past=None):
+        """Corrected output ``f_c * y_linear`` (Eq. 2.4) for a signal or a list of them.
+
+        Parameters
+        ----------
+        u : array_like, shape (n_steps, n_inputs), or a list of such arrays
+        u_past : optional input before ``u`` (see :class:`SignalModel`)
+
+        Returns
+        -------
+        ndarray, shape (n_steps, n_outputs), or a list of them
+        """
+        return self._predict_signals(u, u_past)

@@ -10,8 +10,9 @@ from sklearn.utils.validation import check_is_fitted
 
 from romkit.utils import check_array
 
+from ._base import check_y0
 from ._convolution import StepResponseModel
-from ._signals import as_signal, resolve_dt
+from ._signals import as_signal, check_reference, resolve_dt
 
 
 @dataclass(frozen=True)
@@ -188,7 +189,7 @@ class KernelSurrogate(BaseEstimator):
                 f"`conditions` must have one row per sample of `u` ({s.shape[0]}); "
                 f"got {C.shape[0]}."
             )
-        ref = StepResponseModel._check_ref(input_ref, n_in)
+        ref = check_reference(input_ref, n_in, allow_initial=True)
         x = s - (s[0] if isinstance(ref, str) else ref)
         du = np.diff(x, axis=0, prepend=0.0)
         H = self.predict_kernels(C)  # (n, L, n_out, n_in)
@@ -206,7 +207,7 @@ class KernelSurrogate(BaseEstimator):
             else:
                 c = np.cumsum(np.einsum("noi,ni->no", H[:, L - 1], du), axis=0)
                 y[L - 1 :] += c[: n - L + 1]
-        y0a = StepResponseModel._check_y0(y0, n_out)
+        y0a = check_y0(y0, n_out)
         return y + y0a[0]
 
     def loo(self, method="auto", executor=None):

@@ -3,20 +3,17 @@
 from __future__ import annotations
 
 import numpy as np
-from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted
 
 from romkit.utils import check_array, check_positive
 
-from ._convolution import StepResponseModel
+from ._base import SignalModel, check_y0
 from ._signals import (
     as_kernel3,
     as_signal,
-    as_signal_list,
     check_reference,
     hold_baseline,
     lti_response,
-    pack_output,
     quadratic_factors,
     quadratic_response,
     resolve_dt,
@@ -39,7 +36,7 @@ def _as_kernel2(value, n_out, n_in):
     return arr
 
 
-class TimeVolterra(BaseEstimator):
+class TimeVolterra(SignalModel):
     """First- plus second-order discrete Volterra series (Eq. 2.7).
 
     ``y[n] = y0 + sum_a sum_i h1[a, :, i] x_i[n-a]
@@ -48,6 +45,11 @@ class TimeVolterra(BaseEstimator):
     the integrals of Eq. 2.7, i.e. the ``dtau`` factors are inside the kernels).
 
     Built from kernels, or identified with :meth:`from_simulator` (Eq. 2.8).
+    ``fit`` validates the kernels and prepares the prediction (the
+    eigen-factors of the quadratic form); call it before ``predict``. Shared
+    signal-model behaviour (signal lists, ``u_past`` context, :meth:`score`,
+    :meth:`rmse`): see :class:`romkit.dynamics.SignalModel`. A prediction
+    that overflows the float range raises ``ValueError`` (never ``inf``).
 
     Parameters
     ----------
@@ -79,10 +81,13 @@ class TimeVolterra(BaseEstimator):
         self.y0 = y0
         self.input_ref = input_ref
 
-    def __sklearn_is_fitted__(self):
-        return self.kernel1 is not None
+    def fit(self, U=None, Y=None):
+        """Validate the kernels (the model is defined by them; data are ignored).
 
-    def _setup(self):
+        Returns
+        -------
+        self
+        """
         if self.kernel1 is None:
             raise ValueError(
                 "`kernel1` must be given; got None. Use TimeVolterra.from_simulator "
@@ -97,50 +102,22 @@ class TimeVolterra(BaseEstimator):
             else _as_kernel2(self.kernel2, self.n_outputs_, self.n_inputs_)
         )
         self.dt_ = resolve_dt(self.dt)
-        self._y0 = StepResponseModel._check_y0(self.y0, self.n_outputs_)
+        self._y0 = check_y0(self.y0, self.n_outputs_)
         self._ref = check_reference(self.input_ref, self.n_inputs_)
-
-    def fit(self, U=None, Y=None):
-        """Validate the kernels (the model is defined by them; data are ignored).
-
-        Returns
-        -------
-        self
-        """
-        self._setup()
+        self._factors = None if self.kernel2_ is None else quadratic_factors(self.kernel2_)
         return self
 
     def _predict_one(self, s):
+        """Discrete single and double convolution of one validated signal."""
         x = s - self._ref
         y = hold_baseline(self._y0, s.shape[0]) + lti_response(self.kernel1_, x)
         if self.kernel2_ is not None:
-            cache = getattr(self, "_qcache", None)
-            if cache is None or cache[0] is not self.kernel2:
-                cache = (self.kernel2, quadratic_factors(self.kernel2_))
-                self._qcache = cache
-            y = y + quadratic_response(self.kernel2_, x, factors=cache[1])
+            y = y + quadratic_response(self.kernel2_, x, factors=self._factors)
         return y
-
-    def predict(self, u):
-        """Output by discrete single and double convolution.
-
-        Parameters
-        ----------
-        u : array_like, shape (n_steps, n_inputs), or a list of such arrays
-
-        Returns
-        -------
-        ndarray, shape (n_steps, n_outputs), or a list of them
-        """
-        check_is_fitted(self)
-        self._setup()
-        sigs, form = as_signal_list(u, "u", self.n_inputs_)
-        return pack_output([self._predict_one(s) for s in sigs], form)
 
     def steady_state(self, u):
         """Steady output for constant inputs ``u[n]``: ``y0 + G1 x + x^T G2 x`` per sample."""
         check_is_fitted(self)
-        self._setup()
         x = as_signal(u, "u", self.n_inputs_) - self._ref
         y = self._y0[-1] + x @ self.kernel1_.sum(axis=0).T
         if self.kernel2_ is not None:

@@ -8,12 +8,14 @@ from sklearn.linear_model import LinearRegression
 
 from romkit.dynamics import (
     EffectiveDynamics,
+    IdentifiabilityWarning,
     KernelLOOResult,
     KernelSurrogate,
     NonlinearCorrection,
     StepResponseModel,
     TimeVolterra,
 )
+from romkit.dynamics._perbin import term_table
 
 RNG = np.random.default_rng(20261214)
 
@@ -78,7 +80,7 @@ def test_step_convolution_matches_dlsim_mimo(method):
     model = StepResponseModel(H, dt=DT, method=method).fit()
     np.testing.assert_allclose(model.predict(u), dsim(u), atol=1e-10, rtol=0)
     # impulse kernels give the same result
-    imp = StepResponseModel(model.impulse_responses_, dt=DT, kind="impulse", method=method)
+    imp = StepResponseModel(model.impulse_responses_, dt=DT, kind="impulse", method=method).fit()
     np.testing.assert_allclose(imp.predict(u), dsim(u), atol=1e-10, rtol=0)
     np.testing.assert_allclose(model.dc_gain_, H[-1])
 
@@ -88,7 +90,7 @@ def test_step_convolution_matches_lsim_continuous_zoh():
     t = np.arange(800) * 0.02
     H = signal.lsim(sys, np.ones_like(t), t, interp=False)[1]
     u = np.sin(1.3 * t) + 0.5 * np.sign(np.sin(0.4 * t))
-    y = StepResponseModel(H, dt=t).predict(u)
+    y = StepResponseModel(H, dt=t).fit().predict(u)
     np.testing.assert_allclose(y[:, 0], signal.lsim(sys, u, t, interp=False)[1], atol=1e-10)
 
 
@@ -106,7 +108,7 @@ def test_from_simulator_eq61_about_trim_and_list_io():
     H = model.step_responses_
     u2 = np.linspace(0, 1, 50)[:, None] * np.array([1.0, -1.0]) + 2.0
     y0 = np.array([1.0, 2.0, 3.0])
-    m61 = StepResponseModel(H, dt=DT, y0=y0, input_ref="initial")
+    m61 = StepResponseModel(H, dt=DT, y0=y0, input_ref="initial").fit()
     direct = np.array(
         [y0 + sum(H[nn - k] @ (u2[k] - u2[k - 1]) for k in range(1, nn + 1)) for nn in range(50)]
     )
@@ -115,7 +117,7 @@ def test_from_simulator_eq61_about_trim_and_list_io():
 
 def test_step_model_bad_input_messages():
     H = np.ones((10, 1, 2))
-    model = StepResponseModel(H, dt=0.1)
+    model = StepResponseModel(H, dt=0.1).fit()
     with pytest.raises(ValueError, match="`u` must have 2 column"):
         model.predict(np.ones((5, 3)))
     bad = np.ones((5, 2))
@@ -175,8 +177,8 @@ def test_time_volterra_recovers_exact_siso_system():
     assert np.abs(tv.kernel2_[5:]).max() < 1e-12
     u = RNG.standard_normal((150, 1))
     np.testing.assert_allclose(tv.predict(u), sim(u), atol=1e-11)
-    # fit-free construction from the (M, M) kernel, and Eq. 2.8 with unit pulses
-    tv2 = TimeVolterra(h1[:, 0, 0], h2[:, :, 0, 0, 0], dt=DT)
+    # construction from the (M, M) kernel (fit validates), and Eq. 2.8 with unit pulses
+    tv2 = TimeVolterra(h1[:, 0, 0], h2[:, :, 0, 0, 0], dt=DT).fit()
     np.testing.assert_allclose(tv2.predict(u), sim(u), atol=1e-11)
 
 
@@ -270,14 +272,14 @@ def test_dual_and_primal_agree_with_ridge():
     sim = volterra_truth(h1, h2)
     U = [RNG.standard_normal((n, 1)) for _ in range(30)]
     Y = [sim(u) for u in U]
-    primal = EffectiveDynamics(order=2, ridge=1e-3).fit(U, Y)  # 12 unknowns < 30
+    kw = dict(order=2, ridge=1e-3, tail="mirror", offset=None)
+    primal = EffectiveDynamics(**kw).fit(U, Y)  # 12 unknowns < 30
     assert primal.solver_ == "primal"
-    few = EffectiveDynamics(order=2, ridge=1e-3).fit(U[:8], Y[:8])
+    with pytest.warns(IdentifiabilityWarning, match="12 unknown kernel coefficients.*only 8"):
+        few = EffectiveDynamics(**kw).fit(U[:8], Y[:8])
     assert few.solver_ == "dual"
     # dual solution of the 8-maneuver problem == primal ridge formula on the same data
-    ref = EffectiveDynamics(order=2, ridge=1e-3)
-    ref._check_params()
-    table = ref._term_table(2 * n, n + 1, 1)
+    table = term_table(2, None, 2 * n, n + 1, 1)._asdict()
     from scipy import fft as sfft
 
     X = sfft.fft(np.stack(U[:8])[:, :, 0], 2 * n, axis=1)
@@ -338,7 +340,7 @@ def test_effective_dynamics_errors():
         EffectiveDynamics().fit(bad, Y)
     with pytest.raises(ValueError, match="uniformly spaced"):
         EffectiveDynamics(dt=np.array([0, 1, 2, 4.0])).fit(U, Y)
-    with pytest.raises(ValueError, match="`order` must be 1 or 2"):
+    with pytest.raises(ValueError, match=r"`order` must be one of \(1, 2\)"):
         EffectiveDynamics(order=3).fit(U, Y)
     with pytest.raises(ValueError, match="`ridge` must be"):
         EffectiveDynamics(ridge=-1).fit(U, Y)
@@ -422,24 +424,24 @@ def test_edv_tail_fit_on_records_cut_mid_motion():
     for tail in ("zero", "fit"):
         # free run of a long record: the causal part of the kernels (see `causal`)
         ed = EffectiveDynamics(
-            order=2, tail=tail, warmup=L if tail == "fit" else 0, n_iter=40, causal=True
+            order=2, tail=tail, warmup=L if tail == "fit" else 0, n_iter=40, offset=None
         ).fit(U, Y)
         err[tail] = np.linalg.norm(ed.predict(u_test) - y_test) / np.linalg.norm(y_test)
     assert err["fit"] < err["zero"] / 5
     with pytest.raises(ValueError, match="`warmup` > 0 needs tail='fit'"):
-        EffectiveDynamics(order=2, warmup=2).fit(U, Y)
+        EffectiveDynamics(order=2, warmup=2, tail="zero").fit(U, Y)
 
 
 @pytest.mark.parametrize("n_man, ridge", [(30, 0.0), (8, 1e-3)])
 def test_tail_fit_operator_cache_matches_recomputation(monkeypatch, n_man, ridge):
-    import romkit.dynamics._effective as eff
+    import romkit.dynamics._perbin as perbin
 
     sim = volterra_truth(*random_kernels(3, 1, 1))
     U = [RNG.standard_normal((10, 1)) for _ in range(n_man)]
     Y = [sim(u) for u in U]
     model = EffectiveDynamics(order=2, tail="fit", n_iter=4, ridge=ridge)
     cached = clone(model).fit(U, Y)
-    monkeypatch.setattr(eff, "_CHUNK_BYTES", 1)  # no room for caches: recompute each pass
+    monkeypatch.setattr(perbin, "CHUNK_BYTES", 1)  # no room for caches: recompute each pass
     fresh = clone(model).fit(U, Y)
     assert cached.solver_ == fresh.solver_ == ("primal" if ridge == 0 else "dual")
     np.testing.assert_allclose(cached.kernel2_, fresh.kernel2_, atol=1e-9)
@@ -539,7 +541,8 @@ def test_ed_time_prediction_equals_frequency_product_on_nonlinear_system(tail):
     n = 48
     U = drifting_multisines(30, n)
     Y = cubic_oscillator(U)
-    ed = EffectiveDynamics(order=1, kernel="step", tail=tail).fit(U[:, :, None], Y[:, :, None])
+    ed = EffectiveDynamics(order=1, kernel="step", tail=tail, causal=False)
+    ed.fit(U[:, :, None], Y[:, :, None])
     assert ed.acausal_fraction_ > 1e-3  # the acausal part is not negligible here
     u_test = drifting_multisines(3, n)
     ptp = np.ptp(cubic_oscillator(u_test))
@@ -563,7 +566,7 @@ def test_edv_time_prediction_bounded_and_equal_to_frequency_product():
     n = 32
     U = drifting_multisines(60, n)
     Y = cubic_oscillator(U)
-    ed = EffectiveDynamics(order=2, kernel="step", tail="fit", n_iter=10, ridge=1e-12)
+    ed = EffectiveDynamics(order=2, kernel="step", tail="fit", n_iter=10, ridge=1e-12, causal=False)
     ed.fit(U[:, :, None], Y[:, :, None])
     u_test = drifting_multisines(3, n)
     y_test = cubic_oscillator(u_test)
