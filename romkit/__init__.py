@@ -24,7 +24,7 @@ _LAZY_ATTRS = {
     "PODSurrogate": "romkit._pod",
     "Kriging": "romkit._kriging",
     "CoKriging": "romkit._cokriging",
-    "MultiFidelityPOD": "romkit._cokriging",
+    "MultiFidelityPOD": "romkit._pod",
 }
 _SUBMODULES = ("dynamics", "stability", "validation", "sampling", "utils")
 

@@ -35,27 +35,15 @@ import warnings
 
 import numpy as np
 from scipy import linalg
-from scipy.optimize import minimize
 from sklearn.base import BaseEstimator, RegressorMixin, clone
-from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
-from romkit._kriging import (
-    IllConditionedWarning,
-    Kriging,
-    _check_poly,
-    _cholesky,
-    _correlation,
-    _mean_std,
-    _nugget_ladder,
-    _trend_matrix,
-    n_trend_terms,
-    trend_powers,
-)
-from romkit._pod import _check_fields, _check_functionals, _clone_basis, _integrate
+from romkit import _gp
+from romkit._gp import IllConditionedWarning, n_trend_terms, trend_powers
+from romkit._kriging import Kriging
 from romkit.utils import check_array
 
-__all__ = ["CoKriging", "MultiFidelityPOD"]
+__all__ = ["CoKriging"]
 
 _RHO_MODES = ("fast", "ls", "mle")
 
@@ -162,8 +150,8 @@ class CoKriging(RegressorMixin, BaseEstimator):
         fast = self.rho == "fast"
         poly = (3 if fast else 0) if self.poly is None else self.poly
         poly_diff = (3 if fast else 1) if self.poly_diff is None else self.poly_diff
-        poly = _check_poly(poly, "poly", "CoKriging")
-        poly_diff = _check_poly(poly_diff, "poly_diff", "CoKriging")
+        poly = _gp.check_poly(poly, "poly", "CoKriging")
+        poly_diff = _gp.check_poly(poly_diff, "poly_diff", "CoKriging")
         bounds = (
             ((1.0, 200.0) if fast else (1e-3, 1e2))
             if self.theta_bounds is None
@@ -266,7 +254,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
             {"`X`": "`X_cheap`", "`y`": "`y_cheap`"},
         )
         Yc_hat = np.asarray(self.cheap_model_.predict(Xe), dtype=float).reshape(n_e, -1)
-        yc_mean, yc_scale = _mean_std(Yc)
+        yc_mean, yc_scale = _gp.mean_std(Yc)
         spread = np.ptp(Yc_hat, axis=0)
         flat = np.flatnonzero(spread <= 1e-10 * np.where(yc_scale > 0, yc_scale, 1.0))
         if flat.size:
@@ -277,7 +265,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
             )
 
         self._yc_mean, self._yc_std = yc_mean, yc_scale
-        self._ye_mean, self._ye_std = _mean_std(Ye)
+        self._ye_mean, self._ye_std = _gp.mean_std(Ye)
         if self.rho == "fast":
             # Eq. 2.35 on normalized data, Eq. 2.36 for the differences
             C = (Yc_hat - self._yc_mean) / self._yc_std
@@ -287,8 +275,8 @@ class CoKriging(RegressorMixin, BaseEstimator):
             D = E - C * rho
             rho_raw = rho * self._ye_std / self._yc_std
         else:
-            x_mean, x_std = _mean_std(Xe, unit_if_zero=True)  # as the difference Kriging
-            F = _trend_matrix((Xe - x_mean) / x_std, trend_powers(poly_diff, d))
+            x_mean, x_std = _gp.mean_std(Xe, unit_if_zero=True)  # as the difference Kriging
+            F = _gp.trend_matrix((Xe - x_mean) / x_std, trend_powers(poly_diff, d))
             if self.rho == "ls":
                 rho = _ls_rho(Ye, Yc_hat, F)
                 theta_d = self.theta_diff
@@ -323,93 +311,60 @@ class CoKriging(RegressorMixin, BaseEstimator):
         return self
 
     def _mle(self, Xn, F, Y, C, bounds):
-        """Maximize the concentrated likelihood of the difference level over theta_d.
+        """Maximum likelihood of the difference level with ``rho`` as a trend coefficient.
 
-        ``y_e = rho * c + F beta + z_d``: for fixed theta the GLS estimates of
-        ``rho`` and ``beta`` are closed form (Frisch-Waugh: both ``y`` and ``c``
-        are projected off the whitened trend), then
-        ``l = -n/2 sum_j log sigma2_j - m/2 log|R|``.
+        ``y_e = rho * c + F beta + z_d`` (Eq. 2.31; Le Gratiet 2013): the
+        scaled cheap prediction ``c`` is one more trend column per output of
+        the shared Gaussian-process core (:mod:`romkit._gp`), so for each
+        ``theta_d`` ``rho`` and ``beta`` are GLS estimates in closed form and
+        the concentrated likelihood ``l = -n/2 sum_j log sigma2_j - m/2 log|R|``
+        is maximized with the same analytic gradients, starts and nugget ladder
+        as :class:`romkit.Kriging`.
         """
         n, d = Xn.shape
-        m = Y.shape[1]
-        p = F.shape[1]
         # bounds were validated by the cheap level's Kriging (same theta_bounds)
         lo = Kriging._broadcast(bounds[0], "theta_bounds[0]", d)
         hi = Kriging._broadcast(bounds[1], "theta_bounds[1]", d)
-        ladder = _nugget_ladder(n, self.nugget)
-        floor = 1e-12  # relative variance floor: an exact fit must not give -inf
-
-        def solve(theta):
-            Psi, _ = _correlation(Xn, None, theta, self.corr)
-            for nug in ladder:
-                L = _cholesky(Psi, nug)
-                if L is None:
-                    continue
-                # one triangular solve for the trend, the data and the cheap prediction
-                B = linalg.solve_triangular(L, np.hstack([F, Y, C]), lower=True, check_finite=False)
-                Ft, Yt, Ct = B[:, :p], B[:, p : p + m], B[:, p + m :]
-                Q, _ = linalg.qr(Ft, mode="economic", check_finite=False)
-                Yp = Yt - Q @ (Q.T @ Yt)
-                Cp = Ct - Q @ (Q.T @ Ct)
-                cc = np.einsum("ij,ij->j", Cp, Cp)
-                if np.any(cc <= 1e-14 * np.einsum("ij,ij->j", Ct, Ct)):
-                    return None
-                rho = np.einsum("ij,ij->j", Cp, Yp) / cc
-                r = Yp - Cp * rho
-                sigma2 = np.maximum(np.einsum("ij,ij->j", r, r) / n, floor)
-                logdet = 2.0 * np.sum(np.log(np.diag(L)))
-                ll = -0.5 * n * np.sum(np.log(2 * np.pi * sigma2) + 1.0) - 0.5 * m * logdet
-                return ll, rho, nug
-            return None
-
-        if self.theta_diff is not None:
-            theta = Kriging._broadcast(self.theta_diff, "theta_diff", d)
-            out = solve(theta)
-            if out is None:
-                raise ValueError(
-                    f"rho is undefined at theta_diff={theta}: the cheap prediction at `X_exp` is "
-                    "collinear with the difference trend, or the correlation matrix is singular."
+        ladder = _gp.nugget_ladder(n, self.nugget)
+        fixed = self.theta_diff is not None
+        with _gp.blas_threads(n):
+            if fixed:
+                theta = Kriging._broadcast(self.theta_diff, "theta_diff", d)
+            else:
+                theta, _ = _gp.maximize_likelihood(
+                    Xn,
+                    F,
+                    Y,
+                    corr=self.corr,
+                    lo=lo,
+                    hi=hi,
+                    ladder=ladder,
+                    pooled=False,
+                    theta0=None,
+                    n_starts=self.n_starts,
+                    random_state=self.random_state,
+                    C=C,
                 )
-            return theta, out[1], out[0]
-
-        scale = 1.0 / (n * m)
-        worst = [0.0]
-
-        def objective(logt):
-            out = solve(np.exp(logt))
-            if out is None:
-                return worst[0] + 10.0
-            val = -out[0] * scale
-            worst[0] = max(worst[0], val)
-            return val
-
-        h = 3.5 * n ** (-1.0 / d)
-        start0 = np.clip(np.full(d, np.log(2.0) / h**2), lo, hi)
-        rng = check_random_state(self.random_state)
-        starts = [start0] + [
-            np.exp(rng.uniform(np.log(lo), np.log(hi))) for _ in range(int(self.n_starts) - 1)
-        ]
-        best, best_val = None, np.inf
-        for s in starts:
-            res = minimize(
-                objective, np.log(s), method="L-BFGS-B", bounds=list(zip(np.log(lo), np.log(hi)))
-            )
-            if res.fun < best_val:
-                best, best_val = np.exp(res.x), res.fun
-        out = solve(best)
-        if out is None:
+            fit = _gp.fit_at(theta, Xn, F, Y, self.corr, ladder, False, C)
+        if fit is None:
+            where = f"theta_diff={theta}" if fixed else "every theta tried"
             raise ValueError(
-                "rho is undefined: the cheap prediction at `X_exp` is collinear with the "
-                "difference trend for every theta tried (lower `poly_diff`)."
+                f"rho is undefined at {where}: the cheap prediction at `X_exp` is collinear "
+                "with the difference trend (lower `poly_diff`), or the correlation matrix is "
+                "singular."
             )
-        if out[2] > ladder[0] and self.nugget is None:
+        if fit.nugget > ladder[0] and self.nugget is None:
             warnings.warn(
-                f"CoKriging(rho='mle'): difference correlation ill-conditioned at theta={best}; "
-                f"nugget raised to {out[2]:.3g}.",
+                f"CoKriging(rho='mle'): difference correlation ill-conditioned at theta={theta}; "
+                f"nugget raised to {fit.nugget:.3g}.",
                 IllConditionedWarning,
                 stacklevel=3,
             )
-        return best, out[1], out[0]
+        if not fixed:
+            _gp.warn_theta_on_bounds(
+                "CoKriging(rho='mle') difference level", theta, lo, hi, stacklevel=4
+            )
+        return theta, fit.rho, fit.loglik
 
     # ------------------------------------------------------------------
     def _combine(self, yc, yd, sc=None, sd=None):
@@ -512,148 +467,3 @@ def _ls_rho(Ye, Yc_hat, F):
             "be separated from the trend. Lower `poly_diff`."
         )
     return np.einsum("ij,ij->j", Cp, Yp) / cc
-
-
-class MultiFidelityPOD(RegressorMixin, BaseEstimator):
-    """Multi-fidelity field surrogate: expensive POD basis + co-Kriging of modal coefficients.
-
-    The pre-processing block of Fig. 2.6: the SVD of the expensive snapshots
-    gives the basis ``Xi = U_e S_e``; the expensive coefficients are the rows of
-    ``V_e`` and the cheap snapshots are projected onto the same basis,
-    ``V_c^T = S_e^-1 U_e^T p_c`` (Eq. 2.28-2.30); a co-Kriging maps inputs to
-    the coefficients, and a field is reconstructed as ``p_hat = Xi v_hat``.
-
-    Parameters
-    ----------
-    basis : PODBasis, optional
-        Unfitted basis for the expensive snapshots (cloned). Default
-        ``PODBasis()``: all modes, as the dissertation (Fig. 4.8 shows that
-        an ``energy`` truncation loses little).
-    cokriging : CoKriging, optional
-        Unfitted co-Kriging (cloned). Default ``CoKriging()`` (``rho="fast"``).
-    functionals : array_like of shape (n_quantities, n_points), optional
-        Linear functionals for :meth:`predict_integrated` (forces, moments,
-        generalized forces).
-
-    Attributes
-    ----------
-    basis_ : PODBasis
-    cokriging_ : CoKriging
-    n_features_in_ : int
-    n_points_ : int
-    """
-
-    def __init__(self, basis=None, cokriging=None, functionals=None):
-        self.basis = basis
-        self.cokriging = cokriging
-        self.functionals = functionals
-
-    def fit(self, X_cheap, P_cheap, X_exp, P_exp):
-        """Build the expensive basis, project both snapshot sets and fit the co-Kriging.
-
-        Parameters
-        ----------
-        X_cheap : array_like of shape (n_cheap, n_features)
-        P_cheap : array_like of shape (n_cheap, n_points)
-            Cheap snapshots, one field per row.
-        X_exp : array_like of shape (n_exp, n_features)
-        P_exp : array_like of shape (n_exp, n_points)
-            Expensive snapshots on the same points.
-
-        Returns
-        -------
-        self
-        """
-        Pe = _check_fields(P_exp, "P_exp")
-        Pc = _check_fields(P_cheap, "P_cheap")
-        if Pc.shape[1] != Pe.shape[1]:
-            raise ValueError(
-                f"`P_cheap` and `P_exp` must have the same number of points (columns); got "
-                f"{Pc.shape[1]} and {Pe.shape[1]}."
-            )
-        basis = _clone_basis(self.basis)
-        if self.cokriging is not None and not isinstance(self.cokriging, CoKriging):
-            raise ValueError(
-                f"`cokriging` must be a CoKriging or None; got {type(self.cokriging).__name__}."
-            )
-        if self.functionals is not None:
-            _check_functionals(self.functionals, Pe.shape[1])
-        self.basis_ = basis.fit(Pe)
-        Ve = self.basis_.project(Pe)  # rows of V_e
-        Vc = self.basis_.project(Pc)  # Eq. 2.30
-        ck = CoKriging() if self.cokriging is None else clone(self.cokriging)
-        self.cokriging_ = ck.fit(X_cheap, Vc, X_exp, Ve)
-        self.n_features_in_ = self.cokriging_.n_features_in_
-        self.n_points_ = Pe.shape[1]
-        return self
-
-    def predict_coefficients(self, X):
-        """Co-Kriging prediction of the modal coefficients ``v_hat`` (rows of ``V``, Eq. 2.30).
-
-        Parameters
-        ----------
-        X : array_like of shape (n, n_features)
-
-        Returns
-        -------
-        ndarray of shape (n, basis_.n_components_)
-        """
-        check_is_fitted(self)
-        V = np.asarray(self.cokriging_.predict(X), dtype=float)
-        return V.reshape(V.shape[0], -1)
-
-    def predict(self, X):
-        """Predicted fields ``p_hat = Xi v_hat`` at ``X`` (Fig. 2.6).
-
-        Parameters
-        ----------
-        X : array_like of shape (n, n_features)
-
-        Returns
-        -------
-        ndarray of shape (n, n_points)
-        """
-        check_is_fitted(self)
-        return self.basis_.reconstruct(self.predict_coefficients(X))
-
-    def integrate(self, fields):
-        """Apply the linear ``functionals``: ``q = fields @ functionals.T``.
-
-        Parameters
-        ----------
-        fields : array_like of shape (n, n_points)
-
-        Returns
-        -------
-        ndarray of shape (n, n_quantities)
-        """
-        check_is_fitted(self)
-        return _integrate(self, fields)
-
-    def predict_integrated(self, X):
-        """Integrated quantities (forces, moments, generalized forces) at ``X``.
-
-        Parameters
-        ----------
-        X : array_like of shape (n, n_features)
-
-        Returns
-        -------
-        ndarray of shape (n, n_quantities)
-            ``predict(X) @ functionals.T``.
-        """
-        return self.integrate(self.predict(X))
-
-    def loo_predict(self):
-        """Closed-form leave-one-out fields at the expensive points.
-
-        The cheap level, ``rho``, the difference theta and the POD basis are
-        held fixed (see :meth:`CoKriging.loo_predict`).
-
-        Returns
-        -------
-        ndarray of shape (n_exp, n_points)
-        """
-        check_is_fitted(self)
-        V = np.asarray(self.cokriging_.loo_predict(), dtype=float)
-        return self.basis_.reconstruct(V.reshape(V.shape[0], -1))

@@ -9,28 +9,29 @@ from a few deterministic, seeded starts. Several outputs share one
 correlation model, so each likelihood evaluation costs one Cholesky
 factorization whatever the number of outputs.
 
-Notation (all on normalized data): ``R = Psi + nugget * I`` (n x n),
-``R = L L^T``, ``F`` the trend matrix (n x p), ``F~ = L^-1 F = Q G`` (thin QR),
-``y~ = L^-1 y``, ``beta = G^-1 Q^T y~`` (generalized least squares),
-``rho = y~ - F~ beta``, ``sigma2 = |rho|^2 / n`` and ``alpha = L^-T rho``.
+The numerics (correlation, trend, likelihood and gradient, nugget ladder,
+optimizer, closed-form LOO, BLAS threads) live in :mod:`romkit._gp`, shared
+with :class:`romkit.CoKriging`; this module is the estimator around them.
 """
 
 from __future__ import annotations
 
-import itertools
-import math
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
 from scipy import linalg
-from scipy.linalg import blas, lapack
-from scipy.optimize import minimize
 from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator, RegressorMixin
-from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from romkit import _gp
+from romkit._gp import (
+    IllConditionedWarning,
+    OptimizationRun,
+    ThetaBoundWarning,
+    n_trend_terms,
+    trend_powers,
+)
 from romkit.utils import check_array, check_positive
 
 __all__ = [
@@ -38,15 +39,16 @@ __all__ = [
     "IllConditionedWarning",
     "Kriging",
     "OptimizationRun",
+    "ThetaBoundWarning",
     "n_trend_terms",
     "trend_powers",
 ]
 
-_CORRS = ("gauss", "matern52", "exp")
-_EPS = np.finfo(float).eps
-_MAX_NUGGET = 1e-1  # R + 0.1 I is always numerically positive definite
-_SQRT5 = math.sqrt(5.0)
-_N_SCAN = 9  # isotropic theta values scanned for the first start
+#: largest off-diagonal correlation below which the training sites count as uncorrelated
+_UNCORRELATED = 1e-6
+#: relative rounding level of the predicted variance (cond(R) * eps) above which it is
+#: reported as meaningless
+_VARIANCE_RESOLUTION = 1.0
 
 #: scikit-learn estimator checks that Kriging fails by design, with the reason
 #: (pass to ``parametrize_with_checks(..., expected_failed_checks=...)``).
@@ -57,254 +59,6 @@ EXPECTED_FAILED_CHECKS: dict[str, str] = {
         "(a fixed nugget > 0 accepts them)"
     ),
 }
-
-
-class IllConditionedWarning(RuntimeWarning):
-    """The correlation matrix was ill-conditioned and the nugget was raised."""
-
-
-@dataclass(frozen=True)
-class OptimizationRun:
-    """One L-BFGS-B run of the likelihood maximization.
-
-    Attributes
-    ----------
-    theta_start : numpy.ndarray
-        Starting correlation parameters, shape (n_features,).
-    theta : numpy.ndarray
-        Final correlation parameters of this run.
-    log_likelihood : float
-        Concentrated log-likelihood at ``theta`` (normalized data, summed over outputs).
-    n_evaluations : int
-        Likelihood (and gradient) evaluations used.
-    converged : bool
-        Whether L-BFGS-B reported success.
-    message : str
-        L-BFGS-B status message.
-    """
-
-    theta_start: np.ndarray
-    theta: np.ndarray
-    log_likelihood: float
-    n_evaluations: int
-    converged: bool
-    message: str
-
-
-# --------------------------------------------------------------------------
-# trend
-# --------------------------------------------------------------------------
-def trend_powers(poly: int, n_features: int) -> np.ndarray:
-    """Exponents of all monomials of total order <= ``poly`` in ``n_features`` variables.
-
-    Parameters
-    ----------
-    poly : int
-        Total polynomial order (0, 1, 2 or 3).
-    n_features : int
-        Number of input variables.
-
-    Returns
-    -------
-    numpy.ndarray
-        Integer array of shape (n_terms, n_features); row ``t`` holds the
-        exponents of monomial ``t`` (constant first, then by increasing order).
-    """
-    rows = []
-    for order in range(poly + 1):
-        for combo in itertools.combinations_with_replacement(range(n_features), order):
-            row = np.zeros(n_features, dtype=int)
-            for k in combo:
-                row[k] += 1
-            rows.append(row)
-    return np.array(rows, dtype=int).reshape(len(rows), n_features)
-
-
-def n_trend_terms(poly: int, n_features: int) -> int:
-    """Count the trend terms of a total-order ``poly`` polynomial: C(n_features + poly, poly).
-
-    Parameters
-    ----------
-    poly : int
-        Total polynomial order.
-    n_features : int
-        Number of input variables.
-
-    Returns
-    -------
-    int
-    """
-    return math.comb(int(n_features) + int(poly), int(poly))
-
-
-def _trend_matrix(Xn: np.ndarray, powers: np.ndarray) -> np.ndarray:
-    """Evaluate the monomials ``powers`` at the (normalized) points ``Xn``."""
-    n = Xn.shape[0]
-    F = np.ones((n, powers.shape[0]))
-    for t, row in enumerate(powers):
-        for k in np.flatnonzero(row):
-            F[:, t] *= Xn[:, k] ** row[k]
-    return F
-
-
-def _check_poly(value, name: str, owner: str) -> int:
-    """Validate a trend order: an int in {0, 1, 2, 3} (shared by Kriging and CoKriging)."""
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, int | np.integer)
-        or value not in (0, 1, 2, 3)
-    ):
-        raise ValueError(
-            f"The '{name}' parameter of {owner} must be an int in {{0, 1, 2, 3}}. "
-            f"Got {value!r} instead."
-        )
-    return int(value)
-
-
-def _mean_std(A: np.ndarray, *, unit_if_zero: bool = False):
-    """Column means and standard deviations (``ddof=1``) without overflow or underflow.
-
-    The deviations are scaled by their largest magnitude before squaring, so data of
-    order 1e200 or 1e-300 get a finite, nonzero std (``A.std`` returns inf or 0 there,
-    which turned into NaN predictions or a misleading singular-matrix error). With
-    ``unit_if_zero`` a zero std (constant column) is replaced by 1.
-    """
-    mean = A.mean(axis=0)
-    dev = A - mean
-    scale = np.max(np.abs(dev), axis=0)
-    safe = np.where(scale > 0, scale, 1.0)
-    std = safe * np.sqrt(np.sum((dev / safe) ** 2, axis=0) / max(A.shape[0] - 1, 1))
-    std = np.where(scale > 0, std, 0.0)
-    if unit_if_zero:
-        std = np.where(std > 0, std, 1.0)
-    return mean, std
-
-
-def _nugget_ladder(n: int, nugget) -> list[float]:
-    """Nuggets to try in turn (shared by Kriging and CoKriging's likelihood).
-
-    ``[nugget]`` if fixed, else DACE's ``(10 + n) eps`` times ``10**k`` up to ``_MAX_NUGGET``.
-    """
-    if nugget is not None:
-        return [float(nugget)]
-    base = (10 + n) * _EPS
-    return [base * 10.0**i for i in range(int(np.ceil(np.log10(_MAX_NUGGET / base))) + 1)]
-
-
-# --------------------------------------------------------------------------
-# correlation functions
-# --------------------------------------------------------------------------
-def _correlation(A: np.ndarray, B: np.ndarray | None, theta: np.ndarray, corr: str):
-    """Correlation matrix between rows of ``A`` and rows of ``B`` (``B=None``: A with itself).
-
-    Returns ``(Psi, G)`` where, for the squared-distance kernels (gauss,
-    matern52), ``dPsi/dlog(theta_k) = theta_k * (a_k - b_k)^2 * G``; for "exp"
-    ``G`` is ``None``.
-    """
-    if corr == "exp":
-        d1 = cdist(A * theta, A * theta if B is None else B * theta, "cityblock")
-        return np.exp(-d1), None
-    s = np.sqrt(theta)
-    d2 = cdist(A * s, A * s if B is None else B * s, "sqeuclidean")
-    if corr == "gauss":
-        psi = np.exp(-d2)
-        return psi, -psi
-    h = np.sqrt(d2)
-    e = np.exp(-_SQRT5 * h)
-    psi = (1.0 + _SQRT5 * h + (5.0 / 3.0) * d2) * e
-    return psi, -(5.0 / 6.0) * (1.0 + _SQRT5 * h) * e
-
-
-def _cholesky(Psi: np.ndarray, nugget: float):
-    """Lower Cholesky factor of ``Psi + nugget I`` or ``None`` if not positive definite."""
-    R = Psi.copy()
-    R.flat[:: R.shape[0] + 1] += nugget
-    c, info = lapack.dpotrf(R, lower=1, clean=1, overwrite_a=1)
-    if info != 0 or not np.all(np.isfinite(np.diag(c))):
-        return None
-    return c
-
-
-@dataclass
-class _Fit:
-    """Everything computed at one theta (internal)."""
-
-    L: np.ndarray
-    Q: np.ndarray
-    G: np.ndarray
-    beta: np.ndarray
-    rho: np.ndarray
-    sigma2: np.ndarray
-    logdet: float
-    loglik: float
-    nugget: float
-    Psi: np.ndarray
-    dPsi: np.ndarray | None
-    obj_var: np.ndarray  # process variance per output as seen by the objective
-
-
-def _fit_at(theta, Xn, F, Y, corr, nuggets, pooled=False):
-    """Fit the GLS trend at ``theta`` trying each nugget of the ladder in turn.
-
-    ``pooled=False``: one process variance per output (sum of per-output
-    concentrated log-likelihoods); ``pooled=True``: one common variance for all
-    (normalized) outputs, DACE's objective ``(sum_j sigma2_j) |R|^(1/n)``.
-    Returns ``None`` when no nugget gives a positive definite matrix.
-    """
-    n, m = Y.shape
-    Psi, dPsi = _correlation(Xn, None, theta, corr)
-    for nug in nuggets:
-        L = _cholesky(Psi, nug)
-        if L is None:
-            continue
-        Ft = linalg.solve_triangular(L, F, lower=True, check_finite=False)
-        Yt = linalg.solve_triangular(L, Y, lower=True, check_finite=False)
-        Q, G = linalg.qr(Ft, mode="economic", check_finite=False)
-        dG = np.abs(np.diag(G))
-        if dG.min() <= 1e-12 * max(dG.max(), 1e-300):
-            continue
-        beta = linalg.solve_triangular(G, Q.T @ Yt, lower=False, check_finite=False)
-        rho = Yt - Ft @ beta
-        sigma2 = np.einsum("ij,ij->j", rho, rho) / n
-        if not np.all(np.isfinite(sigma2)):
-            continue
-        # an output exactly in the trend space has sigma2 ~ 0: keep the log finite
-        sigma2 = np.maximum(sigma2, 1e-30 * np.mean(Y**2, axis=0) + 1e-300)
-        logdet = 2.0 * np.sum(np.log(np.diag(L)))
-        obj_var = np.full(m, sigma2.mean()) if pooled else sigma2
-        loglik = -0.5 * n * np.sum(np.log(2.0 * np.pi * obj_var) + 1.0) - 0.5 * m * logdet
-        return _Fit(L, Q, G, beta, rho, sigma2, logdet, float(loglik), nug, Psi, dPsi, obj_var)
-    return None
-
-
-def _gradient(fit: _Fit, theta, Xn, corr):
-    """Analytic gradient of the concentrated log-likelihood w.r.t. log(theta).
-
-    ``d l / d log theta_k = 1/2 sum_il W_il dR_il/dlog theta_k`` with
-    ``W = sum_j alpha_j alpha_j^T / sigma2_j - m R^-1`` (beta and sigma2 at
-    their optimum, so their own derivatives drop out).
-    """
-    n, m = fit.rho.shape
-    A = linalg.solve_triangular(
-        fit.L, fit.rho / np.sqrt(fit.obj_var), lower=True, trans="T", check_finite=False
-    )
-    # lower triangles only (W and the kernel derivative are symmetric, D_ii = 0):
-    # sum_il W_il dR_il = 2 sum_{i>=l} W_il dR_il
-    W = blas.dsyrk(1.0, A, lower=1)
-    Rinv, _ = lapack.dpotri(fit.L, lower=1)
-    W -= m * np.tril(Rinv)
-    if corr == "exp":
-        M = W * fit.Psi
-        g = np.empty(Xn.shape[1])
-        for k in range(Xn.shape[1]):
-            g[k] = -theta[k] * np.sum(M * np.abs(Xn[:, k, None] - Xn[None, :, k]))
-        return g
-    M = W * fit.dPsi
-    # sum_{i>=l} M_il (x_ik - x_lk)^2 = sum_i x_ik^2 (M 1)_i + sum_l x_lk^2 (1^T M)_l
-    #                                   - 2 x_k^T M x_k
-    X2 = Xn**2
-    quad = np.einsum("ik,ik->k", Xn, M @ Xn)
-    return theta * (X2.T @ M.sum(axis=1) + X2.T @ M.sum(axis=0) - 2.0 * quad)
 
 
 # --------------------------------------------------------------------------
@@ -328,12 +82,16 @@ class Kriging(RegressorMixin, BaseEstimator):
         Starting (``optimize=True``) or fixed (``optimize=False``) correlation
         parameters; a scalar is broadcast. With ``optimize=True`` the start is
         clipped into ``theta_bounds``; ``None`` (only with ``optimize=True``)
-        starts from the best of 9 isotropic values log-spaced across the
-        bounds (likelihood scan).
-    theta_bounds : tuple (low, high), default (1e-3, 1e2)
+        starts from the best of an isotropic likelihood scan log-spaced across
+        the bounds (1.6 values per decade: 14 for the default bounds).
+    theta_bounds : tuple (low, high), default (1e-6, 1e2)
         Bounds of theta during optimization; each of ``low`` and ``high`` is a
-        scalar (broadcast) or an array of shape (n_features,). The
-        dissertation used [1, 200] with DACE.
+        scalar (broadcast) or an array of shape (n_features,). The low bound
+        matches SMT KRG's 1e-6 (on standardized inputs): a higher one (1e-3,
+        the default before) made very smooth functions (Sphere, WaterFlow,
+        WingWeight of ``smt.problems``) 2-10x less accurate than SMT. A
+        :class:`ThetaBoundWarning` is issued when an optimized theta ends on
+        a bound. The dissertation used [1, 200] with DACE.
     optimize : bool, default True
         Maximize the concentrated likelihood over ``log(theta)``. ``False``
         uses ``theta0`` unchanged (needed for fixed-theta validation and
@@ -379,6 +137,13 @@ class Kriging(RegressorMixin, BaseEstimator):
         Training data as given (``y_train_`` keeps the shape of ``y``).
     optimization_runs_ : list of OptimizationRun
         One entry per L-BFGS-B run (empty when ``optimize=False``).
+    condition_number_ : float
+        LAPACK estimate of the 1-norm condition number of the correlation
+        matrix (nugget included) at ``theta_``. ``predict(return_std=True)``
+        issues an :class:`IllConditionedWarning` when ``condition_number_ * eps``
+        exceeds 1 (no significant digit left) or when the computed variance is
+        zero or negative (clipped) at sites that are not training sites: the
+        standard deviation is then dominated by rounding.
 
     Notes
     -----
@@ -398,6 +163,17 @@ class Kriging(RegressorMixin, BaseEstimator):
 
     Duplicated sites make the interpolating model singular: with the
     default ``nugget=None`` (or ``nugget=0``) they raise a ValueError.
+
+    Silent failures are reported: a theta on a bound and training sites that
+    are all uncorrelated at the fitted theta (e.g. ``normalize=False`` with
+    inputs in units of 1e6: the model is then the trend plus spikes) give a
+    :class:`ThetaBoundWarning`; a correlation matrix whose conditioning makes
+    the predicted variance meaningless gives an :class:`IllConditionedWarning`.
+
+    Threads: fits below 1200 samples run with one BLAS thread
+    (threadpoolctl), larger ones with the library default; on 2 cores this is
+    within a few percent of the faster setting at each size (see
+    ``benchmarks/bench_kriging.py --threads-scan``).
     """
 
     def __init__(
@@ -405,7 +181,7 @@ class Kriging(RegressorMixin, BaseEstimator):
         poly=0,
         corr="gauss",
         theta0=None,
-        theta_bounds=(1e-3, 1e2),
+        theta_bounds=(1e-6, 1e2),
         optimize=True,
         normalize=True,
         nugget=None,
@@ -432,16 +208,16 @@ class Kriging(RegressorMixin, BaseEstimator):
 
     # ------------------------------------------------------------------
     def _check_params(self, d: int):
-        _check_poly(self.poly, "poly", "Kriging")
+        _gp.check_poly(self.poly, "poly", "Kriging")
         for name in ("optimize", "normalize"):
             if not isinstance(getattr(self, name), bool | np.bool_):
                 raise ValueError(
                     f"The '{name}' parameter of Kriging must be True or False. "
                     f"Got {getattr(self, name)!r} instead."
                 )
-        if self.corr not in _CORRS:
+        if self.corr not in _gp.CORRS:
             raise ValueError(
-                f"The 'corr' parameter of Kriging must be one of {_CORRS}. "
+                f"The 'corr' parameter of Kriging must be one of {_gp.CORRS}. "
                 f"Got {self.corr!r} instead."
             )
         if self.output_variance not in ("separate", "pooled"):
@@ -565,15 +341,15 @@ class Kriging(RegressorMixin, BaseEstimator):
                 )
 
         if self.normalize:
-            x_mean, x_std = _mean_std(X, unit_if_zero=True)
-            y_mean, y_std = _mean_std(Y)
+            x_mean, x_std = _gp.mean_std(X, unit_if_zero=True)
+            y_mean, y_std = _gp.mean_std(Y)
         else:
             x_mean, x_std = np.zeros(d), np.ones(d)
             y_mean, y_std = np.zeros(Y.shape[1]), np.ones(Y.shape[1])
         Xn = (X - x_mean) / x_std
         Yn = (Y - y_mean) / y_std
         powers = trend_powers(self.poly, d)
-        F = _trend_matrix(Xn, powers)
+        F = _gp.trend_matrix(Xn, powers)
         sv = linalg.svdvals(F)
         if sv[-1] <= 1e-10 * sv[0]:
             raise ValueError(
@@ -582,15 +358,27 @@ class Kriging(RegressorMixin, BaseEstimator):
                 "or collinear input column cannot carry a polynomial trend."
             )
 
-        ladder = _nugget_ladder(n, self.nugget)
-
-        runs = []
-        if self.optimize:
-            theta, runs = self._optimize(Xn, F, Yn, theta0, lo, hi, ladder)
-        else:
-            theta = theta0
+        ladder = _gp.nugget_ladder(n, self.nugget)
         pooled = self.output_variance == "pooled"
-        fit = _fit_at(theta, Xn, F, Yn, self.corr, ladder, pooled)
+        runs = []
+        with _gp.blas_threads(n):
+            if self.optimize:
+                theta, runs = _gp.maximize_likelihood(
+                    Xn,
+                    F,
+                    Yn,
+                    corr=self.corr,
+                    lo=lo,
+                    hi=hi,
+                    ladder=ladder,
+                    pooled=pooled,
+                    theta0=theta0,
+                    n_starts=self.n_starts,
+                    random_state=self.random_state,
+                )
+            else:
+                theta = theta0
+            fit = _gp.fit_at(theta, Xn, F, Yn, self.corr, ladder, pooled)
         if fit is None:
             if self.nugget is not None:
                 raise ValueError(
@@ -610,6 +398,7 @@ class Kriging(RegressorMixin, BaseEstimator):
                 IllConditionedWarning,
                 stacklevel=2,
             )
+        self._diagnose(fit, theta, lo, hi, x_std if self.normalize else _gp.mean_std(X)[1])
 
         single = y.ndim == 1
         self.X_train_ = X
@@ -624,77 +413,48 @@ class Kriging(RegressorMixin, BaseEstimator):
         self.optimization_runs_ = runs
         self._x_mean, self._x_std, self._y_mean, self._y_std = x_mean, x_std, y_mean, y_std
         self._Xn, self._powers, self._single = Xn, powers, single
-        self._L, self._Q, self._G, self._rho = fit.L, fit.Q, fit.G, fit.rho
+        self._L, self._Q, self._G = fit.L, fit.Q, fit.G
         self._sigma2n = fit.sigma2
         self._gamma = linalg.solve_triangular(
-            fit.L, fit.rho, lower=True, trans="T", check_finite=False
+            fit.L, fit.resid, lower=True, trans="T", check_finite=False
         )
         return self
 
-    def _optimize(self, Xn, F, Yn, theta0, lo, hi, ladder):
-        n, d = Xn.shape
-        m = Yn.shape[1]
-        scale = 1.0 / (n * m)
-        corr = self.corr
-        pooled = self.output_variance == "pooled"
-        scan = []
-        if theta0 is None:
-            # isotropic scan over the bounds (likelihood only, no gradient); the best point
-            # is the first start: anisotropic local searches from one default point miss
-            # the small-theta (near-polynomial) optimum of smooth functions
-            grid = np.exp(np.linspace(np.mean(np.log(lo)), np.mean(np.log(hi)), _N_SCAN))
-            for g in grid:
-                th = np.clip(np.full(d, g), lo, hi)
-                fit = _fit_at(th, Xn, F, Yn, corr, ladder, pooled)
-                if fit is not None:
-                    scan.append((fit.loglik, th))
-            theta0 = max(scan, key=lambda t: t[0])[1] if scan else np.sqrt(lo * hi)
-        start0 = np.clip(theta0, lo, hi)
-        rng = check_random_state(self.random_state)
-        starts = [start0]
-        llo = np.maximum(np.log(lo), np.log(start0) - np.log(10.0))
-        lhi = np.minimum(np.log(hi), np.log(start0) + np.log(10.0))
-        for _ in range(int(self.n_starts) - 1):
-            starts.append(np.exp(rng.uniform(llo, lhi)))
-        bounds = list(zip(np.log(lo), np.log(hi)))
-        worst = [0.0]  # largest objective seen; returned (plus a margin) where R is singular
+    def _diagnose(self, fit, theta, lo, hi, input_std):
+        """Warn about fits that look fine but are not (issue 14 sec. 3).
 
-        def objective(logt):
-            theta = np.exp(logt)
-            fit = _fit_at(theta, Xn, F, Yn, corr, ladder, pooled)
-            if fit is None:  # only with a fixed, too small nugget
-                return worst[0] + 10.0, np.zeros(d)
-            g = _gradient(fit, theta, Xn, corr)
-            val = -fit.loglik * scale
-            worst[0] = max(worst[0], val)
-            return val, -g * scale
-
-        runs, best, best_val = [], None, np.inf
-        for s in starts:
-            res = minimize(
-                objective,
-                np.log(s),
-                jac=True,
-                method="L-BFGS-B",
-                bounds=bounds,
-                options={"maxiter": 200},
-            )
-            theta = np.exp(res.x)
-            runs.append(
-                OptimizationRun(
-                    theta_start=s,
-                    theta=theta,
-                    log_likelihood=-res.fun / scale,
-                    n_evaluations=int(res.nfev),
-                    converged=bool(res.success),
-                    message=str(res.message),
+        * theta ended on a bound (``ThetaBoundWarning``), only when optimized;
+        * every pair of training sites is (numerically) uncorrelated: the model
+          is the trend plus spikes at the data, whatever the optimizer reports
+          (e.g. ``normalize=False`` with inputs in units of 1e6 and the default
+          bounds); the message names the input scale;
+        * the condition number of the correlation matrix is kept in
+          ``condition_number_``; ``predict(return_std=True)`` warns when it
+          makes the predicted variance meaningless.
+        """
+        n = fit.Psi.shape[0]
+        off = fit.Psi.copy()
+        off.flat[:: n + 1] = 0.0
+        uncorrelated = n > 1 and float(off.max()) < _UNCORRELATED
+        if self.optimize and not uncorrelated:
+            _gp.warn_theta_on_bounds("Kriging", theta, lo, hi, stacklevel=4)
+        if uncorrelated:
+            hint = ""
+            if not self.normalize:
+                hint = (
+                    f" With normalize=False the inputs keep their units (std per feature "
+                    f"{np.array2string(np.asarray(input_std), precision=3)}): pass "
+                    "normalize=True or theta_bounds scaled by 1 / std**2."
                 )
+            warnings.warn(
+                f"Kriging: at theta={np.array2string(theta, precision=3)} no two training "
+                f"sites are correlated (largest correlation {off.max():.2g}); predictions "
+                "revert to the trend between the data." + hint,
+                ThetaBoundWarning if self.optimize else IllConditionedWarning,
+                stacklevel=3,
             )
-            if res.fun < best_val:
-                best, best_val = theta, res.fun
-        if best is None:
-            best = start0
-        return best, runs
+        rcond = _gp.reciprocal_condition(fit)
+        self.condition_number_ = float(np.inf) if rcond <= 0 else 1.0 / rcond
 
     # ------------------------------------------------------------------
     def _as_output(self, Yn):
@@ -729,8 +489,8 @@ class Kriging(RegressorMixin, BaseEstimator):
         chunk = max(1, 2**21 // max(n, 1))
         for a in range(0, X.shape[0], chunk):
             xb = Xn[a : a + chunk]
-            r, _ = _correlation(xb, self._Xn, self.theta_, self.corr)
-            f = _trend_matrix(xb, self._powers)
+            r, _ = _gp.correlation(xb, self._Xn, self.theta_, self.corr)
+            f = _gp.trend_matrix(xb, self._powers)
             mean[a : a + chunk] = f @ self._beta_n + r @ self._gamma
             if return_std:
                 rt = linalg.solve_triangular(self._L, r.T, lower=True, check_finite=False)
@@ -742,8 +502,40 @@ class Kriging(RegressorMixin, BaseEstimator):
         mean = self._as_output(mean)
         if not return_std:
             return mean
+        self._check_variance(mse, Xn)
         std = np.sqrt(np.maximum(mse, 0.0))[:, None] * np.sqrt(self._sigma2n) * self._y_std
         return mean, (std[:, 0] if self._single else std)
+
+    def _check_variance(self, mse, Xn):
+        """Warn when rounding dominates the predicted variance (issue 14 sec. 3).
+
+        Two signs: the condition number of R exceeds 1/eps (no significant
+        digit left in ``r^T R^-1 r``), or the computed variance is zero or
+        negative (clipped) at a site that is not a training site.
+        """
+        bad = np.flatnonzero(mse <= 0.0)
+        n_new = 0
+        if bad.size:
+            # a zero variance is right at a training site (interpolation): skip those
+            d2 = cdist(Xn[bad], self._Xn, "sqeuclidean").min(axis=1)
+            n_new = int(np.count_nonzero(d2 > 1e-20 * max(1.0, float(np.max(self._Xn**2)))))
+        cond = self.condition_number_
+        if n_new == 0 and cond * _gp.EPS <= _VARIANCE_RESOLUTION:
+            return
+        what = (
+            f"the computed variance is zero or negative at {n_new} of {mse.size} sites that "
+            "are not training sites"
+            if n_new
+            else "the variance can be far too small away from the data"
+        )
+        warnings.warn(
+            f"Kriging.predict: the predicted standard deviation is dominated by rounding: "
+            f"the correlation matrix has condition number ~{cond:.2g} (nugget "
+            f"{self.nugget_:.2g}), beyond 1/eps, and {what}. Use a larger fixed `nugget`, "
+            "fewer or more spread-out sites, or a larger theta.",
+            IllConditionedWarning,
+            stacklevel=3,
+        )
 
     @property
     def _beta_n(self):
@@ -766,10 +558,6 @@ class Kriging(RegressorMixin, BaseEstimator):
             LOO predictions, same shape as the training ``y``.
         """
         check_is_fitted(self, "theta_")
-        Rinv, _ = lapack.dpotri(self._L, lower=1)
-        diag = np.diag(Rinv).copy()
-        B = linalg.solve_triangular(self._L, self._Q, lower=True, trans="T", check_finite=False)
-        qii = diag - np.einsum("ij,ij->i", B, B)
         Yn = (self.y_train_.reshape(len(self.y_train_), -1) - self._y_mean) / self._y_std
-        pred = Yn - self._gamma / qii[:, None]
+        pred = Yn - _gp.loo_residuals(self._L, self._Q, self._gamma)
         return self._as_output(pred)

@@ -1,4 +1,4 @@
-"""POD/SVD basis of snapshot matrices and the POD + regressor field surrogate.
+"""POD/SVD basis, the POD + regressor field surrogate and its multi-fidelity variant.
 
 Conventions
 -----------
@@ -33,7 +33,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from romkit.utils import check_array
 
-__all__ = ["PODBasis", "PODSurrogate"]
+__all__ = ["MultiFidelityPOD", "PODBasis", "PODSurrogate"]
 
 
 def _check_fields(P, name: str, n_points: int | None = None) -> np.ndarray:
@@ -281,6 +281,44 @@ class PODBasis(TransformerMixin, BaseEstimator):
         return _check_rows(A, name, self.n_components_, "n_components_ columns")
 
 
+class _IntegratedQuantitiesMixin:
+    """``integrate`` / ``predict_integrated`` of the field surrogates (one copy for both).
+
+    Integrated quantities (forces, moments, generalized forces) are linear
+    functionals of the field, the rows of ``functionals``.
+    """
+
+    def integrate(self, fields):
+        """Apply the linear ``functionals`` to fields: ``q = fields @ functionals.T``.
+
+        Parameters
+        ----------
+        fields : array_like of shape (n, n_points)
+
+        Returns
+        -------
+        ndarray of shape (n, n_quantities)
+        """
+        check_is_fitted(self)
+        if getattr(self, "_single", False):
+            fields = np.reshape(fields, (-1, 1))
+        return _integrate(self, fields)
+
+    def predict_integrated(self, X):
+        """Integrated quantities (forces, moments, generalized forces) at ``X``.
+
+        Parameters
+        ----------
+        X : array_like of shape (n, n_features)
+
+        Returns
+        -------
+        ndarray of shape (n, n_quantities)
+            ``predict(X) @ functionals.T``.
+        """
+        return self.integrate(self.predict(X))
+
+
 def _regressor_has_loo(self) -> bool:
     reg = getattr(self, "regressor_", None)
     if reg is None:
@@ -288,7 +326,7 @@ def _regressor_has_loo(self) -> bool:
     return reg is None or hasattr(reg, "loo_predict")
 
 
-class PODSurrogate(RegressorMixin, BaseEstimator):
+class PODSurrogate(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
     """Field surrogate: POD basis of the output fields plus a regressor of the amplitudes.
 
     The flow of Fig. 2.6 (single fidelity): the training fields are reduced to
@@ -417,36 +455,6 @@ class PODSurrogate(RegressorMixin, BaseEstimator):
         fields = self.basis_.inverse_transform(self.predict_amplitudes(X))
         return fields[:, 0] if self._single else fields
 
-    def integrate(self, fields):
-        """Apply the linear ``functionals`` to fields: ``q = fields @ functionals.T``.
-
-        Parameters
-        ----------
-        fields : array_like of shape (n, n_points)
-
-        Returns
-        -------
-        ndarray of shape (n, n_quantities)
-        """
-        check_is_fitted(self)
-        if self._single:
-            fields = np.reshape(fields, (-1, 1))
-        return _integrate(self, fields)
-
-    def predict_integrated(self, X):
-        """Integrated quantities (forces, moments, generalized forces) at ``X``.
-
-        Parameters
-        ----------
-        X : array_like of shape (n, n_features)
-
-        Returns
-        -------
-        ndarray of shape (n, n_quantities)
-            ``predict(X) @ functionals.T``.
-        """
-        return self.integrate(self.predict(X))
-
     @available_if(_regressor_has_loo)
     def loo_predict(self):
         """Closed-form leave-one-out fields (when the regressor has ``loo_predict``).
@@ -470,3 +478,122 @@ class PODSurrogate(RegressorMixin, BaseEstimator):
         check_is_fitted(self)
         fields = self.basis_.inverse_transform(self._pad_amplitudes(self.regressor_.loo_predict()))
         return fields[:, 0] if self._single else fields
+
+
+class MultiFidelityPOD(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
+    """Multi-fidelity field surrogate: expensive POD basis + co-Kriging of modal coefficients.
+
+    The pre-processing block of Fig. 2.6: the SVD of the expensive snapshots
+    gives the basis ``Xi = U_e S_e``; the expensive coefficients are the rows of
+    ``V_e`` and the cheap snapshots are projected onto the same basis,
+    ``V_c^T = S_e^-1 U_e^T p_c`` (Eq. 2.28-2.30); a co-Kriging maps inputs to
+    the coefficients, and a field is reconstructed as ``p_hat = Xi v_hat``.
+
+    Parameters
+    ----------
+    basis : PODBasis, optional
+        Unfitted basis for the expensive snapshots (cloned). Default
+        ``PODBasis()``: all modes, as the dissertation (Fig. 4.8 shows that
+        an ``energy`` truncation loses little).
+    cokriging : CoKriging, optional
+        Unfitted co-Kriging (cloned). Default ``CoKriging()`` (``rho="fast"``).
+    functionals : array_like of shape (n_quantities, n_points), optional
+        Linear functionals for :meth:`predict_integrated` (forces, moments,
+        generalized forces).
+
+    Attributes
+    ----------
+    basis_ : PODBasis
+    cokriging_ : CoKriging
+    n_features_in_ : int
+    n_points_ : int
+    """
+
+    def __init__(self, basis=None, cokriging=None, functionals=None):
+        self.basis = basis
+        self.cokriging = cokriging
+        self.functionals = functionals
+
+    def fit(self, X_cheap, P_cheap, X_exp, P_exp):
+        """Build the expensive basis, project both snapshot sets and fit the co-Kriging.
+
+        Parameters
+        ----------
+        X_cheap : array_like of shape (n_cheap, n_features)
+        P_cheap : array_like of shape (n_cheap, n_points)
+            Cheap snapshots, one field per row.
+        X_exp : array_like of shape (n_exp, n_features)
+        P_exp : array_like of shape (n_exp, n_points)
+            Expensive snapshots on the same points.
+
+        Returns
+        -------
+        self
+        """
+        Pe = _check_fields(P_exp, "P_exp")
+        Pc = _check_fields(P_cheap, "P_cheap")
+        if Pc.shape[1] != Pe.shape[1]:
+            raise ValueError(
+                f"`P_cheap` and `P_exp` must have the same number of points (columns); got "
+                f"{Pc.shape[1]} and {Pe.shape[1]}."
+            )
+        from romkit._cokriging import CoKriging
+
+        basis = _clone_basis(self.basis)
+        if self.cokriging is not None and not isinstance(self.cokriging, CoKriging):
+            raise ValueError(
+                f"`cokriging` must be a CoKriging or None; got {type(self.cokriging).__name__}."
+            )
+        if self.functionals is not None:
+            _check_functionals(self.functionals, Pe.shape[1])
+        self.basis_ = basis.fit(Pe)
+        Ve = self.basis_.project(Pe)  # rows of V_e
+        Vc = self.basis_.project(Pc)  # Eq. 2.30
+        ck = CoKriging() if self.cokriging is None else clone(self.cokriging)
+        self.cokriging_ = ck.fit(X_cheap, Vc, X_exp, Ve)
+        self.n_features_in_ = self.cokriging_.n_features_in_
+        self.n_points_ = Pe.shape[1]
+        return self
+
+    def predict_coefficients(self, X):
+        """Co-Kriging prediction of the modal coefficients ``v_hat`` (rows of ``V``, Eq. 2.30).
+
+        Parameters
+        ----------
+        X : array_like of shape (n, n_features)
+
+        Returns
+        -------
+        ndarray of shape (n, basis_.n_components_)
+        """
+        check_is_fitted(self)
+        V = np.asarray(self.cokriging_.predict(X), dtype=float)
+        return V.reshape(V.shape[0], -1)
+
+    def predict(self, X):
+        """Predicted fields ``p_hat = Xi v_hat`` at ``X`` (Fig. 2.6).
+
+        Parameters
+        ----------
+        X : array_like of shape (n, n_features)
+
+        Returns
+        -------
+        ndarray of shape (n, n_points)
+        """
+        check_is_fitted(self)
+        return self.basis_.reconstruct(self.predict_coefficients(X))
+
+    def loo_predict(self):
+        """Closed-form leave-one-out fields at the expensive points.
+
+        The cheap level, ``rho``, the difference theta and the POD basis are
+        held fixed (see :meth:`CoKriging.loo_predict`).
+
+        Returns
+        -------
+        ndarray of shape (n_exp, n_points)
+        """
+        check_is_fitted(self)
+        V = np.asarray(self.cokriging_.loo_predict(), dtype=float)
+        return self.basis_.reconstruct(V.reshape(V.shape[0], -1))

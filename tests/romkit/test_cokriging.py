@@ -200,3 +200,22 @@ def test_level_errors_name_cokriging_arguments():
         CoKriging(rho="ls").fit(XC, np.ones(11), XE, ye)
     with pytest.raises(ValueError, match=r"difference level: `X_exp` has duplicated"):
         CoKriging(rho="ls", poly_diff=0).fit(XC, yc, np.r_[XE, XE[:1]], np.r_[ye, ye[:1]])
+
+
+def test_mle_rho_is_the_likelihood_optimum_of_the_difference_level():
+    # rho enters the difference level of the shared GP core as a trend column: at the fitted
+    # theta_d, refitting the difference Kriging on y_e - rho c for other rho lowers the likelihood
+    m = _fit_forrester(rho="mle")
+    c = m.cheap_model_.predict(XE)
+    ye = f_exp(XE[:, 0])
+    theta_d = m.diff_model_.theta_
+
+    def loglik(rho):
+        k = Kriging(poly=1, theta0=theta_d, optimize=False).fit(XE, ye - rho * c)
+        # the normalization by the std of the differences shifts the log-likelihood by
+        # n log(std): undo it to compare different rho
+        return k.log_likelihood_ - len(ye) * np.log(np.std(ye - rho * c, ddof=1))
+
+    best = loglik(m.rho_)
+    for step in (-1e-3, 1e-3, -0.1, 0.1):
+        assert loglik(m.rho_ + step) < best

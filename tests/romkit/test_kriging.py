@@ -117,19 +117,19 @@ def test_gradient_matches_finite_differences(corr, pooled):
     Xn = rng.normal(size=(n, d))
     Y = np.column_stack([np.sin(Xn @ [1.0, 0.5, -0.3]), Xn[:, 0] * Xn[:, 2]])
     Y = (Y - Y.mean(0)) / Y.std(0)
-    F = K._trend_matrix(Xn, K.trend_powers(1, d))
+    F = K._gp.trend_matrix(Xn, K.trend_powers(1, d))
     ladder = [1e-10]
     theta = np.array([0.3, 0.9, 0.1]) if corr != "exp" else np.array([0.2, 0.5, 0.1])
     Y = Y * [1.0, 0.2]  # unequal variances, so pooled and separate differ
-    fit = K._fit_at(theta, Xn, F, Y, corr, ladder, pooled)
-    g = K._gradient(fit, theta, Xn, corr)
+    fit = K._gp.fit_at(theta, Xn, F, Y, corr, ladder, pooled)
+    g = K._gp.gradient(fit, theta, Xn, corr)
     h = 1e-6
     fd = np.empty(d)
     for k in range(d):
         e = np.zeros(d)
         e[k] = h
-        lp = K._fit_at(theta * np.exp(e), Xn, F, Y, corr, ladder, pooled).loglik
-        lm = K._fit_at(theta * np.exp(-e), Xn, F, Y, corr, ladder, pooled).loglik
+        lp = K._gp.fit_at(theta * np.exp(e), Xn, F, Y, corr, ladder, pooled).loglik
+        lm = K._gp.fit_at(theta * np.exp(-e), Xn, F, Y, corr, ladder, pooled).loglik
         fd[k] = (lp - lm) / (2 * h)
     np.testing.assert_allclose(g, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
 
@@ -156,7 +156,8 @@ def test_default_start_scan_beats_every_isotropic_theta():
     X = rng.uniform(-2, 2, (60, 4))
     y = _smooth(X)
     k = Kriging(poly=2, n_starts=1).fit(X, y)
-    for g in np.exp(np.linspace(np.log(1e-3), np.log(1e2), K._N_SCAN)):
+    lo, hi = Kriging().theta_bounds
+    for g in np.exp(np.linspace(np.log(lo), np.log(hi), K._gp.n_scan(lo, hi))):
         kg = Kriging(poly=2, theta0=g, optimize=False).fit(X, y)
         assert k.log_likelihood_ >= kg.log_likelihood_ - 1e-9
 
@@ -201,8 +202,8 @@ def test_nugget_escalation_warns_and_stays_finite(monkeypatch):
     rng = np.random.default_rng(5)
     X = rng.uniform(0, 1, (60, 2))
     y = np.sin(3 * X[:, 0]) + X[:, 1]
-    real = K._cholesky
-    monkeypatch.setattr(K, "_cholesky", lambda P, nug: None if nug < 1e-9 else real(P, nug))
+    real = K._gp.cholesky
+    monkeypatch.setattr(K._gp, "cholesky", lambda P, nug: None if nug < 1e-9 else real(P, nug))
     with pytest.warns(K.IllConditionedWarning, match="nugget raised"):
         k = Kriging(theta0=0.5, optimize=False).fit(X, y)
     base = (10 + 60) * np.finfo(float).eps
@@ -352,3 +353,109 @@ def test_unfitted_raises():
 @parametrize_with_checks([Kriging()], expected_failed_checks=lambda est: K.EXPECTED_FAILED_CHECKS)
 def test_sklearn_estimator_checks(estimator, check):
     check(estimator)
+
+
+# ---------------------------------------------------------------- GP core
+@pytest.mark.parametrize("corr", ["gauss", "exp"])
+def test_gradient_with_extra_trend_column_matches_finite_differences(corr):
+    # rho as a per-output GLS trend column (co-Kriging "mle"): the envelope theorem keeps the
+    # analytic gradient exact although rho and beta move with theta
+    rng = np.random.default_rng(11)
+    n, d = 35, 2
+    Xn = rng.normal(size=(n, d))
+    C = np.column_stack([np.sin(Xn[:, 0]), np.cos(Xn @ [0.5, 1.0])])
+    Y = 1.7 * C + 0.3 * np.column_stack([Xn[:, 1] ** 2, np.sin(2 * Xn[:, 0])])
+    F = K._gp.trend_matrix(Xn, K.trend_powers(1, d))
+    theta = np.array([0.4, 0.8])
+    fit = K._gp.fit_at(theta, Xn, F, Y, corr, [1e-10], False, C)
+    g = K._gp.gradient(fit, theta, Xn, corr)
+    h = 1e-4  # the Gaussian matrix here is ill-conditioned: smaller steps are rounding noise
+    fd = np.empty(d)
+    for k in range(d):
+        e = np.zeros(d)
+        e[k] = h
+        lp = K._gp.fit_at(theta * np.exp(e), Xn, F, Y, corr, [1e-10], False, C).loglik
+        lm = K._gp.fit_at(theta * np.exp(-e), Xn, F, Y, corr, [1e-10], False, C).loglik
+        fd[k] = (lp - lm) / (2 * h)
+    np.testing.assert_allclose(g, fd, rtol=1e-4, atol=1e-6 * np.abs(fd).max())
+    # rho is the GLS coefficient: refitting y - rho c with rho moved away lowers the likelihood
+    for j in range(2):
+        for step in (-0.05, 0.05):
+            Yj = Y[:, [j]] - (fit.rho[j] + step) * C[:, [j]]
+            ll = K._gp.fit_at(theta, Xn, F, Yj, corr, [1e-10]).loglik
+            ll0 = K._gp.fit_at(theta, Xn, F, Y[:, [j]] - fit.rho[j] * C[:, [j]], corr, [1e-10])
+            assert ll < ll0.loglik
+
+
+def test_default_bounds_reach_very_smooth_functions_as_smt():
+    # issue 15 sec. 5: with a 1e-3 lower bound theta ended on it for very smooth functions
+    # (Sphere of smt.problems) and the hold-out error was ~10x SMT KRG's; at the new default
+    # (1e-6, SMT's own bound) it matches SMT, and the old bound warns that theta is pinned
+    problems = pytest.importorskip("smt.problems")
+    smt_krg = pytest.importorskip("smt.surrogate_models").KRG
+    from smt.sampling_methods import LHS
+
+    prob = problems.Sphere(ndim=3)
+    X = LHS(xlimits=prob.xlimits, seed=1)(36)
+    Xt = LHS(xlimits=prob.xlimits, seed=2)(400)
+    y, yt = prob(X)[:, 0], prob(Xt)[:, 0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", K.ThetaBoundWarning)
+        ours = np.sqrt(np.mean((Kriging().fit(X, y).predict(Xt) - yt) ** 2))
+    sm = smt_krg(poly="constant", corr="squar_exp", print_global=False)
+    sm.set_training_values(X, y)
+    sm.train()
+    theirs = np.sqrt(np.mean((sm.predict_values(Xt)[:, 0] - yt) ** 2))
+    assert ours <= 1.1 * theirs, (ours, theirs)
+    with pytest.warns(K.ThetaBoundWarning, match="lower bound 0.001"):
+        old = Kriging(theta_bounds=(1e-3, 1e2)).fit(X, y)
+    assert np.sqrt(np.mean((old.predict(Xt) - yt) ** 2)) > 1.3 * ours
+
+
+def test_theta_on_upper_bound_warns():
+    rng = np.random.default_rng(12)
+    X = rng.uniform(0, 1, (30, 1))
+    y = np.sin(20 * X[:, 0])  # the default bounds give theta ~ 2.2
+    with pytest.warns(K.ThetaBoundWarning, match="upper bound 0.5"):
+        k = Kriging(theta_bounds=(1e-2, 0.5)).fit(X, y)
+    assert k.theta_[0] == pytest.approx(0.5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", K.ThetaBoundWarning)
+        Kriging().fit(X, y)  # interior optimum: silent
+
+
+def test_unnormalized_inputs_of_large_units_warn():
+    # issue 14 sec. 3: normalize=False with inputs in units of 1e6 gave a constant prediction
+    # with every optimizer run "converged" and no warning
+    rng = np.random.default_rng(13)
+    X = rng.uniform(0, 1, (40, 2)) * 1e6
+    y = np.sin(3 * X[:, 0] / 1e6) + X[:, 1] / 1e6
+    with pytest.warns(K.ThetaBoundWarning, match="no two training sites are correlated") as rec:
+        Kriging(normalize=False).fit(X, y)
+    assert "normalize=False" in str(rec[0].message) and "std per feature" in str(rec[0].message)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", K.ThetaBoundWarning)
+        k = Kriging().fit(X, y)  # normalized: fine, and no warning
+    assert np.ptp(k.predict(X + 1e4)) > 0.5
+
+
+def test_rounding_dominated_variance_warns_only_when_std_is_asked():
+    # issue 14 sec. 3: n = 2000, d = 2, fixed small theta gave std exactly 0 at 14 % of new
+    # sites without a word; n = 800 shows the same at lower cost
+    rng = np.random.default_rng(0)
+    X = rng.uniform(0, 1, (800, 2))
+    y = np.sin(3 * X[:, 0]) + np.cos(2 * X[:, 1])
+    Xt = rng.uniform(0, 1, (300, 2))
+    k = Kriging(theta0=1e-3, optimize=False).fit(X, y)
+    assert k.condition_number_ * np.finfo(float).eps > 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        k.predict(Xt)  # the mean is fine: no warning
+    with pytest.warns(K.IllConditionedWarning, match="dominated by rounding") as rec:
+        _, std = k.predict(Xt, return_std=True)
+    assert np.any(std == 0) and "not training sites" in str(rec[0].message)
+    # a well-conditioned model stays silent, also at its own training sites (std 0 is right)
+    good = Kriging(theta0=30.0, optimize=False).fit(X[:200], y[:200])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        good.predict(np.vstack([Xt, X[:5]]), return_std=True)

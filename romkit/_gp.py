@@ -1,0 +1,557 @@
+"""Gaussian-process core shared by Kriging and both co-Kriging levels.
+
+One numerical path for every Gaussian-process fit in romkit (dissertation
+Sec. 2.1, 2.3.2-2.3.3): correlation functions with their derivatives, the
+polynomial trend, the concentrated (profile) likelihood with generalized
+least squares for the trend and analytic gradients with respect to
+``log(theta)``, DACE's nugget ladder, the multi-start L-BFGS-B maximization,
+Dubrule's closed-form leave-one-out, and the choice of BLAS threads by
+problem size. :class:`romkit.Kriging` is a thin estimator around it;
+:class:`romkit.CoKriging` uses it for the cheap level, the difference level
+and ``rho="mle"``, where the scaled cheap prediction is one more trend column
+(per output) of the difference level (Le Gratiet 2013), so ``rho`` is a GLS
+coefficient with the same likelihood, variance floor and gradients.
+
+Notation (all on normalized data): ``R = Psi + nugget * I`` (n x n),
+``R = L L^T``, ``F`` the trend matrix (n x p), ``F~ = L^-1 F = Q G`` (thin QR),
+``y~ = L^-1 y``, ``beta = G^-1 Q^T y~`` (generalized least squares),
+``r = y~ - F~ beta``, ``sigma2 = |r|^2 / n`` and ``alpha = L^-T r``. With an
+extra per-output column ``c_j`` (``rho="mle"``), ``y~_j`` and ``c~_j = L^-1 c_j``
+are first projected off ``Q`` (Frisch-Waugh), ``rho_j`` is their regression
+coefficient and ``y~_j - rho_j c~_j`` takes the place of ``y~_j``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import itertools
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg
+from scipy.linalg import blas, lapack
+from scipy.optimize import minimize
+from scipy.spatial.distance import cdist
+from sklearn.utils import check_random_state
+
+__all__ = [
+    "CORRS",
+    "GPFit",
+    "IllConditionedWarning",
+    "OptimizationRun",
+    "ThetaBoundWarning",
+    "blas_threads",
+    "correlation",
+    "fit_at",
+    "gradient",
+    "loo_residuals",
+    "maximize_likelihood",
+    "n_trend_terms",
+    "nugget_ladder",
+    "trend_matrix",
+    "trend_powers",
+]
+
+CORRS = ("gauss", "matern52", "exp")
+EPS = np.finfo(float).eps
+MAX_NUGGET = 1e-1  # R + 0.1 I is always numerically positive definite
+_SQRT5 = math.sqrt(5.0)
+#: isotropic scan points per decade of the theta bounds (9 points over 1e-3 .. 1e2)
+SCAN_PER_DECADE = 1.6
+#: below this many samples a fit runs with one BLAS thread (see blas_threads)
+THREADED_MIN_SAMPLES = 1200
+
+
+class IllConditionedWarning(RuntimeWarning):
+    """The correlation matrix was ill-conditioned (nugget raised, or variance unreliable)."""
+
+
+class ThetaBoundWarning(UserWarning):
+    """A fitted correlation parameter ended on a bound of ``theta_bounds``."""
+
+
+@dataclass(frozen=True)
+class OptimizationRun:
+    """One L-BFGS-B run of the likelihood maximization.
+
+    Attributes
+    ----------
+    theta_start : numpy.ndarray
+        Starting correlation parameters, shape (n_features,).
+    theta : numpy.ndarray
+        Final correlation parameters of this run.
+    log_likelihood : float
+        Concentrated log-likelihood at ``theta`` (normalized data, summed over outputs).
+    n_evaluations : int
+        Likelihood (and gradient) evaluations used.
+    converged : bool
+        Whether L-BFGS-B reported success.
+    message : str
+        L-BFGS-B status message.
+    """
+
+    theta_start: np.ndarray
+    theta: np.ndarray
+    log_likelihood: float
+    n_evaluations: int
+    converged: bool
+    message: str
+
+
+# --------------------------------------------------------------------------
+# threads
+# --------------------------------------------------------------------------
+_CONTROLLER = []
+
+
+def blas_threads(n_samples: int):
+    """Context manager choosing the BLAS threads of a fit by its size.
+
+    Below :data:`THREADED_MIN_SAMPLES` samples the factorizations are too small
+    for a second thread to pay for its synchronization (measured on 2 cores:
+    n = 500, d = 5 fits took 2.5x longer with two OpenBLAS threads than with
+    one), so the fit runs single-threaded; above it the library default is
+    kept. Uses threadpoolctl (a scikit-learn dependency); if the threading
+    library cannot be controlled the call is a no-op.
+
+    Parameters
+    ----------
+    n_samples : int
+        Size of the correlation matrix.
+
+    Returns
+    -------
+    contextlib.AbstractContextManager
+    """
+    if n_samples >= THREADED_MIN_SAMPLES:
+        return contextlib.nullcontext()
+    if not _CONTROLLER:
+        from threadpoolctl import ThreadpoolController
+
+        _CONTROLLER.append(ThreadpoolController())
+    ctl = _CONTROLLER[0]
+    if all(info.get("num_threads", 1) <= 1 for info in ctl.info() if info["user_api"] == "blas"):
+        return contextlib.nullcontext()
+    return ctl.limit(limits=1, user_api="blas")
+
+
+# --------------------------------------------------------------------------
+# trend
+# --------------------------------------------------------------------------
+def trend_powers(poly: int, n_features: int) -> np.ndarray:
+    """Exponents of all monomials of total order <= ``poly`` in ``n_features`` variables.
+
+    Parameters
+    ----------
+    poly : int
+        Total polynomial order (0, 1, 2 or 3).
+    n_features : int
+        Number of input variables.
+
+    Returns
+    -------
+    numpy.ndarray
+        Integer array of shape (n_terms, n_features); row ``t`` holds the
+        exponents of monomial ``t`` (constant first, then by increasing order).
+    """
+    rows = []
+    for order in range(poly + 1):
+        for combo in itertools.combinations_with_replacement(range(n_features), order):
+            row = np.zeros(n_features, dtype=int)
+            for k in combo:
+                row[k] += 1
+            rows.append(row)
+    return np.array(rows, dtype=int).reshape(len(rows), n_features)
+
+
+def n_trend_terms(poly: int, n_features: int) -> int:
+    """Count the trend terms of a total-order ``poly`` polynomial: C(n_features + poly, poly).
+
+    Parameters
+    ----------
+    poly : int
+        Total polynomial order.
+    n_features : int
+        Number of input variables.
+
+    Returns
+    -------
+    int
+    """
+    return math.comb(int(n_features) + int(poly), int(poly))
+
+
+def trend_matrix(Xn: np.ndarray, powers: np.ndarray) -> np.ndarray:
+    """Evaluate the monomials ``powers`` at the (normalized) points ``Xn``.
+
+    Parameters
+    ----------
+    Xn : numpy.ndarray of shape (n, d)
+    powers : numpy.ndarray of shape (p, d)
+        As returned by :func:`trend_powers`.
+
+    Returns
+    -------
+    numpy.ndarray of shape (n, p)
+    """
+    n = Xn.shape[0]
+    F = np.ones((n, powers.shape[0]))
+    for t, row in enumerate(powers):
+        for k in np.flatnonzero(row):
+            F[:, t] *= Xn[:, k] ** row[k]
+    return F
+
+
+def check_poly(value, name: str, owner: str) -> int:
+    """Validate a trend order: an int in {0, 1, 2, 3} (shared by Kriging and CoKriging)."""
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | np.integer)
+        or value not in (0, 1, 2, 3)
+    ):
+        raise ValueError(
+            f"The '{name}' parameter of {owner} must be an int in {{0, 1, 2, 3}}. "
+            f"Got {value!r} instead."
+        )
+    return int(value)
+
+
+def mean_std(A: np.ndarray, *, unit_if_zero: bool = False):
+    """Column means and standard deviations (``ddof=1``) without overflow or underflow.
+
+    The deviations are scaled by their largest magnitude before squaring, so data of
+    order 1e200 or 1e-300 get a finite, nonzero std (``A.std`` returns inf or 0 there,
+    which turned into NaN predictions or a misleading singular-matrix error). With
+    ``unit_if_zero`` a zero std (constant column) is replaced by 1.
+    """
+    mean = A.mean(axis=0)
+    dev = A - mean
+    scale = np.max(np.abs(dev), axis=0)
+    safe = np.where(scale > 0, scale, 1.0)
+    std = safe * np.sqrt(np.sum((dev / safe) ** 2, axis=0) / max(A.shape[0] - 1, 1))
+    std = np.where(scale > 0, std, 0.0)
+    if unit_if_zero:
+        std = np.where(std > 0, std, 1.0)
+    return mean, std
+
+
+def nugget_ladder(n: int, nugget) -> list[float]:
+    """Nuggets to try in turn.
+
+    ``[nugget]`` if fixed, else DACE's ``(10 + n) eps`` times ``10**k`` up to ``MAX_NUGGET``.
+    """
+    if nugget is not None:
+        return [float(nugget)]
+    base = (10 + n) * EPS
+    return [base * 10.0**i for i in range(int(np.ceil(np.log10(MAX_NUGGET / base))) + 1)]
+
+
+# --------------------------------------------------------------------------
+# correlation functions
+# --------------------------------------------------------------------------
+def correlation(A: np.ndarray, B: np.ndarray | None, theta: np.ndarray, corr: str):
+    """Correlation matrix between rows of ``A`` and rows of ``B`` (``B=None``: A with itself).
+
+    Returns ``(Psi, G)`` where, for the squared-distance kernels (gauss,
+    matern52), ``dPsi/dlog(theta_k) = theta_k * (a_k - b_k)^2 * G``; for "exp"
+    ``G`` is ``None``.
+    """
+    if corr == "exp":
+        d1 = cdist(A * theta, A * theta if B is None else B * theta, "cityblock")
+        return np.exp(-d1), None
+    s = np.sqrt(theta)
+    d2 = cdist(A * s, A * s if B is None else B * s, "sqeuclidean")
+    if corr == "gauss":
+        psi = np.exp(-d2)
+        return psi, -psi
+    h = np.sqrt(d2)
+    e = np.exp(-_SQRT5 * h)
+    psi = (1.0 + _SQRT5 * h + (5.0 / 3.0) * d2) * e
+    return psi, -(5.0 / 6.0) * (1.0 + _SQRT5 * h) * e
+
+
+def cholesky(Psi: np.ndarray, nugget: float):
+    """Lower Cholesky factor of ``Psi + nugget I`` or ``None`` if not positive definite."""
+    R = Psi.copy()
+    R.flat[:: R.shape[0] + 1] += nugget
+    c, info = lapack.dpotrf(R, lower=1, clean=1, overwrite_a=1)
+    if info != 0 or not np.all(np.isfinite(np.diag(c))):
+        return None
+    return c
+
+
+# --------------------------------------------------------------------------
+# likelihood
+# --------------------------------------------------------------------------
+@dataclass
+class GPFit:
+    """Everything computed at one theta.
+
+    ``rho`` holds the GLS coefficients of the extra per-output trend columns
+    (``None`` without them); ``resid`` is the whitened residual ``r``.
+    """
+
+    L: np.ndarray
+    Q: np.ndarray
+    G: np.ndarray
+    beta: np.ndarray
+    resid: np.ndarray
+    sigma2: np.ndarray
+    logdet: float
+    loglik: float
+    nugget: float
+    Psi: np.ndarray
+    dPsi: np.ndarray | None
+    obj_var: np.ndarray  # process variance per output as seen by the objective
+    rho: np.ndarray | None = None
+
+
+def fit_at(theta, Xn, F, Y, corr, nuggets, pooled=False, C=None):
+    """GLS fit and concentrated log-likelihood at ``theta``, trying each nugget in turn.
+
+    Parameters
+    ----------
+    theta : numpy.ndarray of shape (d,)
+    Xn : numpy.ndarray of shape (n, d)
+        Normalized inputs.
+    F : numpy.ndarray of shape (n, p)
+        Trend matrix shared by all outputs.
+    Y : numpy.ndarray of shape (n, m)
+        Normalized outputs.
+    corr : str
+    nuggets : list of float
+        Nugget ladder (:func:`nugget_ladder`).
+    pooled : bool
+        ``False``: one process variance per output (the sum of the per-output
+        concentrated log-likelihoods); ``True``: one common variance for all
+        (normalized) outputs, DACE's objective ``(sum_j sigma2_j) |R|^(1/n)``.
+    C : numpy.ndarray of shape (n, m), optional
+        One extra trend column per output (the cheap prediction of co-Kriging,
+        Eq. 2.31 with ``rho`` as its coefficient).
+
+    Returns
+    -------
+    GPFit or None
+        ``None`` when no nugget gives a positive definite matrix, or when an
+        extra column is collinear with the trend.
+    """
+    n, m = Y.shape
+    Psi, dPsi = correlation(Xn, None, theta, corr)
+    p = F.shape[1]
+    for nug in nuggets:
+        L = cholesky(Psi, nug)
+        if L is None:
+            continue
+        rhs = np.hstack([F, Y] if C is None else [F, Y, C])
+        B = linalg.solve_triangular(L, rhs, lower=True, check_finite=False)
+        Ft, Yt = B[:, :p], B[:, p : p + m]
+        Q, G = linalg.qr(Ft, mode="economic", check_finite=False)
+        dG = np.abs(np.diag(G))
+        if dG.min() <= 1e-12 * max(dG.max(), 1e-300):
+            continue
+        rho = None
+        if C is not None:
+            Ct = B[:, p + m :]
+            Cp = Ct - Q @ (Q.T @ Ct)
+            cc = np.einsum("ij,ij->j", Cp, Cp)
+            if np.any(cc <= 1e-14 * np.einsum("ij,ij->j", Ct, Ct)):
+                return None
+            Yp = Yt - Q @ (Q.T @ Yt)
+            rho = np.einsum("ij,ij->j", Cp, Yp) / cc
+            Yt = Yt - Ct * rho
+        beta = linalg.solve_triangular(G, Q.T @ Yt, lower=False, check_finite=False)
+        resid = Yt - Ft @ beta
+        sigma2 = np.einsum("ij,ij->j", resid, resid) / n
+        if not np.all(np.isfinite(sigma2)):
+            continue
+        # an output exactly in the trend space has sigma2 ~ 0: keep the log finite
+        sigma2 = np.maximum(sigma2, 1e-30 * np.mean(Y**2, axis=0) + 1e-300)
+        logdet = 2.0 * np.sum(np.log(np.diag(L)))
+        obj_var = np.full(m, sigma2.mean()) if pooled else sigma2
+        loglik = -0.5 * n * np.sum(np.log(2.0 * np.pi * obj_var) + 1.0) - 0.5 * m * logdet
+        return GPFit(
+            L, Q, G, beta, resid, sigma2, logdet, float(loglik), nug, Psi, dPsi, obj_var, rho
+        )
+    return None
+
+
+def gradient(fit: GPFit, theta, Xn, corr):
+    """Analytic gradient of the concentrated log-likelihood w.r.t. log(theta).
+
+    ``d l / d log theta_k = 1/2 sum_il W_il dR_il/dlog theta_k`` with
+    ``W = sum_j alpha_j alpha_j^T / sigma2_j - m R^-1`` (beta, rho and sigma2
+    at their optimum, so their own derivatives drop out).
+    """
+    n, m = fit.resid.shape
+    A = linalg.solve_triangular(
+        fit.L, fit.resid / np.sqrt(fit.obj_var), lower=True, trans="T", check_finite=False
+    )
+    # lower triangles only (W and the kernel derivative are symmetric, D_ii = 0):
+    # sum_il W_il dR_il = 2 sum_{i>=l} W_il dR_il
+    W = blas.dsyrk(1.0, A, lower=1)
+    Rinv, _ = lapack.dpotri(fit.L, lower=1)
+    W -= m * np.tril(Rinv)
+    if corr == "exp":
+        M = W * fit.Psi
+        g = np.empty(Xn.shape[1])
+        for k in range(Xn.shape[1]):
+            g[k] = -theta[k] * np.sum(M * np.abs(Xn[:, k, None] - Xn[None, :, k]))
+        return g
+    M = W * fit.dPsi
+    # sum_{i>=l} M_il (x_ik - x_lk)^2 = sum_i x_ik^2 (M 1)_i + sum_l x_lk^2 (1^T M)_l
+    #                                   - 2 x_k^T M x_k
+    X2 = Xn**2
+    quad = np.einsum("ik,ik->k", Xn, M @ Xn)
+    return theta * (X2.T @ M.sum(axis=1) + X2.T @ M.sum(axis=0) - 2.0 * quad)
+
+
+def n_scan(lo, hi) -> int:
+    """Isotropic scan points across the bounds: ``SCAN_PER_DECADE`` per decade, at least 5."""
+    decades = float(np.mean(np.log10(hi) - np.log10(lo)))
+    return max(5, int(round(SCAN_PER_DECADE * decades)) + 1)
+
+
+def maximize_likelihood(
+    Xn, F, Y, *, corr, lo, hi, ladder, pooled, theta0, n_starts, random_state, C=None
+):
+    """Maximize the concentrated likelihood over ``log(theta)`` within ``[lo, hi]``.
+
+    ``theta0=None`` starts from the best of an isotropic likelihood scan across
+    the bounds (:func:`n_scan` points; anisotropic local searches from one
+    default point miss the small-theta, near-polynomial optimum of smooth
+    functions); the other ``n_starts - 1`` starts are log-uniform within a
+    factor 10 of the first, per feature. Each start is an L-BFGS-B run with the
+    analytic gradient.
+
+    Returns
+    -------
+    theta : numpy.ndarray of shape (d,)
+    runs : list of OptimizationRun
+    """
+    n, d = Xn.shape
+    m = Y.shape[1]
+    scale = 1.0 / (n * m)
+    if theta0 is None:
+        scan = []
+        grid = np.exp(np.linspace(np.mean(np.log(lo)), np.mean(np.log(hi)), n_scan(lo, hi)))
+        for g in grid:
+            th = np.clip(np.full(d, g), lo, hi)
+            fit = fit_at(th, Xn, F, Y, corr, ladder, pooled, C)
+            if fit is not None:
+                scan.append((fit.loglik, th))
+        theta0 = max(scan, key=lambda t: t[0])[1] if scan else np.sqrt(lo * hi)
+    start0 = np.clip(theta0, lo, hi)
+    rng = check_random_state(random_state)
+    starts = [start0]
+    llo = np.maximum(np.log(lo), np.log(start0) - np.log(10.0))
+    lhi = np.minimum(np.log(hi), np.log(start0) + np.log(10.0))
+    for _ in range(int(n_starts) - 1):
+        starts.append(np.exp(rng.uniform(llo, lhi)))
+    bounds = list(zip(np.log(lo), np.log(hi)))
+    worst = [0.0]  # largest objective seen; returned (plus a margin) where R is singular
+
+    def objective(logt):
+        theta = np.exp(logt)
+        fit = fit_at(theta, Xn, F, Y, corr, ladder, pooled, C)
+        if fit is None:  # a fixed, too small nugget, or rho collinear with the trend
+            return worst[0] + 10.0, np.zeros(d)
+        g = gradient(fit, theta, Xn, corr)
+        val = -fit.loglik * scale
+        worst[0] = max(worst[0], val)
+        return val, -g * scale
+
+    runs, best, best_val = [], None, np.inf
+    for s in starts:
+        res = minimize(
+            objective,
+            np.log(s),
+            jac=True,
+            method="L-BFGS-B",
+            bounds=bounds,
+            options={"maxiter": 200},
+        )
+        theta = np.exp(res.x)
+        runs.append(
+            OptimizationRun(
+                theta_start=s,
+                theta=theta,
+                log_likelihood=-res.fun / scale,
+                n_evaluations=int(res.nfev),
+                converged=bool(res.success),
+                message=str(res.message),
+            )
+        )
+        if res.fun < best_val:
+            best, best_val = theta, res.fun
+    if best is None:
+        best = start0
+    return best, runs
+
+
+# --------------------------------------------------------------------------
+# diagnostics
+# --------------------------------------------------------------------------
+def warn_theta_on_bounds(owner, theta, lo, hi, *, stacklevel=3):
+    """Warn (ThetaBoundWarning) when an optimized theta ended on a bound."""
+    at_lo = np.flatnonzero(theta <= lo * (1.0 + 1e-6))
+    at_hi = np.flatnonzero(theta >= hi * (1.0 - 1e-6))
+    parts = []
+    if at_lo.size:
+        parts.append(
+            f"feature(s) {at_lo.tolist()[:10]} at the lower bound {np.unique(lo[at_lo])[0]:.3g} "
+            "(the output is smoother, nearly polynomial, along them than the bounds allow: "
+            "lower the bound, or the input may not matter)"
+        )
+    if at_hi.size:
+        parts.append(
+            f"feature(s) {at_hi.tolist()[:10]} at the upper bound {np.unique(hi[at_hi])[0]:.3g} "
+            "(correlation shorter than the bounds allow: raise the bound, or the data are "
+            "noisy or too sparse along them)"
+        )
+    if parts:
+        warnings.warn(
+            f"{owner}: the optimized theta ended on a bound of `theta_bounds`: "
+            + "; ".join(parts)
+            + ".",
+            ThetaBoundWarning,
+            stacklevel=stacklevel,
+        )
+    return at_lo, at_hi
+
+
+def reciprocal_condition(fit: GPFit) -> float:
+    """LAPACK estimate of ``1 / cond_1(R)`` from the Cholesky factor (O(n^2))."""
+    R = fit.Psi.copy()
+    R.flat[:: R.shape[0] + 1] += fit.nugget
+    anorm = float(np.max(np.sum(np.abs(R), axis=0)))
+    rcond, info = lapack.dpocon(fit.L, anorm, uplo="L")
+    return float(rcond) if info == 0 else 0.0
+
+
+def loo_residuals(L, Q, gamma) -> np.ndarray:
+    """Dubrule's (1983) closed-form leave-one-out residuals ``e_i = [Q y]_i / Q_ii``.
+
+    ``Q = R^-1 - R^-1 F (F^T R^-1 F)^-1 F^T R^-1`` with theta (and nugget and
+    normalization) fixed; ``Q y = gamma = L^-T r`` and
+    ``Q_ii = [R^-1]_ii - |row_i(L^-T Q_F)|^2``.
+
+    Parameters
+    ----------
+    L : numpy.ndarray of shape (n, n)
+        Lower Cholesky factor of R.
+    Q : numpy.ndarray of shape (n, p)
+        Orthonormal factor of ``L^-1 F``.
+    gamma : numpy.ndarray of shape (n, m)
+
+    Returns
+    -------
+    numpy.ndarray of shape (n, m)
+        ``y_i - y_hat_{-i}(x_i)`` per output, on the normalized scale.
+    """
+    Rinv, _ = lapack.dpotri(L, lower=1)
+    diag = np.diag(Rinv).copy()
+    B = linalg.solve_triangular(L, Q, lower=True, trans="T", check_finite=False)
+    qii = diag - np.einsum("ij,ij->i", B, B)
+    return gamma / qii[:, None]
