@@ -16,11 +16,20 @@ from paper_figures._style import savefig, use_agg
 __all__ = ["draw_all", "draw_responses", "draw_static"]
 
 _STATIC_PANELS = (
-    ("CL", "$C_L$"),
-    ("CD", "$C_D$"),
-    ("Cm", "$C_m$ about c.g."),
-    ("static_margin", "static margin (Eq. 7.2)"),
+    ("CL", "lift coefficient $C_L$ (-)"),
+    ("CD", "drag coefficient $C_D$ (-)"),
+    ("Cm", "pitching moment $C_m$ about c.g. (-)"),
+    ("static_margin", "static margin, Eq. 7.2 (fraction of $L$)"),
 )
+#: legend text of the grouping columns of the static tables
+_GROUP_LABELS = {
+    "deflection_pct": lambda v: f"tip deflection {v:g} % of $L$",
+    "sigma": lambda v: rf"$\sigma$ = {v:g}",
+}
+
+
+def _group_label(group: str, value) -> str:
+    return _GROUP_LABELS.get(group, lambda v: f"{group} = {v:g}")(value)
 
 
 def draw_static(table: pd.DataFrame, group: str, path: Path, title: str, *, fixed_pct=None):
@@ -40,7 +49,7 @@ def draw_static(table: pd.DataFrame, group: str, path: Path, title: str, *, fixe
         static-margin panel shows every level.
     """
     plt = use_agg()
-    fig, axes = plt.subplots(2, 2, figsize=(9, 7), sharex=True)
+    fig, axes = plt.subplots(2, 2, figsize=(9, 7), sharex=True, layout="constrained")
     values = sorted(table[group].unique())
     cmap = plt.get_cmap("viridis")
     styles = {1.0: ":", 3.0: "-", 5.0: "--"}
@@ -49,10 +58,10 @@ def draw_static(table: pd.DataFrame, group: str, path: Path, title: str, *, fixe
             sub = table[table[group] == v]
             color = cmap(i / max(len(values) - 1, 1))
             if fixed_pct is None:
-                ax.plot(sub["alpha_deg"], sub[col], color=color, label=f"{group} = {v:g}")
+                ax.plot(sub["alpha_deg"], sub[col], color=color, label=_group_label(group, v))
             elif col != "static_margin":
                 s = sub[sub["deflection_pct"] == fixed_pct]
-                ax.plot(s["alpha_deg"], s[col], color=color, label=f"{group} = {v:g}")
+                ax.plot(s["alpha_deg"], s[col], color=color, label=_group_label(group, v))
             else:
                 for pct, s in sub.groupby("deflection_pct"):
                     ax.plot(
@@ -60,13 +69,18 @@ def draw_static(table: pd.DataFrame, group: str, path: Path, title: str, *, fixe
                         s[col],
                         color=color,
                         ls=styles.get(pct, "-"),
-                        label=f"{group} = {v:g}, {pct:g} %" if i in (0, len(values) - 1) else None,
+                        label=(
+                            f"{_group_label(group, v)}, {pct:g} % of $L$"
+                            if i in (0, len(values) - 1)
+                            else None
+                        ),
                     )
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
         if col == "static_margin":
             # x_cp = x_cg - M/N blows up where the deformed body's N passes through 0
             ax.set_ylim(-0.3, 0.3)
+            ax.set_title("clipped to $\\pm$0.3: $x_{cp}$ diverges where $C_N$ passes 0", fontsize=8)
     for ax in axes[1]:
         ax.set_xlabel("angle of attack (deg)")
     axes[0, 0].legend(fontsize=8)
@@ -85,14 +99,22 @@ _STRUCT = (
     ("alpha_deg", "angle of attack (deg)"),
     ("q_deg", "pitch rate (deg/s)"),
     ("tip_deflection_mm", "nose-tip deflection (mm)"),
-    ("eta_1", r"$\eta_1$"),
+    ("eta_1", r"first bending mode $\eta_1$ (kg$^{1/2}$ m)"),  # mass-normalized mode
 )
+
+
+def _history_label(label: str) -> str:
+    """``"25 Hz, sigma 0"`` (the study's case label) as ``"f1 = 25 Hz, sigma = 0"``."""
+    if label == "rigid":
+        return label
+    freq, _, sigma = label.partition(", sigma ")
+    return rf"$f_1$ = {freq}, $\sigma$ = {sigma}" if sigma else label
 
 
 def draw_responses(histories: dict[str, pd.DataFrame], path: Path, title: str, panels):
     """Plot time histories (one line per label) in a 2 x 2 grid of ``panels``."""
     plt = use_agg()
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True, layout="constrained")
     cmap = plt.get_cmap("plasma")
     n = len(histories)
     for i, (label, df) in enumerate(histories.items()):
@@ -104,7 +126,7 @@ def draw_responses(histories: dict[str, pd.DataFrame], path: Path, title: str, p
         color = "k" if "rigid" in label else cmap(i / max(n, 1))
         for ax, (col, ylabel) in zip(axes.ravel(), panels):
             if col in d:
-                ax.plot(d["t"], d[col], color=color, lw=1.1, label=label)
+                ax.plot(d["t"], d[col], color=color, lw=1.1, label=_history_label(label))
             ax.set_ylabel(ylabel)
     for ax in axes.ravel():
         ax.grid(alpha=0.3)
@@ -134,8 +156,8 @@ def draw_all(out_dir: str | Path) -> list[Path]:
             ss,
             "sigma",
             out_dir / "fig_7_4_static_sigma.png",
-            "Fig. 7.4: Configuration 1 (sigma 0) -> 2 (sigma 1); C_L, C_D, "
-            "C_m at the 3 % amplitude",
+            r"Fig. 7.4: Configuration 1 ($\sigma$ = 0) to 2 ($\sigma$ = 1); "
+            r"$C_L$, $C_D$, $C_m$ at a tip deflection of 3 % of $L$",
             fixed_pct=3.0,
         )
     )
@@ -165,7 +187,7 @@ def draw_all(out_dir: str | Path) -> list[Path]:
             sel = pd.concat([sel, d[~d["elastic"].astype(bool)]])
         else:
             sel = d[(d["f1_hz"] == 25.0) & d["elastic"]]
-            what = "Configuration 1 -> 2 at 25 Hz"
+            what = "Configuration 1 to 2 at 25 Hz"
         hist = load(sel)
         written.append(
             draw_responses(

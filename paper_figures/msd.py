@@ -23,6 +23,8 @@ __all__ = [
     "variation_figure",
 ]
 
+#: Table 6.10 gives the system without units (m_s = 1, f in Hz); the figures read it in SI:
+#: m_s = 1 kg, F_s in N, eta_s in m (drawn in mm).
 MODELS = ("CV", "NCF", "Vol", "ED", "EDC", "EDV", "EDVC")
 #: figure numbers of the dissertation for case 0, 1, 2: (force, models, corrected, box plot)
 CASE_FIGURES = {0: (15, 16, 17, 18), 1: (19, 20, 21, 22), 2: (23, 24, 25, 26)}
@@ -42,8 +44,8 @@ def steady_state_figure(out_dir: Path) -> Path:
     fig, ax = plt.subplots(figsize=(5, 3.6))
     ax.plot(df["force"], 1e3 * df["eta_nonlinear"], label="nonlinear spring")
     ax.plot(df["force"], 1e3 * df["eta_linear"], "--", label="linear, $F/k_{s0}$")
-    ax.set_xlabel("force $F_s$")
-    ax.set_ylabel(r"steady displacement $\eta_s$ [$10^{-3}$]")
+    ax.set_xlabel("force $F_s$ (N)")
+    ax.set_ylabel(r"steady displacement $\eta_s$ (mm)")
     ax.grid(alpha=0.3)
     ax.legend()
     ax.set_title("Fig. 6.10: steady-state characteristics")
@@ -55,15 +57,19 @@ def unit_response_figure(out_dir: Path) -> Path:
     plt = use_agg()
     df = _read(out_dir, "unit_responses")
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
-    for ax, kind in zip(axes, ("impulse", "step")):
+    # per-sample kernels in m/N, drawn in um/N (impulse) and mm/N (step)
+    for ax, kind, scale, unit in (
+        (axes[0], "impulse", 1e6, r"$\mu$m/N"),
+        (axes[1], "step", 1e3, "mm/N"),
+    ):
         for method, style in (("euler", "-"), ("rk4", "--")):
             d = df[(df["kind"] == kind) & (df["method"] == method)]
-            ax.plot(d["t"], d["response"], style, label=method)
+            ax.plot(d["t"], scale * d["response"], style, label=method)
         ax.set_title(f"unit {kind} response")
-        ax.set_xlabel("t [s]")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel(rf"$\eta_s$ per unit force {kind} ({unit})")
         ax.grid(alpha=0.3)
         ax.legend()
-    axes[0].set_ylabel(r"$\eta_s$ per unit force")
     fig.suptitle("Fig. 6.11: unit responses", y=1.03)
     return savefig(fig, Path(out_dir) / "fig6_11_unit_responses.png")
 
@@ -73,29 +79,30 @@ def kernel_figure(out_dir: Path) -> Path:
     plt = use_agg()
     df = _read(out_dir, "volterra_kernel")
     grid = _read(out_dir, "volterra_kernel_2d").pivot(index="t1", columns="t2", values="h2")
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 3.8))
-    lim = float(abs(grid.to_numpy()).max())
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
+    unit = r"($10^{-9}$ m/N$^2$)"  # drawn scaled, so no offset text collides with a title
+    lim = 1e9 * float(abs(grid.to_numpy()).max())
     im = ax2.pcolormesh(
         grid.columns,
         grid.index,
-        grid.to_numpy(),
+        1e9 * grid.to_numpy(),
         cmap="RdBu_r",
         vmin=-lim,
         vmax=lim,
         shading="auto",
     )
-    fig.colorbar(im, ax=ax2, label=r"$h_2(t_1, t_2)$")
-    ax2.set_xlabel("$t_2$ [s]")
-    ax2.set_ylabel("$t_1$ [s]")
+    fig.colorbar(im, ax=ax2, label=r"$h_2(t_1, t_2)$ " + unit)
+    ax2.set_xlabel("$t_2$ (s)")
+    ax2.set_ylabel("$t_1$ (s)")
     ax2.set_title("second-order kernel over lag pairs")
     for lag, d in df.groupby("lag"):
-        ax.plot(d["t"], d["h2"], label=f"$T_1$ = {lag} step(s)")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(r"$h_2(t, t - T_1)$")
+        ax.plot(d["t"], 1e9 * d["h2"], label=f"$T_1$ = {lag} step(s)")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(r"$h_2(t, t - T_1)$ " + unit)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title("components $h_2(t, t - T_1)$")
-    fig.suptitle("Fig. 6.12: second-order Volterra kernel from lagged impulses", y=1.03)
+    fig.suptitle("Fig. 6.12: second-order Volterra kernel from lagged impulses")
     return savefig(fig, Path(out_dir) / "fig6_12_volterra_kernel.png")
 
 
@@ -104,13 +111,13 @@ def variation_figure(out_dir: Path) -> Path:
     plt = use_agg()
     df = _read(out_dir, "step_variation")
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
-    for ax, kind, label in (
-        (axes[0], "step_size", r"$\Delta F_s$"),
-        (axes[1], "initial_condition", r"$\eta_{s0}$"),
+    for ax, kind, label, scale, unit in (
+        (axes[0], "step_size", r"$\Delta F_s$", 1.0, "N"),
+        (axes[1], "initial_condition", r"$\eta_{s0}$", 1e3, "mm"),
     ):
         for value, d in df[df["kind"] == kind].groupby("value"):
-            ax.plot(d["t"], d["response"], label=f"{label} = {value:g}")
-        ax.set_xlabel("t [s]")
+            ax.plot(d["t"], 1e3 * d["response"], label=f"{label} = {scale * value:g} {unit}")
+        ax.set_xlabel("t (s)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     axes[0].set_title(r"(a) varying step input, $\eta_{s0} = 0$")
@@ -118,9 +125,9 @@ def variation_figure(out_dir: Path) -> Path:
     axes[1].set_title(
         r"(b) varying initial condition, $\Delta F_s = "
         + ", ".join(f"{v:g}" for v in ic_step)
-        + "$"
+        + "$ N"
     )
-    axes[0].set_ylabel(r"$(\eta_s - \eta_{s0}) / \Delta F_s$")
+    axes[0].set_ylabel(r"$(\eta_s - \eta_{s0}) / \Delta F_s$ (mm/N)")
     fig.suptitle("Fig. 6.13: unit responses with varying step input and initial condition", y=1.04)
     return savefig(fig, Path(out_dir) / "fig6_13_varying_responses.png")
 
@@ -136,10 +143,14 @@ def linearity_figure(out_dir: Path) -> Path:
     ax.plot(d["force"], 1e3 * d["eta_nonlinear"], label="nonlinear")
     ax.plot(d["force"], 1e3 * d["eta_linear"], "--", label="linear")
     ax.axvspan(
-        0, limit, color="tab:green", alpha=0.12, label=f"range of linearity (10 %): F < {limit:.2f}"
+        0,
+        limit,
+        color="tab:green",
+        alpha=0.12,
+        label=f"range of linearity (10 %): $F_s$ < {limit:.2f} N",
     )
-    ax.set_xlabel("force $F_s$")
-    ax.set_ylabel(r"$\eta_s$ [$10^{-3}$]")
+    ax.set_xlabel("force $F_s$ (N)")
+    ax.set_ylabel(r"steady displacement $\eta_s$ (mm)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title("Fig. 6.14: range of linearity")
@@ -158,14 +169,14 @@ def time_history_figures(out_dir: Path) -> list[Path]:
     for case, d in df.groupby("case"):
         n_force, n_models, n_corr, _ = CASE_FIGURES.get(int(case), (None,) * 4)
         A0, A1 = d["A0"].iloc[0], d["A1"].iloc[0]
-        tag = f"$A_0$ = {A0:g}, $A_1$ = {A1:g}"
+        tag = f"$A_0$ = {A0:g} N, $A_1$ = {A1:g} N"
         stem = f"case{int(case)}_A0_{A0:g}"
 
         f = d[d["series"] == "force"]
         fig, ax = plt.subplots(figsize=(6, 3))
         ax.plot(f["t"], f["value"], color="k")
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("force $F_s$")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("force $F_s$ (N)")
         ax.grid(alpha=0.3)
         ax.set_title(f"Fig. 6.{n_force}: force input, {tag}")
         paths.append(savefig(fig, Path(out_dir) / _fig_name(n_force, "force", stem)))
@@ -180,8 +191,8 @@ def time_history_figures(out_dir: Path) -> list[Path]:
             for model in group:
                 m = d[d["series"] == model]
                 ax.plot(m["t"], 1e3 * m["value"], lw=1.1, label=model)
-            ax.set_xlabel("t [s]")
-            ax.set_ylabel(r"$\eta_s$ [$10^{-3}$]")
+            ax.set_xlabel("t (s)")
+            ax.set_ylabel(r"displacement $\eta_s$ (mm)")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8, ncol=3)
             ax.set_title(f"Fig. 6.{n}: models against the reference, {tag}")
@@ -212,11 +223,11 @@ def error_boxplots(out_dir: Path) -> list[Path]:
             fliersize=3,
         )
         ax.set_yscale("log")
-        ax.set_ylabel("relative error (MAE / peak-to-peak)")
+        ax.set_ylabel("relative error, MAE / peak-to-peak (-)")
         ax.set_xlabel("")
         ax.grid(alpha=0.3, axis="y")
         n_sig = d["signal"].nunique()
-        ax.set_title(f"Fig. 6.{n_box}: {n_sig} test signals, $A_0$ = {A0:g}, $A_1$ = {A1:g}")
+        ax.set_title(f"Fig. 6.{n_box}: {n_sig} test signals, $A_0$ = {A0:g} N, $A_1$ = {A1:g} N")
         stem = f"case{int(case)}_A0_{A0:g}"
         fname = f"fig6_{n_box}_errors_{stem}.png" if n_box else f"errors_{stem}.png"
         paths.append(savefig(fig, Path(out_dir) / fname))
