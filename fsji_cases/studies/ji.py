@@ -365,7 +365,7 @@ def flight_settings(quick: bool) -> dict:
             "n_modes": 1,
             "n_x": 40,
             "n_phi": 16,
-            "output_every": 5,
+            "output_every": 1,  # every step: the 40 ms pulse and the 25 Hz mode resolved
         }
     return {
         "t_end": {"impulse": 3.0, "step": 5.0},
@@ -373,7 +373,7 @@ def flight_settings(quick: bool) -> dict:
         "n_modes": 3,
         "n_x": 60,
         "n_phi": 24,
-        "output_every": 5,
+        "output_every": 1,  # every step: the 40 ms pulse and the 25 Hz mode resolved
     }
 
 
