@@ -3,11 +3,39 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
-import time
+import tempfile
 from pathlib import Path
 
 from fsji_cases.studies import available_studies, load_study
+
+#: Exit code of a run stopped by Ctrl-C (128 + SIGINT), as shells report it.
+EXIT_INTERRUPTED = 130
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import PackageNotFoundError, version
+
+        return version("fsji-romkit")
+    except PackageNotFoundError:  # running from a source tree
+        from fsji_cases import __version__
+
+        return __version__
+
+
+def _run_times() -> str:
+    lines = ["expected run time on one core (quick / full):"]
+    for name in available_studies():
+        module = load_study(name)
+        quick, full = getattr(module, "RUN_TIME", ("?", "?"))
+        lines.append(f"  {name:10s} {quick:>8s} / {full}")
+    lines.append(
+        "A rerun resumes from the cached pieces in <out>/<study>/cache/; "
+        "<out>/index.md lists every figure and table."
+    )
+    return "\n".join(lines)
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -15,9 +43,16 @@ def _build_parser() -> argparse.ArgumentParser:
         prog="fsji",
         description="Reproduce the tables and figures of the FSJI dissertation with romkit.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    rep = sub.add_parser("reproduce", help="run one or more studies and write tables and figures")
+    rep = sub.add_parser(
+        "reproduce",
+        help="run one or more studies and write tables and figures",
+        description="Run studies and write their tables, figures and a results index.",
+        epilog=_run_times(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     rep.add_argument(
         "studies",
         nargs="*",
@@ -40,6 +75,23 @@ def _build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _check_out(out: Path) -> str | None:
+    """One-line reason why ``out`` cannot take results, or ``None`` if it can."""
+    if out.exists() and not out.is_dir():
+        return f"--out {out} exists and is not a folder"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=out, prefix=".fsji-write-test-"):
+            pass
+    except OSError as exc:
+        return f"cannot write to --out {out}: {exc.strerror or exc}"
+    return None
+
+
+def _error(message: str) -> None:
+    print(f"fsji: {message}", file=sys.stderr, flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``fsji`` command; returns the process exit code."""
     parser = _build_parser()
@@ -50,31 +102,53 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name:12s} {load_study(name).DESCRIPTION}")
         return 0
 
-    from romkit.utils import make_executor
-
     names = args.studies or available_studies()
-    try:
-        modules = [(name, load_study(name)) for name in names]
-    except ValueError as exc:
-        parser.error(str(exc))
+    for name in names:
+        try:
+            load_study(name)
+        except ValueError as exc:
+            parser.error(str(exc))
     if args.workers is not None and args.workers < 1:
         parser.error(f"--workers must be a positive integer; got {args.workers}.")
+    problem = _check_out(args.out)
+    if problem:
+        _error(problem)
+        return 2
+    try:
+        return _reproduce(names, args)
+    except KeyboardInterrupt:
+        _error("interrupted; rerun the same command to resume")
+        return EXIT_INTERRUPTED
+
+
+def _reproduce(names: list[str], args) -> int:
+    from fsji_cases.studies import reproduce
+    from fsji_cases.studies._index import write_index
+    from fsji_cases.studies._resume import OutputInUseError
+    from romkit.utils import make_executor, terminate_executor
 
     executor = make_executor(args.workers, args.scheduler)
+    finished = False
     try:
-        for name, module in modules:
-            out_dir = Path(args.out) / name
-            out_dir.mkdir(parents=True, exist_ok=True)
-            t0 = time.perf_counter()
-            print(f"[fsji] {name}: {module.DESCRIPTION}", flush=True)
-            tables = module.run(out_dir, quick=args.quick, executor=executor)
-            dt = time.perf_counter() - t0
-            print(
-                f"[fsji] {name}: {len(tables)} table(s) written to {out_dir} in {dt:.1f} s",
-                flush=True,
-            )
+        for name in names:
+            print(f"[fsji] {name}: {load_study(name).DESCRIPTION}", flush=True)
+            try:
+                report = reproduce(name, args.out / name, quick=args.quick, executor=executor)
+            except OutputInUseError as exc:
+                _error(str(exc))
+                return 3
+            except OSError as exc:
+                _error(f"{name}: cannot write results: {exc}")
+                return 2
+            print(f"[fsji] {report.line()}", flush=True)
+        index = write_index(args.out)
+        print(f"[fsji] results index: {index}", flush=True)
+        finished = True
     finally:
-        executor.shutdown(wait=True)
+        if finished:
+            executor.shutdown(wait=True)
+        else:  # interrupted or failed: do not wait for running tasks
+            terminate_executor(executor)
         client = getattr(executor, "_romkit_client", None)
         if client is not None:
             client.close()
@@ -82,4 +156,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:  # Ctrl-C while argparse or an import was running
+        _error("interrupted")
+        os._exit(EXIT_INTERRUPTED)

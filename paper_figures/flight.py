@@ -13,7 +13,7 @@ import pandas as pd
 
 from paper_figures._style import savefig, use_agg
 
-__all__ = ["draw_all", "draw_responses", "draw_static"]
+__all__ = ["draw", "draw_all", "draw_responses", "draw_static"]
 
 _STATIC_PANELS = (
     ("CL", "$C_L$"),
@@ -184,3 +184,8 @@ def draw_all(out_dir: str | Path) -> list[Path]:
             )
         )
     return written
+
+
+def draw(out_dir) -> list[Path]:
+    """Draw every figure of the study into ``out_dir`` (the :mod:`paper_figures` protocol)."""
+    return draw_all(out_dir)

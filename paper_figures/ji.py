@@ -15,7 +15,7 @@ def flat_plate_figures(out_dir: str | Path) -> list[Path]:
     out_dir = Path(out_dir)
     plt = use_agg()
     dist = pd.read_csv(out_dir / "flat_plate_distributions.csv")
-    summ = pd.read_csv(out_dir / "flat_plate_summary.csv")
+    summ = pd.read_csv(out_dir / "table_4_1_flat_plate_summary.csv")
     paths = []
     for test, fig_no in ((1, "4_1"), (2, "4_2")):
         d = dist[dist.test == test]
@@ -36,7 +36,7 @@ def flat_plate_figures(out_dir: str | Path) -> list[Path]:
         b.set_ylabel("p / p_inf")
         b.set_title("span-wise")
         b.legend(fontsize=7)
-        paths.append(savefig(fig, out_dir / f"fig{fig_no}_flat_plate_test{test}.png"))
+        paths.append(savefig(fig, out_dir / f"fig_{fig_no}_flat_plate_test{test}.png"))
     field = pd.read_csv(out_dir / "flat_plate_field.csv")
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, (test, f) in zip(axes, field.groupby("test"), strict=True):
@@ -49,7 +49,7 @@ def flat_plate_figures(out_dir: str | Path) -> list[Path]:
         ax.set_xlabel("x / b_e")
         ax.set_ylabel("y / b_e")
         ax.set_aspect("equal")
-    paths.append(savefig(fig, out_dir / "fig2_3_flat_plate_field.png"))
+    paths.append(savefig(fig, out_dir / "fig_2_3_flat_plate_field.png"))
     return paths
 
 
@@ -112,7 +112,7 @@ def amplification_figures(out_dir: str | Path) -> list[Path]:
                 ax.set_ylabel(yn)
                 ax.legend(fontsize=7)
         fig.suptitle(f"{name} vehicle, Mach 3, 70 kft: semi-empirical JI (not RANS CFD)")
-        paths.append(savefig(fig, out_dir / f"fig5_1_amplification_{name}.png"))
+        paths.append(savefig(fig, out_dir / f"fig_5_1_amplification_{name}.png"))
     return paths
 
 
@@ -156,5 +156,10 @@ def flight_figures(out_dir: str | Path) -> list[Path]:
                 "E/J = ideal jet / semi-empirical JI; F/R = elastic / rigid",
                 fontsize=8,
             )
-            paths.append(savefig(fig, out_dir / f"fig{num}_{kind}.png"))
+            paths.append(savefig(fig, out_dir / f"fig_{num}_{kind}.png"))
     return paths
+
+
+def draw(out_dir) -> list[Path]:
+    """Draw every figure of the study into ``out_dir`` (the :mod:`paper_figures` protocol)."""
+    return flat_plate_figures(out_dir) + amplification_figures(out_dir) + flight_figures(out_dir)

@@ -18,8 +18,8 @@ _LABELS = {
 }
 
 
-def draw(out_dir: str | Path) -> Path:
-    """Draw ``kriging_demo.png`` from the study's CSV tables in ``out_dir``.
+def draw(out_dir: str | Path) -> list[Path]:
+    """Draw ``fig_kriging_demo.png`` from the study's CSV tables in ``out_dir``.
 
     Left: distribution of the closed-form leave-one-out field error per design
     size, with the bootstrap 95 % CI of the median. Middle: median and CI of
@@ -33,8 +33,8 @@ def draw(out_dir: str | Path) -> Path:
 
     Returns
     -------
-    pathlib.Path
-        Path of the PNG file.
+    list of pathlib.Path
+        The PNG file (the :mod:`paper_figures` protocol returns a list).
     """
     out_dir = Path(out_dir)
     loo = pd.read_csv(out_dir / "loo_errors.csv")
@@ -92,4 +92,4 @@ def draw(out_dir: str | Path) -> Path:
     ax.set_title(f"POD energy decay (n = {int(energy.n_train.iloc[0])})")
     fig.suptitle("Kriging + LOO demonstration on an analytic field (not dissertation data)")
     fig.tight_layout()
-    return savefig(fig, out_dir / "kriging_demo.png")
+    return [savefig(fig, out_dir / "fig_kriging_demo.png")]

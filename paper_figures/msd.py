@@ -47,7 +47,7 @@ def steady_state_figure(out_dir: Path) -> Path:
     ax.grid(alpha=0.3)
     ax.legend()
     ax.set_title("Fig. 6.10: steady-state characteristics")
-    return savefig(fig, Path(out_dir) / "fig6_10_steady_state.png")
+    return savefig(fig, Path(out_dir) / "fig_6_10_steady_state.png")
 
 
 def unit_response_figure(out_dir: Path) -> Path:
@@ -65,7 +65,7 @@ def unit_response_figure(out_dir: Path) -> Path:
         ax.legend()
     axes[0].set_ylabel(r"$\eta_s$ per unit force")
     fig.suptitle("Fig. 6.11: unit responses", y=1.03)
-    return savefig(fig, Path(out_dir) / "fig6_11_unit_responses.png")
+    return savefig(fig, Path(out_dir) / "fig_6_11_unit_responses.png")
 
 
 def kernel_figure(out_dir: Path) -> Path:
@@ -96,7 +96,7 @@ def kernel_figure(out_dir: Path) -> Path:
     ax.legend(fontsize=8)
     ax.set_title("components $h_2(t, t - T_1)$")
     fig.suptitle("Fig. 6.12: second-order Volterra kernel from lagged impulses", y=1.03)
-    return savefig(fig, Path(out_dir) / "fig6_12_volterra_kernel.png")
+    return savefig(fig, Path(out_dir) / "fig_6_12_volterra_kernel.png")
 
 
 def variation_figure(out_dir: Path) -> Path:
@@ -122,14 +122,14 @@ def variation_figure(out_dir: Path) -> Path:
     )
     axes[0].set_ylabel(r"$(\eta_s - \eta_{s0}) / \Delta F_s$")
     fig.suptitle("Fig. 6.13: unit responses with varying step input and initial condition", y=1.04)
-    return savefig(fig, Path(out_dir) / "fig6_13_varying_responses.png")
+    return savefig(fig, Path(out_dir) / "fig_6_13_varying_responses.png")
 
 
 def linearity_figure(out_dir: Path) -> Path:
     """Fig. 6.14: linear and nonlinear steady solutions and the 10 % range of linearity."""
     plt = use_agg()
     df = _read(out_dir, "steady_state")
-    system = _read(out_dir, "system").set_index("quantity")["value"]
+    system = _read(out_dir, "table_6_10_system").set_index("quantity")["value"]
     limit = float(system["linearity_limit_force"])
     d = df[df["force"] >= 0]
     fig, ax = plt.subplots(figsize=(5.5, 3.6))
@@ -143,11 +143,11 @@ def linearity_figure(out_dir: Path) -> Path:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title("Fig. 6.14: range of linearity")
-    return savefig(fig, Path(out_dir) / "fig6_14_linearity.png")
+    return savefig(fig, Path(out_dir) / "fig_6_14_linearity.png")
 
 
 def _fig_name(number, what: str, stem: str) -> str:
-    return f"fig6_{number}_{what}_{stem}.png" if number else f"{what}_{stem}.png"
+    return f"fig_6_{number}_{what}_{stem}.png" if number else f"fig_{what}_{stem}.png"
 
 
 def time_history_figures(out_dir: Path) -> list[Path]:
@@ -218,7 +218,7 @@ def error_boxplots(out_dir: Path) -> list[Path]:
         n_sig = d["signal"].nunique()
         ax.set_title(f"Fig. 6.{n_box}: {n_sig} test signals, $A_0$ = {A0:g}, $A_1$ = {A1:g}")
         stem = f"case{int(case)}_A0_{A0:g}"
-        fname = f"fig6_{n_box}_errors_{stem}.png" if n_box else f"errors_{stem}.png"
+        fname = f"fig_6_{n_box}_errors_{stem}.png" if n_box else f"fig_errors_{stem}.png"
         paths.append(savefig(fig, Path(out_dir) / fname))
     return paths
 
@@ -236,3 +236,8 @@ def draw_all(out_dir: Path) -> list[Path]:
     paths += time_history_figures(out_dir)
     paths += error_boxplots(out_dir)
     return paths
+
+
+def draw(out_dir) -> list[Path]:
+    """Draw every figure of the study into ``out_dir`` (the :mod:`paper_figures` protocol)."""
+    return draw_all(out_dir)

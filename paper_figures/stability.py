@@ -8,7 +8,7 @@
 - ``fig_7_17_side_view_<box>.png``: boundaries seen along the Mach axis: zero
   contours of the decision function in the altitude-stiffness plane at each
   Mach slice (``boundary_grid_<box>_<vehicle>.csv``).
-- ``edsd_convergence_<box>.png``: EDSD change fraction per iteration.
+- ``fig_edsd_convergence_<box>.png``: EDSD change fraction per iteration.
 """
 
 from __future__ import annotations
@@ -20,7 +20,14 @@ import pandas as pd
 
 from paper_figures._style import savefig, use_agg
 
-__all__ = ["draw_all", "fig_boundary_3d", "fig_convergence", "fig_responses", "fig_side_view"]
+__all__ = [
+    "draw",
+    "draw_all",
+    "fig_boundary_3d",
+    "fig_convergence",
+    "fig_responses",
+    "fig_side_view",
+]
 
 _COLORS = {"baseline": "tab:blue", "finned": "tab:red"}
 _NAMES = {"baseline": "advanced concept (finless)", "finned": "state of the art (finned)"}
@@ -189,7 +196,7 @@ def fig_convergence(out_dir: Path, box: str):
     ax.set_ylabel("fraction of convergence points changing class")
     ax.set_title(f"EDSD convergence, box '{box}'")
     ax.legend(fontsize=8)
-    return savefig(fig, out_dir / f"edsd_convergence_{box}.png")
+    return savefig(fig, out_dir / f"fig_edsd_convergence_{box}.png")
 
 
 def draw_all(out_dir) -> list[Path]:
@@ -204,3 +211,8 @@ def draw_all(out_dir) -> list[Path]:
             paths.append(fig_side_view(out_dir, box))
             paths.append(fig_convergence(out_dir, box))
     return paths
+
+
+def draw(out_dir) -> list[Path]:
+    """Draw every figure of the study into ``out_dir`` (the :mod:`paper_figures` protocol)."""
+    return draw_all(out_dir)

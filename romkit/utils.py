@@ -27,6 +27,7 @@ __all__ = [
     "check_positive",
     "executor_map",
     "make_executor",
+    "terminate_executor",
 ]
 
 
@@ -110,10 +111,14 @@ def check_positive(value: Any, name: str, *, strict: bool = True) -> float:
 # executors
 # --------------------------------------------------------------------------
 class SerialExecutor(cf.Executor):
-    """A :class:`concurrent.futures.Executor` that runs each task at submit time.
+    """A :class:`concurrent.futures.Executor` that runs tasks in the calling process.
 
     The default executor of every long job: no processes, deterministic order,
-    exceptions kept in the returned future.
+    exceptions kept in the returned future. :meth:`submit` runs the task at once;
+    :meth:`map` and :func:`executor_map` run one task at a time and hand each
+    result over as soon as it is finished, so a caller that checkpoints results
+    (``executor_map(..., on_result=...)``) has saved every finished task when
+    the run is interrupted.
     """
 
     def submit(self, fn: Callable, /, *args, **kwargs) -> cf.Future:  # noqa: D102
@@ -125,6 +130,11 @@ class SerialExecutor(cf.Executor):
                 raise
             future.set_exception(exc)
         return future
+
+    def map(self, fn: Callable, *iterables, timeout=None, chunksize=1):  # noqa: D102
+        # lazy, unlike Executor.map (which submits, i.e. here runs, everything first)
+        for args in zip(*iterables):
+            yield fn(*args)
 
 
 def make_executor(workers: int | None = None, scheduler: str | None = None) -> cf.Executor:
@@ -161,19 +171,53 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> c
         return SerialExecutor()
     if int(workers) != workers or workers < 1:
         raise ValueError(f"`workers` must be a positive integer; got {workers!r}.")
-    return cf.ProcessPoolExecutor(max_workers=int(workers), initializer=_single_threaded_blas)
+    return cf.ProcessPoolExecutor(max_workers=int(workers), initializer=_init_worker)
 
 
-def _single_threaded_blas() -> None:
-    """Worker initializer: one BLAS thread per process.
+def _init_worker() -> None:
+    """Worker initializer: one BLAS thread, leave Ctrl-C to the parent, die with it.
 
     With several worker processes, each running a multi-threaded BLAS on small
     matrices, the cores are oversubscribed and small factorizations become
-    10-100x slower; the processes already provide the parallelism.
+    10-100x slower; the processes already provide the parallelism. SIGINT is
+    ignored (the parent handles Ctrl-C and ends the pool), and a watchdog
+    thread ends the worker when its parent process has died (killed with
+    SIGKILL, the parent cannot shut the pool down itself).
     """
+    import signal
+    import threading
+
     from threadpoolctl import threadpool_limits  # a dependency of scikit-learn
 
     threadpool_limits(limits=1)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+
+
+def _exit_with_parent(parent: int, interval: float = 0.5) -> None:
+    """Poll the parent process id; exit this process once the parent is gone."""
+    import time
+
+    while True:
+        time.sleep(interval)
+        if os.getppid() != parent:  # re-parented: the parent died
+            os._exit(1)
+
+
+def terminate_executor(executor: cf.Executor) -> None:
+    """Stop ``executor`` now: cancel queued tasks and end running worker processes.
+
+    For an interrupted run (Ctrl-C): ``shutdown(wait=True)`` would wait for the
+    running tasks to finish. Finished results were already saved by the
+    caller's ``on_result``; a rerun resumes from them.
+    """
+    if isinstance(executor, cf.ProcessPoolExecutor):
+        for proc in list(getattr(executor, "_processes", {}).values()):
+            if proc.is_alive():
+                proc.terminate()
+    executor.shutdown(wait=False, cancel_futures=True)
 
 
 def executor_map(
@@ -204,10 +248,21 @@ def executor_map(
     -------
     list
         Results in the order of ``items``. The first exception raised by a task
-        is re-raised after all tasks have finished or been cancelled.
+        is re-raised; results finished before it have been passed to
+        ``on_result``. With :class:`SerialExecutor` the tasks run one after
+        another and each result is handed over as soon as it is computed.
     """
     executor = SerialExecutor() if executor is None else executor
     items = list(items)
+    if isinstance(executor, SerialExecutor):
+        results = []
+        for i, res in enumerate(executor.map(fn, items)):
+            results.append(res)
+            if on_result is not None:
+                on_result(i, res)
+            if progress is not None:
+                progress(1)
+        return results
     futures = {executor.submit(fn, item): i for i, item in enumerate(items)}
     results: list = [None] * len(items)
     for fut in cf.as_completed(futures):
@@ -230,6 +285,8 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        # mkstemp creates the file 0600; give it the permissions of a normal file
+        os.chmod(tmp, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
@@ -240,6 +297,12 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
             os.unlink(tmp)
         raise
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:

@@ -1,22 +1,57 @@
 """Reproduction studies, one module each, run by ``fsji reproduce <study>``.
 
-A study module defines
+The study protocol
+------------------
+Adding a study is one module here plus one in :mod:`paper_figures`, and one line
+in :data:`STUDIES`. The study module ``fsji_cases.studies.<mod>`` defines
 
 ``DESCRIPTION : str``
-    One line shown by ``fsji list``.
+    One line shown by ``fsji list`` and in the results index.
+``SOURCE : str``
+    Where the numbers come from, e.g. ``"our engineering-level model"`` or
+    ``"engineering-level stand-in for CFD (FUN3D RANS)"``; shown in the index.
+``RUN_TIME : tuple[str, str]``
+    Expected wall time of the quick and the full run on one core (``fsji
+    reproduce --help`` lists them).
+``CAPTIONS : dict[str, str]``
+    Glob pattern of an output file name -> one line of what it shows (the results
+    index); patterns are tried in order, the first match wins.
+``settings(quick: bool) -> frozen dataclass``
+    Everything the results depend on; ``quick`` runs the same code path on less
+    data. A reproduction passes the dissertation's settings explicitly here.
 ``run(out_dir, *, quick=False, executor=None) -> dict[str, pandas.DataFrame]``
     Computes the study's tables, writes each as CSV into ``out_dir`` (atomically,
-    with :func:`romkit.utils.atomic_to_csv`), draws the figures from those saved
-    tables with :mod:`paper_figures`, and returns the tables. ``quick`` runs the
-    same code path on less data. Long loops go through ``executor`` (a
-    :class:`concurrent.futures.Executor`); finished pieces are cached in
-    ``out_dir`` so that a rerun after an interruption resumes.
+    with :func:`romkit.utils.atomic_to_csv`) and returns them. It does not draw:
+    :func:`reproduce` calls the figure module afterwards. Long loops go through
+    ``executor`` (:func:`romkit.utils.executor_map` with an ``on_result`` that
+    saves each finished piece) and cache their pieces in a
+    :class:`~fsji_cases.studies._resume.PieceStore` built from
+    ``settings(quick)``: verified (checksummed) pieces in
+    ``out_dir/cache/<name>-<settings hash>/``, so a rerun after an interruption
+    resumes and a run with other settings never reuses them.
+
+The figure module ``paper_figures.<mod>`` (same module name; a study may name
+another in ``FIGURES``) defines ``draw(out_dir) -> list[pathlib.Path]``, drawing
+every figure from the CSV files in ``out_dir`` (never from live objects).
+
+File names (one scheme for every study): a figure or table that reproduces a
+numbered one of the dissertation is ``fig_<chapter>_<number>_<what>.png`` /
+``table_<chapter>_<number>_<what>.csv`` (e.g. ``fig_6_10_steady_state.png``,
+``table_7_2_flight_percent.csv``); figures without a dissertation counterpart are
+``fig_<what>.png``; other CSV files are the data behind the figures and tables,
+``<what>.csv``. Caches live only under ``out_dir/cache/``.
+
+Vehicle models are built with :func:`fsji_cases.studies._vehicles.vehicle_model`,
+which refuses unknown vehicle names.
 """
 
 from __future__ import annotations
 
 import importlib
 import importlib.util
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
 
 # study name -> module; the order is the order `fsji reproduce` (no name) runs them
 STUDIES: dict[str, str] = {
@@ -39,9 +74,76 @@ def load_study(name: str):
     Raises
     ------
     ValueError
-        If ``name`` is not a known, installed study.
+        If ``name`` is not a known, installed study (the message lists them).
     """
     avail = available_studies()
     if name not in avail:
-        raise ValueError(f"Unknown study {name!r}; available studies: {', '.join(avail)}.")
+        raise ValueError(f"unknown study {name!r}; available studies: {', '.join(avail)}")
     return importlib.import_module(STUDIES[name])
+
+
+def figure_module(name: str):
+    """Return the module that draws study ``name``.
+
+    ``paper_figures.<module name of the study>``, unless the study module names
+    another one in its ``FIGURES`` attribute.
+    """
+    module = load_study(name)
+    default = "paper_figures." + STUDIES[name].rsplit(".", 1)[1]
+    return importlib.import_module(getattr(module, "FIGURES", default))
+
+
+@dataclass
+class StudyReport:
+    """What one :func:`reproduce` call produced.
+
+    Attributes
+    ----------
+    name : str
+    out_dir : pathlib.Path
+    tables : dict of str to pandas.DataFrame
+    figures : list of pathlib.Path
+    reused : int
+        Cached pieces reused instead of recomputed.
+    seconds : float
+    """
+
+    name: str
+    out_dir: Path
+    tables: dict = field(default_factory=dict)
+    figures: list = field(default_factory=list)
+    reused: int = 0
+    seconds: float = 0.0
+
+    def line(self) -> str:
+        """One-line summary, e.g. ``msd: 12 tables, 30 figures (reused 15 cached pieces)``."""
+
+        def count(n, word):
+            return f"{n} {word}" + ("" if n == 1 else "s")
+
+        reused = f" (reused {count(self.reused, 'cached piece')})" if self.reused else ""
+        return (
+            f"{self.name}: {count(len(self.tables), 'table')}, "
+            f"{count(len(self.figures), 'figure')}{reused} "
+            f"in {self.seconds:.1f} s -> {self.out_dir}"
+        )
+
+
+def reproduce(name: str, out_dir, *, quick: bool = False, executor=None) -> StudyReport:
+    """Run study ``name`` into ``out_dir`` and draw its figures (the protocol above).
+
+    Holds the output folder's lock (:func:`~fsji_cases.studies._resume.study_lock`)
+    for the duration, so a second run into the same folder stops with a message.
+    """
+    from fsji_cases.studies._resume import reused_count, study_lock
+
+    module = load_study(name)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    with study_lock(out_dir):
+        before = reused_count()
+        tables = module.run(out_dir, quick=quick, executor=executor)
+        figures = list(figure_module(name).draw(out_dir))
+        reused = reused_count() - before
+    return StudyReport(name, out_dir, tables, figures, reused, time.perf_counter() - t0)

@@ -1,52 +1,290 @@
-"""Resume plumbing shared by the studies: settings-keyed piece folders.
+"""Piece store of the studies: verified, settings-keyed caches that a rerun resumes from.
 
-A study caches finished pieces (one simulation, one sweep slice) in a folder so a
-rerun after an interruption reuses them. A piece is only valid for the settings it
-was computed with: a ``--quick`` run followed by a full run into the same output
-folder must not silently reuse the quick pieces. :func:`piece_dir` stamps a folder
-with its settings and empties it (of the files studies write) when they change; the
-old pieces are removed *before* the new stamp is written, so an interruption at any
-point never leaves stale pieces behind a matching stamp.
+A study caches finished pieces (one simulation, one sweep slice, one fitted model's
+errors) so that a rerun after an interruption reuses them. :class:`PieceStore`
+guarantees that a reused piece is exactly what was written, for exactly the
+settings of the run:
+
+* **per-settings folders** -- pieces live in
+  ``<study out_dir>/cache/<name>-<settings hash>/``; a ``--quick`` and a full run
+  (or any two settings) never share a folder, so neither can reuse or delete the
+  other's pieces. ``settings.json`` in the folder records what it was computed for.
+* **verified pieces** -- every piece is written atomically and then a sidecar
+  ``<piece>.sha256`` with its size and SHA-256. A piece is reused only if the
+  sidecar exists and matches; a truncated, corrupted or half-written piece (or one
+  that fails to parse) is deleted and recomputed with a :class:`PieceWarning`,
+  never used and never fatal.
+* **one run per output folder** -- :func:`study_lock` holds an exclusive lock on
+  the study's output folder for the duration of a run; a second run into the
+  same folder stops at once with a one-line message.
+
+The number of pieces reused in this process is counted (:func:`reused_count`), so
+the command line can say ``msd: 12 tables (reused 15 cached pieces)``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import os
+import warnings
 from dataclasses import asdict, is_dataclass
 from pathlib import Path
 
 import pandas as pd
 
-from romkit.utils import atomic_to_csv, atomic_write_json
+from romkit.utils import (
+    atomic_save_npz,
+    atomic_to_csv,
+    atomic_write_json,
+    atomic_write_text,
+)
 
-_STAMP = "_settings.json"
-_PIECE_SUFFIXES = (".csv", ".json", ".npz")
+__all__ = [
+    "CACHE_DIR",
+    "OutputInUseError",
+    "PieceStore",
+    "PieceWarning",
+    "cached_csv",
+    "piece_dir",
+    "reused_count",
+    "settings_key",
+    "study_lock",
+]
+
+#: Name of the subfolder of a study's output folder that holds all caches.
+CACHE_DIR = "cache"
+_CHECK_SUFFIX = ".sha256"
+_REUSED = [0]
+
+
+class PieceWarning(UserWarning):
+    """A cached piece was incomplete or corrupt and is recomputed."""
+
+
+class OutputInUseError(RuntimeError):
+    """Another run holds the lock of the output folder."""
+
+
+def reused_count() -> int:
+    """Return the number of cached pieces reused by :class:`PieceStore` objects in this process."""
+    return _REUSED[0]
+
+
+def _jsonable(settings):
+    if is_dataclass(settings):
+        return asdict(settings)
+    return settings
 
 
 def settings_key(settings) -> str:
     """Short hash of a settings object (dataclass, dict or any ``repr``-able value)."""
-    obj = asdict(settings) if is_dataclass(settings) else settings
-    text = json.dumps(obj, sort_keys=True, default=repr)
+    text = json.dumps(_jsonable(settings), sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
-def piece_dir(path, settings) -> Path:
-    """Create ``path`` for pieces computed with ``settings``; drop pieces of other settings.
+def _digest(path: Path) -> tuple[str, int]:
+    h = hashlib.sha256()
+    n = 0
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+            n += len(chunk)
+    return h.hexdigest(), n
+
+
+class PieceStore:
+    """Verified cache of one study's finished pieces for one set of settings.
 
     Parameters
     ----------
-    path : path-like
-        Folder owned by one study (never the user's output folder itself; name it
-        after the study, e.g. ``flight_pieces``, so that two studies written into
-        one folder do not empty each other's pieces).
+    out_dir : path-like
+        The study's output folder; the store lives in ``out_dir/cache/``.
     settings : dataclass, dict or repr-able
-        Everything the pieces depend on.
+        Everything the pieces depend on (the frozen settings of the study, plus
+        anything else, e.g. the labelling function's name).
+    name : str, default "pieces"
+        Prefix of the store's folder (a study may keep several stores).
 
-    Returns
-    -------
-    pathlib.Path
-        The folder, holding only pieces computed with ``settings``.
+    Notes
+    -----
+    Picklable (it holds only paths), so worker processes can write pieces into
+    it directly; reads for reuse should happen in the parent so that
+    :func:`reused_count` sees them. Piece names may contain ``/`` (subfolders).
+    The file type follows the suffix: ``.csv`` (pandas DataFrame), ``.json``
+    (JSON-serialisable object), ``.npz`` (dict of arrays).
+    """
+
+    def __init__(self, out_dir, settings, *, name: str = "pieces"):
+        self.key = settings_key(settings)
+        self.root = Path(out_dir) / CACHE_DIR / f"{name}-{self.key}"
+        self.root.mkdir(parents=True, exist_ok=True)
+        stamp = self.root / "settings.json"
+        if not stamp.exists():
+            atomic_write_json(stamp, {"key": self.key, "settings": _jsonable(settings)})
+
+    def __repr__(self) -> str:
+        return f"PieceStore({str(self.root)!r})"
+
+    # ------------------------------------------------------------ checks
+    def path(self, name: str) -> Path:
+        """Path of piece ``name`` (whether or not it exists)."""
+        return self.root / name
+
+    def _check_path(self, name: str) -> Path:
+        p = self.path(name)
+        return p.with_name(p.name + _CHECK_SUFFIX)
+
+    def _invalid(self, name: str, why: str) -> None:
+        warnings.warn(
+            f"cached piece {self.path(name)} is {why}; recomputing it",
+            PieceWarning,
+            stacklevel=3,
+        )
+        for p in (self.path(name), self._check_path(name)):
+            with contextlib.suppress(FileNotFoundError):
+                p.unlink()
+
+    def valid(self, name: str) -> bool:
+        """Whether piece ``name`` exists and matches its recorded size and checksum.
+
+        A piece that exists but does not match (or has no record) is deleted
+        with a :class:`PieceWarning`.
+        """
+        p, c = self.path(name), self._check_path(name)
+        if not p.exists():
+            if c.exists():
+                c.unlink()
+            return False
+        try:
+            want_hash, want_size = c.read_text().split()
+            want_size = int(want_size)
+        except FileNotFoundError:
+            self._invalid(name, "incomplete (no checksum record: the run stopped while writing)")
+            return False
+        except (ValueError, OSError):
+            self._invalid(name, "unverifiable (its checksum record is damaged)")
+            return False
+        have_hash, have_size = _digest(p)
+        if have_size != want_size:
+            self._invalid(name, f"truncated or altered ({have_size} bytes, expected {want_size})")
+            return False
+        if have_hash != want_hash:
+            self._invalid(name, "corrupt (checksum mismatch)")
+            return False
+        return True
+
+    # ------------------------------------------------------- read/write
+    def load(self, name: str, *, count: bool = True):
+        """Return the verified piece ``name`` (see the class notes for types), or ``None``.
+
+        ``count=False``: a read that is not a reuse (not counted by :func:`reused_count`).
+        """
+        if not self.valid(name):
+            return None
+        p = self.path(name)
+        try:
+            if p.suffix == ".csv":
+                obj = pd.read_csv(p)
+            elif p.suffix == ".json":
+                obj = json.loads(p.read_text())
+            elif p.suffix == ".npz":
+                import numpy as np
+
+                with np.load(p) as data:
+                    obj = {k: data[k] for k in data.files}
+            else:
+                obj = p.read_bytes()
+        except Exception as exc:  # noqa: BLE001 - any unreadable piece is recomputed
+            self._invalid(name, f"unreadable ({type(exc).__name__}: {exc})")
+            return None
+        if count:
+            _REUSED[0] += 1
+        return obj
+
+    def save(self, name: str, obj, **kwargs):
+        """Write piece ``name`` atomically, then its checksum record; return ``obj``.
+
+        ``kwargs`` go to the writer (e.g. ``float_format`` for CSV).
+        """
+        p = self.path(name)
+        c = self._check_path(name)
+        with contextlib.suppress(FileNotFoundError):
+            c.unlink()
+        if p.suffix == ".csv":
+            atomic_to_csv(obj, p, **kwargs)
+        elif p.suffix == ".json":
+            atomic_write_json(p, obj)
+        elif p.suffix == ".npz":
+            atomic_save_npz(p, **obj)
+        else:
+            from romkit.utils import atomic_write_bytes
+
+            atomic_write_bytes(p, obj)
+        digest, size = _digest(p)
+        atomic_write_text(c, f"{digest} {size}\n")
+        return obj
+
+    def get(self, name: str, make, **kwargs):
+        """Piece ``name`` if cached and valid, else ``make()`` saved as that piece."""
+        obj = self.load(name)
+        if obj is None:
+            obj = self.save(name, make(), **kwargs)
+        return obj
+
+
+@contextlib.contextmanager
+def study_lock(out_dir):
+    """Hold an exclusive lock on a study's output folder (one run at a time).
+
+    Raises
+    ------
+    OutputInUseError
+        If another process holds it; the message names the folder and that
+        process's id. The lock is released when the run ends or its process
+        dies (an OS file lock; nothing stale is left behind).
+    """
+    folder = Path(out_dir)
+    lock_path = folder / CACHE_DIR / "run.lock"
+    lock_path.parent.mkdir(parents=True, exist_ok=True)
+    fh = open(lock_path, "a+")  # noqa: SIM115 - held for the duration of the context
+    try:
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - Windows: no lock, document it
+            fcntl = None
+        if fcntl is not None:
+            try:
+                fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                fh.seek(0)
+                holder = fh.read().strip() or "unknown"
+                raise OutputInUseError(
+                    f"{folder} is in use by another fsji run (pid {holder}); "
+                    "wait for it to finish or pass another --out"
+                ) from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(str(os.getpid()))
+        fh.flush()
+        yield
+    finally:
+        fh.close()
+
+
+# --------------------------------------------------------------------------
+# deprecated helpers (kept for studies not yet moved to PieceStore)
+# --------------------------------------------------------------------------
+_STAMP = "_settings.json"
+_PIECE_SUFFIXES = (".csv", ".json", ".npz")
+
+
+def piece_dir(path, settings) -> Path:
+    """Create a settings-stamped piece folder (deprecated: use :class:`PieceStore`).
+
+    Creates ``path`` for pieces computed with ``settings`` and drops pieces of
+    other settings (unverified; kept so that code written against it still runs).
     """
     path = Path(path)
     path.mkdir(parents=True, exist_ok=True)
@@ -62,7 +300,7 @@ def piece_dir(path, settings) -> Path:
 
 
 def cached_csv(path, make) -> pd.DataFrame:
-    """Read ``path`` if it exists, else build it with ``make()`` and write it atomically."""
+    """Read ``path`` or build and write it (deprecated: use :meth:`PieceStore.get`)."""
     path = Path(path)
     if path.exists():
         return pd.read_csv(path)

@@ -11,8 +11,8 @@
   first bending 25-40 Hz (Figs. 7.5-7.8), Configuration 1 -> 2 at 25 Hz (Figs. 7.9-7.12)
   and a rigid reference;
 - ``flight_peaks.csv``: peak normal acceleration, gamma_dot, gamma_ddot, final velocity
-  of every case; ``flight_table_7_2.csv`` / ``flight_table_7_3.csv``: our percent
-  increases beside the dissertation's.
+  of every case; ``table_7_2_flight_percent.csv`` / ``table_7_3_flight_percent.csv``: our
+  percent increases beside the dissertation's.
 
 Coefficients are normalized as in Sec. 7.2.1: free-stream dynamic pressure, 1 m^2
 reference area and 3 m reference length, moments about the c.g. (1.5 m).
@@ -20,7 +20,6 @@ reference area and 3 m reference length, moments about the c.g. (1.5 m).
 
 from __future__ import annotations
 
-import json
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,13 +27,32 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from fsji_cases.studies._resume import piece_dir
-from romkit.utils import atomic_to_csv, atomic_write_json, executor_map
+from fsji_cases.studies._progress import progress_bar
+from fsji_cases.studies._resume import PieceStore
+from romkit.utils import atomic_to_csv, atomic_write_bytes, executor_map
 
 DESCRIPTION = (
     "Sec. 7.2: static aero of the deformed vehicle (Figs. 7.3-7.4) and flexible responses to "
     "attitude-jet pulses (Tables 7.1-7.3, Figs. 7.5-7.12)"
 )
+SOURCE = "our engineering-level model (shock-expansion + piston theory aerodynamics, beam modes)"
+RUN_TIME = ("~15 s", "~4 min")
+CAPTIONS = {
+    "fig_7_3_*": "C_L, C_D, C_m and static margin vs alpha for 0-5 % nose-tip deflection",
+    "fig_7_4_*": "the same for mode shapes blended from Configuration 1 to 2 (sigma 0-1)",
+    "fig_7_*_stiffness_*_performance.png": "normal acceleration, gamma_dot, gamma_ddot, V "
+    "after a DACS pulse for first bending 25-40 Hz and rigid",
+    "fig_7_*_stiffness_*_structure.png": "alpha, pitch rate and modal responses for first "
+    "bending 25-40 Hz",
+    "fig_7_*_config_*_performance.png": "performance after a DACS pulse, Configuration 1 -> 2",
+    "fig_7_*_config_*_structure.png": "flight and structural response, Configuration 1 -> 2",
+    "static_deflection.csv": "static coefficients of the deformed vehicle (Fig. 7.3 data)",
+    "static_sigma.csv": "static coefficients for blended mode shapes (Fig. 7.4 data)",
+    "flight_peaks.csv": "peak normal acceleration, gamma_dot, gamma_ddot and final V per case",
+    "table_7_2_*": "percent increase of the peaks from 40 to 25 Hz, ours vs Table 7.2",
+    "table_7_3_*": "percent increase of the peaks from Configuration 1 to 2, ours vs Table 7.3",
+    "responses/*": "time history of one response case",
+}
 
 #: Flight condition of Sec. 7.2 (Mach 3, 40,000 ft).
 MACH = 3.0
@@ -50,7 +68,9 @@ METRICS = ("normal_accel", "gamma_dot", "gamma_ddot")
 
 
 @dataclass(frozen=True)
-class _Settings:
+class FlightSettings:
+    """Static-aero grids, response cases and simulation settings of the Sec. 7.2 study."""
+
     alphas_deg: tuple
     deflections_pct: tuple
     sigmas: tuple
@@ -63,10 +83,10 @@ class _Settings:
     output_every: int
 
 
-def settings(quick: bool) -> _Settings:
+def settings(quick: bool) -> FlightSettings:
     """Return the study's grids (``quick`` = same code path, coarser)."""
     if quick:
-        return _Settings(
+        return FlightSettings(
             alphas_deg=tuple(np.arange(0.0, 60.1, 5.0)),
             deflections_pct=(0.0, 1.0, 3.0, 5.0),
             sigmas=(0.0, 0.5, 1.0),
@@ -78,7 +98,7 @@ def settings(quick: bool) -> _Settings:
             n_phi=26,
             output_every=1,
         )
-    return _Settings(
+    return FlightSettings(
         alphas_deg=tuple(np.arange(0.0, 60.1, 2.5)),
         deflections_pct=(0.0, 1.0, 3.0, 5.0),
         sigmas=(0.0, 0.25, 0.5, 0.75, 1.0),
@@ -123,7 +143,7 @@ def case_id(duration: str, f1: float, sigma: float, elastic: bool) -> str:
     return f"{duration}_f{f1:g}_s{sigma:g}_{'elastic' if elastic else 'rigid'}"
 
 
-def _cases(st: _Settings) -> list[dict]:
+def _cases(st: FlightSettings) -> list[dict]:
     out = {}
     for dur in ("short", "long"):
         for f1 in st.freqs:
@@ -138,11 +158,10 @@ def _cases(st: _Settings) -> list[dict]:
 
 
 def _run_response(item) -> dict:
-    """Run one response case, write its CSV and summary JSON, return the summary."""
+    """Run one response case, store its CSV and summary JSON pieces, return the summary."""
     from fsji_cases.vehicle.flight import DACSPulse, FlightCase, FlightLimitWarning, simulate_case
 
-    spec, st, out_dir = item
-    out_dir = Path(out_dir)
+    spec, st, store = item
     case = FlightCase(
         mach=MACH,
         altitude=ALTITUDE,
@@ -167,9 +186,21 @@ def _run_response(item) -> dict:
     keep = df.iloc[:: st.output_every]
     if keep.index[-1] != df.index[-1]:
         keep = pd.concat([keep, df.iloc[[-1]]])
-    atomic_to_csv(keep, out_dir / f"{spec['id']}.csv", float_format="%.8g")
-    atomic_write_json(out_dir / f"{spec['id']}.json", summary)
+    store.save(f"responses/{spec['id']}.csv", keep, float_format="%.8g")
+    store.save(f"responses/{spec['id']}.json", summary)
     return summary
+
+
+_PEAK_COLUMNS = (
+    "peak_normal_accel",
+    "peak_gamma_dot",
+    "peak_gamma_ddot",
+    "peak_alpha_deg",
+    "peak_tip_deflection",
+    "t_final",
+    "final_V",
+    "final_gamma_deg",
+)
 
 
 def _peaks(df: pd.DataFrame) -> dict:
@@ -211,55 +242,55 @@ def _percent_table(peaks: pd.DataFrame, base: dict, new: dict, ref: dict, label:
 
 def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.DataFrame]:
     """Run the Sec. 7.2 study; see the module docstring for the files written."""
-    from tqdm.auto import tqdm
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     st = settings(quick)
+    store = PieceStore(out_dir, st)
     tables: dict[str, pd.DataFrame] = {}
 
     # -- static aerodynamics ------------------------------------------------
-    # pieces are valid only for the settings they were computed with (quick vs full)
-    pieces = piece_dir(out_dir / "flight_pieces", st)
-    static_files = {
-        "static_deflection": pieces / "static_deflection.csv",
-        "static_sigma": pieces / "static_sigma.csv",
-    }
-    if all(p.exists() for p in static_files.values()):
-        for k, p in static_files.items():
-            tables[k] = pd.read_csv(p)
-    else:
+    static = {k: store.load(f"{k}.csv") for k in ("static_deflection", "static_sigma")}
+    if any(v is None for v in static.values()):
         items = [("deflection", pct / 100.0, st) for pct in st.deflections_pct]
         items += [("sigma", sg, st) for sg in st.sigmas]
-        with tqdm(total=len(items), desc="flight: static aero", leave=False) as bar:
+        with progress_bar(len(items), "flight: static aero") as bar:
             res = executor_map(_static_task, items, executor, progress=bar.update)
         both = pd.concat(res, ignore_index=True)
         # percent of L of the Configuration 1 amplitude (the line label in Figs. 7.3-7.4)
         both.insert(3, "deflection_pct", np.round(100.0 * both["tip_deflection_sigma0"], 6))
-        defl = both[both["study"] == "deflection"].reset_index(drop=True)
-        sig = both[both["study"] == "sigma"].reset_index(drop=True)
-        atomic_to_csv(defl, static_files["static_deflection"])
-        atomic_to_csv(sig, static_files["static_sigma"])
-        tables["static_deflection"], tables["static_sigma"] = defl, sig
-    for k in static_files:
-        atomic_to_csv(tables[k], out_dir / f"{k}.csv")
+        static["static_deflection"] = store.save(
+            "static_deflection.csv", both[both["study"] == "deflection"].reset_index(drop=True)
+        )
+        static["static_sigma"] = store.save(
+            "static_sigma.csv", both[both["study"] == "sigma"].reset_index(drop=True)
+        )
+    for k, df in static.items():
+        atomic_to_csv(df, out_dir / f"{k}.csv")
+        tables[k] = df
 
     # -- responses ----------------------------------------------------------
-    resp_dir = piece_dir(out_dir / "responses", st)
     cases = _cases(st)
     summaries: dict[str, dict] = {}
     todo = []
     for spec in cases:
-        js = resp_dir / f"{spec['id']}.json"
-        if js.exists() and (resp_dir / f"{spec['id']}.csv").exists():
-            summaries[spec["id"]] = json.loads(js.read_text())
+        summary = store.load(f"responses/{spec['id']}.json")
+        if summary is not None and store.valid(f"responses/{spec['id']}.csv"):
+            summaries[spec["id"]] = summary
         else:
-            todo.append((spec, st, str(resp_dir)))
+            todo.append((spec, st, store))
     if todo:
-        with tqdm(total=len(todo), desc="flight: responses", leave=False) as bar:
-            for s in executor_map(_run_response, todo, executor, progress=bar.update):
-                summaries[s["id"]] = s
-    peaks = pd.DataFrame([summaries[c["id"]] for c in cases])
+
+        def keep(i, summary):
+            summaries[summary["id"]] = summary
+
+        with progress_bar(len(todo), "flight: responses", unit="case") as bar:
+            executor_map(_run_response, todo, executor, on_result=keep, progress=bar.update)
+    for spec in cases:  # the time histories behind Figs. 7.5-7.12, beside the figures
+        name = f"responses/{spec['id']}.csv"
+        atomic_write_bytes(out_dir / name, store.path(name).read_bytes())
+    # fixed column order: a summary reused from JSON has its keys sorted
+    columns = [*cases[0], *_PEAK_COLUMNS, "stop_reason"]
+    peaks = pd.DataFrame([summaries[c["id"]] for c in cases])[columns]
     atomic_to_csv(peaks, out_dir / "flight_peaks.csv")
     tables["flight_peaks"] = peaks
 
@@ -277,12 +308,7 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
         TABLE_7_3,
         "Configuration 1 -> 2 at 25 Hz (Table 7.3)",
     )
-    atomic_to_csv(t72, out_dir / "flight_table_7_2.csv")
-    atomic_to_csv(t73, out_dir / "flight_table_7_3.csv")
-    tables["flight_table_7_2"], tables["flight_table_7_3"] = t72, t73
-
-    # -- figures from the saved CSV files -------------------------------------
-    from paper_figures import flight as figs
-
-    figs.draw_all(out_dir)
+    atomic_to_csv(t72, out_dir / "table_7_2_flight_percent.csv")
+    atomic_to_csv(t73, out_dir / "table_7_3_flight_percent.csv")
+    tables["table_7_2_flight_percent"], tables["table_7_3_flight_percent"] = t72, t73
     return tables

@@ -2,7 +2,7 @@
 
 ``fsji reproduce ji [--quick]`` writes
 
-- ``flat_plate_summary.csv``: Table 4.1 cases -- plateau values, terminal-shock height,
+- ``table_4_1_flat_plate_summary.csv``: Table 4.1 cases -- plateau values, terminal-shock height,
   separation distance x_s, lateral shock-front half-width (default model);
 - ``flat_plate_sensitivity.csv``: the same for the swappable choices (front formula,
   front origin, blast-energy definition);
@@ -15,39 +15,112 @@
 - ``flight/<case>.csv`` and ``flight_summary.csv``: Table 4.3 combinations that need no
   CFD, impulse and step inputs of Table 4.4 (Figs. 4.10-4.15 analogs).
 
-Figures are drawn from the saved CSV files by :mod:`paper_figures.ji`. Every table is
-cached: a rerun reuses the CSV files already in ``out_dir``.
+Figures are drawn from the saved CSV files by :mod:`paper_figures.ji`. Every table and
+every sweep slice is a verified piece in ``out_dir/cache/`` (keyed by
+:func:`settings`): a rerun reuses them.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from fsji_cases.studies._resume import cached_csv, piece_dir
-from romkit.utils import atomic_to_csv
+from fsji_cases.studies._progress import progress_bar
+from fsji_cases.studies._resume import PieceStore
+from fsji_cases.studies._vehicles import vehicle_model
+from romkit.utils import atomic_to_csv, atomic_write_bytes
 
 DESCRIPTION = (
     "Sec. 2.3.1/4.1/4.3/5.2/8.1: semi-empirical jet interaction -- flat plate (Table 4.1), "
     "amplification maps with SVM boundary, JI flight responses (Table 4.4)"
 )
+SOURCE = (
+    "our semi-empirical JI model on the engineering-level vehicle model "
+    "(a stand-in for the dissertation's CFD where it used FUN3D RANS)"
+)
+RUN_TIME = ("~10 s", "~2 min")
+CAPTIONS = {
+    "fig_4_1_*": "stream-wise and span-wise p/p_inf on the flat plate, Table 4.1 test 1",
+    "fig_4_2_*": "stream-wise and span-wise p/p_inf on the flat plate, Table 4.1 test 2",
+    "fig_2_3_*": "model p/p_inf over the plate around the jet",
+    "fig_5_1_*": "JI amplification factors over alpha, tip deflection and jet pressure, with "
+    "the linear-SVM boundary between amplification and loss",
+    "fig_4_10_*": "impulse input: amplification factors K of normal force and pitch moment",
+    "fig_4_11_*": "impulse input: alpha and nose-tip deflection",
+    "fig_4_12_*": "impulse input: normal acceleration and pitch rate",
+    "fig_4_13_*": "step input: amplification factors K of normal force and pitch moment",
+    "fig_4_14_*": "step input: alpha and nose-tip deflection",
+    "fig_4_15_*": "step input: normal acceleration and pitch rate",
+    "table_4_1_*": "Table 4.1 cases: plateau values, shock height, separation distance",
+    "flat_plate_sensitivity.csv": "the same for the swappable model choices",
+    "flat_plate_distributions.csv": "stream-wise and span-wise p/p_inf (Figs. 4.1-4.2 data)",
+    "flat_plate_field.csv": "p/p_inf on a plate grid (Fig. 2.3 data)",
+    "amplification_sensitivity.csv": "K_F at a few alphas for each modelling choice",
+    "amplification_*.csv": "K_F of normal force, pitch moment and lift over the Fig. 5.1 grid",
+    "svm_*.csv": "linear-SVM boundaries between amplification and loss",
+    "flight_summary.csv": "peaks and mean amplification of the Table 4.4 flights",
+    "flight_claims.csv": "the Sec. 4.3 claims checked on our flights",
+    "flight/*.csv": "time history of one Table 4.4 flight",
+}
 
 
-def _cached(path: Path, make, quick: bool) -> pd.DataFrame:
-    """``path``'s table, reused from ``out_dir/ji_pieces`` when computed with the same grids."""
-    pieces = piece_dir(
-        path.parent / "ji_pieces", {"quick": quick, "amplification": amplification_grid(quick)}
+@dataclass(frozen=True)
+class JISettings:
+    """Grids of the flat-plate tables, the amplification maps and the Table 4.4 flights."""
+
+    distributions_n: int = 401
+    field_nx: int = 161
+    field_ny: int = 121
+    amp_alphas: tuple = tuple(np.arange(-60.0, 60.1, 5.0))
+    amp_tips: tuple = (-5.0, -2.5, 0.0, 2.5, 5.0)
+    amp_p0s: tuple = (0.25, 0.5, 1.0, 2.5, 5.0, 10.0)
+    amp_n_x: int = 100
+    amp_n_phi: int = 32
+    flight_t_end_impulse: float = 3.0
+    flight_t_end_step: float = 5.0
+    flight_dt: float = 1.0e-3
+    flight_n_modes: int = 3
+    flight_n_x: int = 60
+    flight_n_phi: int = 24
+    flight_output_every: int = 5
+
+
+def settings(quick: bool) -> JISettings:
+    """Return the study's settings; ``quick``: coarser grids and shorter flights."""
+    if not quick:
+        return JISettings()
+    return JISettings(
+        distributions_n=161,
+        field_nx=81,
+        field_ny=61,
+        amp_alphas=tuple(np.arange(-60.0, 60.1, 15.0)),
+        amp_tips=(-5.0, 0.0, 5.0),
+        amp_p0s=(0.25, 1.0, 10.0),
+        amp_n_x=60,
+        amp_n_phi=24,
+        flight_t_end_impulse=2.0,
+        flight_t_end_step=2.0,
+        flight_dt=2.0e-3,
+        flight_n_modes=1,
+        flight_n_x=40,
+        flight_n_phi=16,
+        flight_output_every=5,
     )
-    df = cached_csv(pieces / path.name, make)
-    atomic_to_csv(df, path)
+
+
+def _table(store: PieceStore, out_dir: Path, name: str, make) -> pd.DataFrame:
+    """Table ``name`` from the piece store (or ``make()``), written to ``out_dir/<name>.csv``."""
+    df = store.get(f"{name}.csv", make)
+    atomic_to_csv(df, Path(out_dir) / f"{name}.csv")
     return df
 
 
 # ----------------------------------------------------------------- part 2
 def flat_plate_tables(out_dir: Path, *, quick: bool = False) -> dict[str, pd.DataFrame]:
-    """Tables of the flat-plate verification (Sec. 4.1); cached in ``out_dir``."""
+    """Tables of the flat-plate verification (Sec. 4.1); cached in ``out_dir/cache``."""
     from fsji_cases.jet_interaction import (
         MomentumEnergy,
         SemiEmpiricalJI,
@@ -57,9 +130,11 @@ def flat_plate_tables(out_dir: Path, *, quick: bool = False) -> dict[str, pd.Dat
         flat_plate_summary,
     )
 
+    st = settings(quick)
+    store = PieceStore(out_dir, st)
     tables = {}
-    tables["flat_plate_summary"] = _cached(
-        out_dir / "flat_plate_summary.csv", flat_plate_summary, quick
+    tables["table_4_1_flat_plate_summary"] = _table(
+        store, out_dir, "table_4_1_flat_plate_summary", flat_plate_summary
     )
 
     def sensitivity():
@@ -77,18 +152,16 @@ def flat_plate_tables(out_dir: Path, *, quick: bool = False) -> dict[str, pd.Dat
             frames.append(df)
         return pd.concat(frames, ignore_index=True)
 
-    tables["flat_plate_sensitivity"] = _cached(
-        out_dir / "flat_plate_sensitivity.csv", sensitivity, quick
-    )
-    n = 161 if quick else 401
-    tables["flat_plate_distributions"] = _cached(
-        out_dir / "flat_plate_distributions.csv", lambda: flat_plate_distributions(n=n), quick
+    tables["flat_plate_sensitivity"] = _table(store, out_dir, "flat_plate_sensitivity", sensitivity)
+    n = st.distributions_n
+    tables["flat_plate_distributions"] = _table(
+        store, out_dir, "flat_plate_distributions", lambda: flat_plate_distributions(n=n)
     )
 
     def field():
         model = SemiEmpiricalJI()
         frames = []
-        nx, ny = (81, 61) if quick else (161, 121)
+        nx, ny = st.field_nx, st.field_ny
         for test in (1, 2):
             flow, jet = flat_plate_case(test)
             prm = model.parameters(flow, jet)
@@ -106,7 +179,7 @@ def flat_plate_tables(out_dir: Path, *, quick: bool = False) -> dict[str, pd.Dat
             )
         return pd.concat(frames, ignore_index=True)
 
-    tables["flat_plate_field"] = _cached(out_dir / "flat_plate_field.csv", field, quick)
+    tables["flat_plate_field"] = _table(store, out_dir, "flat_plate_field", field)
     return tables
 
 
@@ -121,41 +194,19 @@ K_COLUMNS = ("k_normal", "k_moment", "k_lift")
 
 def amplification_grid(quick: bool) -> dict:
     """Alpha (deg), nose-tip deflection (% L) and jet total pressure (MPa) grids of part 3."""
-    if quick:
-        return {
-            "alphas": tuple(np.arange(-60.0, 60.1, 15.0)),
-            "tips": (-5.0, 0.0, 5.0),
-            "p0s": (0.25, 1.0, 10.0),
-            "n_x": 60,
-            "n_phi": 24,
-        }
+    st = settings(quick)
     return {
-        "alphas": tuple(np.arange(-60.0, 60.1, 5.0)),
-        "tips": (-5.0, -2.5, 0.0, 2.5, 5.0),
-        "p0s": (0.25, 0.5, 1.0, 2.5, 5.0, 10.0),
-        "n_x": 100,
-        "n_phi": 32,
+        "alphas": st.amp_alphas,
+        "tips": st.amp_tips,
+        "p0s": st.amp_p0s,
+        "n_x": st.amp_n_x,
+        "n_phi": st.amp_n_phi,
     }
 
 
-_AERO_CACHE: dict = {}
-
-
 def _vehicle_aero(name: str, n_x: int, n_phi: int):
-    key = (name, n_x, n_phi)
-    if key not in _AERO_CACHE:
-        from fsji_cases.jet_interaction import JetInteractionModifier
-        from fsji_cases.vehicle.aero import AeroModel
-        from fsji_cases.vehicle.geometry import Vehicle
-        from fsji_cases.vehicle.structure import BeamStructure
-
-        veh = Vehicle.baseline() if name == "baseline" else Vehicle.finned()
-        modes = BeamStructure(veh, config=1, f1_hz=25.0).modes(1)
-        aero = AeroModel(
-            veh, modes, n_x=n_x, n_phi=n_phi, pressure_modifier=JetInteractionModifier()
-        )
-        _AERO_CACHE[key] = (veh, modes, aero)
-    return _AERO_CACHE[key]
+    """Vehicle, first bending mode (25 Hz) and aero model with the JI pressures."""
+    return vehicle_model(name, f1_hz=25.0, n_modes=1, n_x=n_x, n_phi=n_phi, jet_interaction=True)
 
 
 def _amplification_task(task) -> list[dict]:
@@ -306,33 +357,34 @@ def svm_table(amp: pd.DataFrame) -> pd.DataFrame:
 def amplification_tables(
     out_dir: Path, *, quick: bool = False, executor=None
 ) -> dict[str, pd.DataFrame]:
-    """K_F maps of both vehicles (cached per angle of attack in ``out_dir/amplification_parts``)."""
-    from tqdm.auto import tqdm
-
+    """K_F maps of both vehicles (cached per vehicle and angle of attack in ``out_dir/cache``)."""
     from romkit.utils import executor_map
 
     g = amplification_grid(quick)
-    parts = piece_dir(out_dir / "amplification_parts", g)
+    store = PieceStore(out_dir, settings(quick))
     tables = {}
     frames_all = []
     for name in ("baseline", "finned"):
         # the map is rebuilt from the (settings-keyed) parts on every run
         tasks = [(name, a, g["tips"], g["p0s"], g["n_x"], g["n_phi"]) for a in g["alphas"]]
-        todo = [t for t in tasks if not (parts / f"{name}_{t[1]:+06.1f}.csv").exists()]
+        parts = {t[1]: store.load(f"amplification/{name}_{t[1]:+06.1f}.csv") for t in tasks}
+        todo = [t for t in tasks if parts[t[1]] is None]
 
         def save(i, rows, todo=todo):
-            atomic_to_csv(pd.DataFrame(rows), parts / f"{todo[i][0]}_{todo[i][1]:+06.1f}.csv")
+            store.save(f"amplification/{todo[i][0]}_{todo[i][1]:+06.1f}.csv", pd.DataFrame(rows))
 
-        with tqdm(total=len(todo), desc=f"JI amplification {name}", leave=False) as bar:
+        with progress_bar(len(todo), f"JI amplification {name}", unit="alpha") as bar:
             executor_map(_amplification_task, todo, executor, on_result=save, progress=bar.update)
+        # through CSV text like a reused part, so a fresh and a resumed run agree exactly
         amp = pd.concat(
-            [pd.read_csv(parts / f"{name}_{t[1]:+06.1f}.csv") for t in tasks], ignore_index=True
+            [pd.read_csv(store.path(f"amplification/{name}_{t[1]:+06.1f}.csv")) for t in tasks],
+            ignore_index=True,
         )
         atomic_to_csv(amp, out_dir / f"amplification_{name}.csv")
         tables[f"amplification_{name}"] = amp
         frames_all.append(amp)
-    tables["amplification_sensitivity"] = _cached(
-        out_dir / "amplification_sensitivity.csv", lambda: amplification_sensitivity(quick), quick
+    tables["amplification_sensitivity"] = _table(
+        store, out_dir, "amplification_sensitivity", lambda: amplification_sensitivity(quick)
     )
     svm = svm_table(pd.concat(frames_all, ignore_index=True))
     for name in ("baseline", "finned"):
@@ -358,22 +410,14 @@ FLIGHT_COMBOS = {
 
 def flight_settings(quick: bool) -> dict:
     """Durations, step and model sizes of the Table 4.4 flights."""
-    if quick:
-        return {
-            "t_end": {"impulse": 2.0, "step": 2.0},
-            "dt": 2.0e-3,
-            "n_modes": 1,
-            "n_x": 40,
-            "n_phi": 16,
-            "output_every": 5,
-        }
+    st = settings(quick)
     return {
-        "t_end": {"impulse": 3.0, "step": 5.0},
-        "dt": 1.0e-3,
-        "n_modes": 3,
-        "n_x": 60,
-        "n_phi": 24,
-        "output_every": 5,
+        "t_end": {"impulse": st.flight_t_end_impulse, "step": st.flight_t_end_step},
+        "dt": st.flight_dt,
+        "n_modes": st.flight_n_modes,
+        "n_x": st.flight_n_x,
+        "n_phi": st.flight_n_phi,
+        "output_every": st.flight_output_every,
     }
 
 
@@ -381,18 +425,18 @@ def _flight_task(spec) -> pd.DataFrame:
     """One Table 4.4 flight (picklable): ``(kind, combo, settings)``."""
     import warnings
 
-    from fsji_cases.jet_interaction import JetInteractionModifier
-    from fsji_cases.vehicle.aero import AeroModel
     from fsji_cases.vehicle.flight import FlightLimitWarning, FlightSimulator, JetPressureSchedule
-    from fsji_cases.vehicle.geometry import Vehicle
-    from fsji_cases.vehicle.structure import BeamStructure
 
     kind, combo, st = spec
     opts = FLIGHT_COMBOS[combo]
-    veh = Vehicle.baseline()
-    modes = BeamStructure(veh, config=1, f1_hz=25.0).modes(st["n_modes"])
-    modifier = JetInteractionModifier() if opts["ji"] else None
-    aero = AeroModel(veh, modes, n_x=st["n_x"], n_phi=st["n_phi"], pressure_modifier=modifier)
+    veh, modes, aero = vehicle_model(
+        "baseline",
+        f1_hz=25.0,
+        n_modes=st["n_modes"],
+        n_x=st["n_x"],
+        n_phi=st["n_phi"],
+        jet_interaction=opts["ji"],
+    )
     schedule = JetPressureSchedule.table_4_4(
         kind, veh.jets["attitude"], altitude=FLIGHT_ALTITUDE, T0=JET_T0
     )
@@ -436,21 +480,24 @@ def flight_summary(runs: dict) -> pd.DataFrame:
 
 def flight_tables(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.DataFrame]:
     """Table 4.4 impulse and step flights for the Table 4.3 combinations without CFD."""
-    from tqdm.auto import tqdm
-
     from romkit.utils import executor_map
 
     st = flight_settings(quick)
-    fdir = piece_dir(out_dir / "flight", st)
+    store = PieceStore(out_dir, settings(quick))
     specs = [(k, c, st) for k in ("impulse", "step") for c in FLIGHT_COMBOS]
-    todo = [sp for sp in specs if not (fdir / f"{sp[0]}_{sp[1]}.csv").exists()]
+    runs = {(k, c): store.load(f"flight/{k}_{c}.csv") for k, c, _ in specs}
+    todo = [sp for sp in specs if runs[sp[0], sp[1]] is None]
 
     def save(i, df):
-        atomic_to_csv(df, fdir / f"{todo[i][0]}_{todo[i][1]}.csv")
+        store.save(f"flight/{todo[i][0]}_{todo[i][1]}.csv", df)
 
-    with tqdm(total=len(todo), desc="JI flights", leave=False) as bar:
+    with progress_bar(len(todo), "JI flights", unit="flight") as bar:
         executor_map(_flight_task, todo, executor, on_result=save, progress=bar.update)
-    runs = {(k, c): pd.read_csv(fdir / f"{k}_{c}.csv") for k, c, _ in specs}
+    runs = {}
+    for k, c, _ in specs:  # the flight time histories, beside the figures
+        name = f"flight/{k}_{c}.csv"
+        atomic_write_bytes(out_dir / name, store.path(name).read_bytes())
+        runs[k, c] = pd.read_csv(out_dir / name)
     summ = flight_summary(runs)
     atomic_to_csv(summ, out_dir / "flight_summary.csv")
     claims = flight_claims(summ)
@@ -515,9 +562,4 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
     tables = flat_plate_tables(out_dir, quick=quick)
     tables.update(amplification_tables(out_dir, quick=quick, executor=executor))
     tables.update(flight_tables(out_dir, quick=quick, executor=executor))
-    from paper_figures import ji as figs
-
-    figs.flat_plate_figures(out_dir)
-    figs.amplification_figures(out_dir)
-    figs.flight_figures(out_dir)
     return tables

@@ -54,6 +54,7 @@ with all modes, 0.034 at 99.9 %). The trend is linear (``poly=1``).
 
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -65,21 +66,42 @@ DESCRIPTION = (
 )
 
 SOURCE_NOTE = "demonstration on an analytic field (not a dissertation number)"
+SOURCE = "analytic stand-in field (a demonstration of the method, not dissertation numbers)"
+RUN_TIME = ("~5 s", "~30 s")
+CAPTIONS = {
+    "fig_kriging_demo.png": "LOO and hold-out errors of the POD + Kriging surrogate vs design "
+    "size, with bootstrap 95 % CIs of the median; POD energy per mode",
+    "loo_errors.csv": "closed-form leave-one-out errors per sample and design size",
+    "loo_median_ci.csv": "median LOO error with bootstrap 95 % CI and the hold-out median "
+    "(the Table 4.2 / 6.4 layout)",
+    "holdout.csv": "median errors on an independent test set",
+    "energy_ratio.csv": "cumulative POD energy per mode (Fig. 4.8 analogue)",
+}
 
 #: input bounds: Mach, incidence [deg], jet throttle, jet station
 BOUNDS = np.array([[2.0, 4.0], [0.0, 20.0], [0.1, 1.0], [0.5, 0.7]])
 INPUT_NAMES = ("mach", "alpha_deg", "jet_throttle", "jet_station")
 METRICS = ("l2", "normal_force", "pitch_moment", "generalized_force")
 
-_FULL = {
-    "n_train": [20, 40, 80, 160],
-    "n_test": 200,
-    "n_s": 40,
-    "n_phi": 24,
-    "poly": 1,
-    "energy": 0.999,
-}
-_QUICK = {**_FULL, "n_train": [20, 40], "n_test": 60, "n_s": 30, "n_phi": 16}
+
+@dataclass(frozen=True)
+class KrigingDemoSettings:
+    """Design sizes, test-set size, surface grid, Kriging trend and POD energy."""
+
+    n_train: tuple = (20, 40, 80, 160)
+    n_test: int = 200
+    n_s: int = 40
+    n_phi: int = 24
+    poly: int = 1
+    energy: float = 0.999
+
+
+def settings(quick: bool) -> KrigingDemoSettings:
+    """Return the study's settings; ``quick``: two design sizes on a coarser grid."""
+    full = KrigingDemoSettings()
+    if quick:
+        return replace(full, n_train=(20, 40), n_test=60, n_s=30, n_phi=16)
+    return full
 
 
 # --------------------------------------------------------------------------
@@ -176,9 +198,8 @@ def _run_piece(task: dict) -> dict:
     return {"loo": errs, "holdout": holdout, "energy": energy, "method": loo.method}
 
 
-def _piece_paths(out_dir: Path, n: int) -> dict[str, Path]:
-    d = out_dir / "pieces"
-    return {k: d / f"{k}_n{n}.csv" for k in ("loo", "holdout", "energy")}
+def _piece_names(n: int) -> dict[str, str]:
+    return {k: f"{k}_n{n}.csv" for k in ("loo", "holdout", "energy")}
 
 
 # --------------------------------------------------------------------------
@@ -191,7 +212,7 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
     ----------
     out_dir : pathlib.Path
         Output folder (created). Finished design sizes are cached in
-        ``out_dir/pieces`` and reused on a rerun with the same configuration.
+        ``out_dir/cache/`` and reused on a rerun with the same settings.
     quick : bool, default False
         Two design sizes (20, 40) on a coarser surface grid (well under a minute).
     executor : concurrent.futures.Executor, optional
@@ -202,35 +223,33 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
     dict of str to pandas.DataFrame
         ``loo_errors``, ``loo_median_ci``, ``holdout``, ``energy_ratio``.
     """
-    from tqdm.auto import tqdm
-
-    from fsji_cases.studies._resume import piece_dir
+    from fsji_cases.studies._progress import progress_bar
+    from fsji_cases.studies._resume import PieceStore
     from romkit.utils import atomic_to_csv, executor_map
     from romkit.validation import bootstrap_median_ci
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    cfg = dict(_QUICK if quick else _FULL)
-    # drops pieces of another configuration before stamping the new one, so an
-    # interrupted run with a new configuration never leaves stale pieces behind
-    piece_dir(out_dir / "pieces", cfg)
+    st = settings(quick)
+    cfg = asdict(st)
+    store = PieceStore(out_dir, st)
 
     pieces: dict[int, dict[str, pd.DataFrame]] = {}
     todo = []
-    for n in cfg["n_train"]:
-        paths = _piece_paths(out_dir, n)
-        if all(p.exists() for p in paths.values()):
-            pieces[n] = {k: pd.read_csv(p) for k, p in paths.items()}
+    for n in st.n_train:
+        loaded = {k: store.load(name) for k, name in _piece_names(n).items()}
+        if all(v is not None for v in loaded.values()):
+            pieces[n] = loaded
         else:
             todo.append({"n_train": n, "config": cfg})
 
     def save(i, result):
         n = todo[i]["n_train"]
-        for k, p in _piece_paths(out_dir, n).items():
-            atomic_to_csv(result[k], p)
+        for k, name in _piece_names(n).items():
+            store.save(name, result[k])
 
     if todo:
-        with tqdm(total=len(todo), desc="kriging demo: design sizes", unit="fit") as bar:
+        with progress_bar(len(todo), "kriging demo: design sizes", unit="fit") as bar:
             results = executor_map(_run_piece, todo, executor, on_result=save, progress=bar.update)
         for task, res in zip(todo, results):
             pieces[task["n_train"]] = {k: res[k] for k in ("loo", "holdout", "energy")}
@@ -254,8 +273,4 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
     tables = {"loo_errors": loo, "loo_median_ci": ci, "holdout": holdout, "energy_ratio": energy}
     for name, df in tables.items():
         atomic_to_csv(df, out_dir / f"{name}.csv")
-
-    from paper_figures.kriging_demo import draw
-
-    draw(out_dir)
     return tables

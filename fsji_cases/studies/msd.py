@@ -2,7 +2,7 @@
 
 ``fsji reproduce msd [--quick]`` writes, into the output folder,
 
-* system tables (Figs. 6.10-6.14): ``system.csv``, ``steady_state.csv``,
+* system tables (Table 6.10, Figs. 6.10-6.14): ``table_6_10_system.csv``, ``steady_state.csv``,
   ``unit_responses.csv``, ``volterra_kernel.csv``, ``step_variation.csv``,
   ``integrator_error.csv``;
 * for the three cases (A0, A1) = (0.1, 0.2), (0.5, 1.0), (1.0, 2.0), the
@@ -13,15 +13,14 @@
 * the figures, drawn by :mod:`paper_figures.msd` from those CSV files.
 
 Each (case, model group) pair is one task run through the executor (EDC and
-EDVC share the fit of ED and EDV); its result is cached in
-``out_dir/cache/<config-hash>/`` as soon as it finishes, so a rerun after an
-interruption only runs what is missing. Every choice of signal length,
-rates and counts is in :class:`fsji_cases.msd.MSDStudyConfig`.
+EDVC share the fit of ED and EDV); its result is cached (verified, per settings:
+:class:`~fsji_cases.studies._resume.PieceStore`) in ``out_dir/cache/`` as soon as
+it finishes, so a rerun after an interruption only runs what is missing. Every
+choice of signal length, rates and counts is in :class:`fsji_cases.msd.MSDStudyConfig`.
 """
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -29,12 +28,34 @@ import numpy as np
 import pandas as pd
 
 from fsji_cases.msd import MSDStudyConfig, MSDSystem, force_signals, relative_error
-from romkit.utils import atomic_save_npz, atomic_to_csv, executor_map
+from fsji_cases.studies._progress import progress_bar
+from fsji_cases.studies._resume import PieceStore
+from romkit.utils import atomic_to_csv, executor_map
 
 DESCRIPTION = (
     "Sec. 6.3: nonlinear mass-spring-damper, seven dynamic models of Table 6.11 "
     "(CV, NCF, Vol, ED, EDC, EDV, EDVC), Figs. 6.10-6.26"
 )
+SOURCE = "our simulation of the Sec. 6.3 system (no CFD involved)"
+RUN_TIME = ("~20 s", "~15 s idle, ~6 min on a loaded machine")
+CAPTIONS = {
+    "fig_6_10_*": "steady-state displacement vs force, nonlinear and linear spring",
+    "fig_6_11_*": "impulse and step responses, Euler and RK4",
+    "fig_6_12_*": "second-order Volterra kernel",
+    "fig_6_13_*": "step responses for varying step size and initial condition",
+    "fig_6_14_*": "range of linearity of the spring",
+    "fig_*_force_*": "force input of the first test signal of a case",
+    "fig_*_models_*": "CV, NCF, Vol, ED, EDV against the reference on one test signal",
+    "fig_*_corrected_*": "steady-state corrected EDC, EDVC against the reference",
+    "fig_*_errors_*": "relative error of the seven models over the test signals",
+    "summary.csv": "median, quartiles and rank of each model's error per case (Table 6.11)",
+    "errors.csv": "relative error per case, model and test signal",
+    "high_frequency.csv": "power above 4 f relative to the reference (NCF's added content)",
+    "ed_processing.csv": "linear ED on the linear spring for each processing option",
+    "time_histories.csv": "force, reference and model predictions of the first test signal",
+    "table_6_10_*": "properties of the mass-spring-damper system (Table 6.10)",
+    "*.csv": "system characterisation data behind Figs. 6.10-6.14",
+}
 
 #: Table 6.11, in the dissertation's order.
 MODELS = ("CV", "NCF", "Vol", "ED", "EDC", "EDV", "EDVC")
@@ -48,7 +69,14 @@ __all__ = [
     "case_signals",
     "run",
     "run_case_models",
+    "settings",
 ]
+
+
+def settings(quick: bool) -> MSDStudyConfig:
+    """Return the study's :class:`~fsji_cases.msd.MSDStudyConfig` (``quick``: fewer signals)."""
+    config = MSDStudyConfig()
+    return config.quick() if quick else config
 
 
 # ---------------------------------------------------------------------------
@@ -363,7 +391,7 @@ def system_tables(config: MSDStudyConfig) -> dict[str, pd.DataFrame]:
         )
     integ = pd.DataFrame(rows)
     return {
-        "system": system,
+        "table_6_10_system": system,
         "steady_state": steady,
         "unit_responses": unit,
         "step_variation": variation,
@@ -477,24 +505,20 @@ def high_frequency_ratio(prediction, reference, config: MSDStudyConfig):
     return power(p) / power(r)
 
 
-def _config_key(config: MSDStudyConfig) -> str:
-    return hashlib.sha256(repr(config).encode()).hexdigest()[:12]
+def _piece_name(case_index: int, models: tuple) -> str:
+    return f"case{case_index}_{'+'.join(models)}.npz"
 
 
-def _cache_path(cache_dir: Path, case_index: int, models: tuple) -> Path:
-    return cache_dir / f"case{case_index}_{'+'.join(models)}.npz"
-
-
-def _load_cached(path: Path, task: _Task) -> list[CaseModelResult] | None:
-    if not path.exists():
+def _load_cached(store: PieceStore, task: _Task) -> list[CaseModelResult] | None:
+    data = store.load(_piece_name(task.case_index, task.models))
+    if data is None:
         return None
     try:
-        with np.load(path) as data:
-            out = [
-                CaseModelResult(task.case_index, m, data[f"errors_{m}"], data[f"predictions_{m}"])
-                for m in task.models
-            ]
-    except (OSError, KeyError, ValueError):
+        out = [
+            CaseModelResult(task.case_index, m, data[f"errors_{m}"], data[f"predictions_{m}"])
+            for m in task.models
+        ]
+    except KeyError:
         return None
     if any(r.errors.shape != (task.config.n_test,) for r in out):
         return None
@@ -507,7 +531,6 @@ def run(
     quick: bool = False,
     executor=None,
     config: MSDStudyConfig | None = None,
-    figures: bool = True,
 ) -> dict[str, pd.DataFrame]:
     """Run the Sec. 6.3 reproduction and write its tables and figures.
 
@@ -521,22 +544,19 @@ def run(
         Runs the (case, model) tasks; ``None`` runs them serially.
     config : MSDStudyConfig, optional
         Overrides the default configuration (tests use tiny ones).
-    figures : bool, default True
-        Draw the figures (from the saved CSV files).
 
     Returns
     -------
     dict of str to pandas.DataFrame
         The tables written as ``<name>.csv``.
     """
-    from tqdm.auto import tqdm
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    config = MSDStudyConfig() if config is None else config
-    if quick:
+    if config is None:
+        config = settings(quick)
+    elif quick:
         config = config.quick()
-    cache_dir = out_dir / "cache" / _config_key(config)
+    store = PieceStore(out_dir, config)
 
     tables = system_tables(config)
     tables["ed_processing"] = ed_processing_table(config)
@@ -545,7 +565,7 @@ def run(
     results: dict[tuple[int, str], CaseModelResult] = {}
     pending = []
     for task in tasks:
-        cached = _load_cached(_cache_path(cache_dir, task.case_index, task.models), task)
+        cached = _load_cached(store, task)
         if cached is None:
             pending.append(task)
         else:
@@ -556,12 +576,10 @@ def run(
         for r in res:
             arrays[f"errors_{r.model}"] = r.errors
             arrays[f"predictions_{r.model}"] = r.predictions
-        atomic_save_npz(_cache_path(cache_dir, pending[i].case_index, pending[i].models), **arrays)
+        store.save(_piece_name(pending[i].case_index, pending[i].models), arrays)
 
     if pending:
-        with tqdm(
-            total=len(tasks), initial=len(tasks) - len(pending), desc="msd models", unit="task"
-        ) as bar:
+        with progress_bar(len(tasks), "msd models", initial=len(tasks) - len(pending)) as bar:
             for res in executor_map(
                 run_case_models, pending, executor, on_result=_store, progress=bar.update
             ):
@@ -634,8 +652,4 @@ def run(
 
     for name, df in tables.items():
         atomic_to_csv(df, out_dir / f"{name}.csv")
-    if figures:
-        from paper_figures import msd as msd_figures
-
-        msd_figures.draw_all(out_dir)
     return tables

@@ -13,13 +13,14 @@
 
 from romkit.stability._arma import arma_stability, companion_matrix
 from romkit.stability._dmd import dmd_stability
-from romkit.stability._edsd import EDSD, EDSDResult
+from romkit.stability._edsd import EDSD, EDSDCheckpointError, EDSDResult
 from romkit.stability._modal import ModalStability
 from romkit.stability._svm import DecisionGrid, SVMBoundary, check_bounds
 
 __all__ = [
     "EDSD",
     "DecisionGrid",
+    "EDSDCheckpointError",
     "EDSDResult",
     "ModalStability",
     "SVMBoundary",

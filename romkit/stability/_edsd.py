@@ -9,10 +9,13 @@ stop on the convergence criterion of Basudhar & Missoum or a sample budget.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import itertools
 import json
+import types
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, is_dataclass
 from pathlib import Path
 
 import numpy as np
@@ -20,9 +23,13 @@ import numpy as np
 from romkit.stability._svm import SVMBoundary, check_bounds
 from romkit.utils import SerialExecutor, atomic_write_json, check_array, executor_map
 
-__all__ = ["EDSD", "EDSDResult"]
+__all__ = ["EDSD", "EDSDCheckpointError", "EDSDResult"]
 
-_CHECKPOINT_VERSION = 1
+_CHECKPOINT_VERSION = 2
+
+
+class EDSDCheckpointError(ValueError):
+    """An EDSD checkpoint cannot be resumed: unreadable, edited, or written for another run."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -207,46 +214,70 @@ class EDSD:
         C=1e5,
         gamma="auto",
     ):
-        self.bounds = check_bounds(bounds)
-        d = self.bounds.shape[0]
-        self.max_samples = self._check_int(max_samples, "max_samples", 1)
-        for name, val in (("eps1", eps1), ("eps2", eps2)):
+        self.bounds = bounds
+        self.max_samples = max_samples
+        self.eps1 = eps1
+        self.eps2 = eps2
+        self.random_state = random_state
+        self.initial = initial
+        self.batch_size = batch_size
+        self.anti_locking = anti_locking
+        self.n_convergence = n_convergence
+        self.n_candidates = n_candidates
+        self.min_samples = min_samples
+        self.kernel = kernel
+        self.C = C
+        self.gamma = gamma
+
+    def _check_params(self) -> types.SimpleNamespace:
+        """Validate the parameters (at :meth:`run`, not in ``__init__``)."""
+        v = types.SimpleNamespace()
+        v.bounds = check_bounds(self.bounds)
+        d = v.bounds.shape[0]
+        v.max_samples = self._check_int(self.max_samples, "max_samples", 1)
+        for name in ("eps1", "eps2"):
+            val = getattr(self, name)
             try:
                 ok = bool(np.isfinite(float(val)) and float(val) > 0)
             except (TypeError, ValueError):
                 ok = False
             if not ok:
                 raise ValueError(f"`{name}` must be a finite number > 0; got {val!r}.")
-        self.eps1 = float(eps1)
-        self.eps2 = float(eps2)
-        if random_state is not None:
-            random_state = self._check_int(random_state, "random_state", 0)
-        self.random_state = random_state
+            setattr(v, name, float(val))
+        v.random_state = self.random_state
+        if v.random_state is not None:
+            v.random_state = self._check_int(v.random_state, "random_state", 0)
+        initial = self.initial
         if initial is None:
             corners = np.array(list(itertools.product([0, 1], repeat=d)), dtype=float)
-            initial = self.bounds[:, 0] + corners * (self.bounds[:, 1] - self.bounds[:, 0])
+            initial = v.bounds[:, 0] + corners * (v.bounds[:, 1] - v.bounds[:, 0])
         initial = check_array(initial, "initial", ndim=2, min_rows=1)
         if initial.shape[1] != d:
             raise ValueError(
                 f"`initial` must have {d} columns like `bounds`; got {initial.shape[1]}."
             )
-        outside = (initial < self.bounds[:, 0]) | (initial > self.bounds[:, 1])
+        outside = (initial < v.bounds[:, 0]) | (initial > v.bounds[:, 1])
         if outside.any():
             i = int(np.flatnonzero(outside.any(axis=1))[0])
             raise ValueError(f"`initial` row {i} = {initial[i].tolist()} lies outside `bounds`.")
-        self.initial = initial
-        self.batch_size = self._check_int(batch_size, "batch_size", 1)
-        self.anti_locking = bool(anti_locking)
-        self.n_convergence = self._check_int(n_convergence, "n_convergence", 100)
-        self.n_candidates = (
-            500 * d if n_candidates is None else self._check_int(n_candidates, "n_candidates", 10)
+        v.initial = initial
+        v.batch_size = self._check_int(self.batch_size, "batch_size", 1)
+        v.anti_locking = bool(self.anti_locking)
+        v.n_convergence = self._check_int(self.n_convergence, "n_convergence", 100)
+        v.n_candidates = (
+            500 * d
+            if self.n_candidates is None
+            else self._check_int(self.n_candidates, "n_candidates", 10)
         )
-        self.min_samples = (
-            None if min_samples is None else self._check_int(min_samples, "min_samples", 1)
+        v.min_samples = (
+            None
+            if self.min_samples is None
+            else self._check_int(self.min_samples, "min_samples", 1)
         )
-        self.kernel = kernel
-        self.C = C
-        self.gamma = gamma
+        v.kernel = self.kernel
+        v.C = self.C
+        v.gamma = self.gamma
+        return v
 
     @staticmethod
     def _check_int(value, name, minimum):
@@ -256,68 +287,107 @@ class EDSD:
 
     # ------------------------------------------------------------ scaling
     def _scale(self, X):
-        b = self.bounds
+        b = self._v.bounds
         return (np.asarray(X, dtype=float) - b[:, 0]) / (b[:, 1] - b[:, 0])
 
     def _unscale(self, Z):
-        b = self.bounds
+        b = self._v.bounds
         return b[:, 0] + np.asarray(Z, dtype=float) * (b[:, 1] - b[:, 0])
 
     def _svm(self):
-        return SVMBoundary(kernel=self.kernel, C=self.C, gamma=self.gamma, bounds=self.bounds)
+        return SVMBoundary(
+            kernel=self._v.kernel, C=self._v.C, gamma=self._v.gamma, bounds=self._v.bounds
+        )
 
     # --------------------------------------------------------- checkpoint
-    def _new_state(self, seed):
+    def _algorithm(self):
+        """Return the settings the samples depend on (besides bounds, seed and key)."""
+        v = self._v
+        return {
+            "initial": v.initial.tolist(),
+            "batch_size": v.batch_size,
+            "anti_locking": v.anti_locking,
+            "n_convergence": v.n_convergence,
+            "n_candidates": v.n_candidates,
+            "kernel": str(v.kernel),
+            "C": float(v.C),
+            "gamma": v.gamma if isinstance(v.gamma, str) else float(v.gamma),
+        }
+
+    def _new_state(self, seed, key):
         return {
             "version": _CHECKPOINT_VERSION,
-            "bounds": self.bounds.tolist(),
+            "bounds": self._v.bounds.tolist(),
             "seed": int(seed),
+            "key": key,
+            "algorithm": self._algorithm(),
             "samples": [],
-            "pending": [{"x": [float(v) for v in x], "kind": "initial"} for x in self.initial],
+            "pending": [{"x": [float(v) for v in x], "kind": "initial"} for x in self._v.initial],
             "n_proposals": 0,
             "history": [],
             "converged": False,
         }
 
-    def _load_state(self, checkpoint):
+    def _load_state(self, checkpoint, key):
         if checkpoint is None or not Path(checkpoint).exists():
-            seed = self.random_state
+            seed = self._v.random_state
             if seed is None:
                 seed = int(np.random.SeedSequence().entropy % (2**63))
-            return self._new_state(seed)
+            return self._new_state(seed, key)
+        where = f"`checkpoint` {str(checkpoint)!r}"
         try:
             state = json.loads(Path(checkpoint).read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise ValueError(
-                f"`checkpoint` {str(checkpoint)!r} is not a readable EDSD checkpoint: {exc}"
-            ) from exc
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise EDSDCheckpointError(f"{where} is not a readable EDSD checkpoint: {exc}") from exc
         version = state.get("version") if isinstance(state, dict) else None
         if version != _CHECKPOINT_VERSION:
-            raise ValueError(
-                f"`checkpoint` {str(checkpoint)!r} has version {version!r}; "
-                f"expected {_CHECKPOINT_VERSION}."
+            raise EDSDCheckpointError(
+                f"{where} has version {version!r}; expected {_CHECKPOINT_VERSION}. "
+                "Delete it to start over or pass another checkpoint file."
             )
-        if not np.array_equal(np.asarray(state.get("bounds"), dtype=float), self.bounds):
-            raise ValueError(
-                f"`checkpoint` {str(checkpoint)!r} was written for bounds {state.get('bounds')}, "
-                f"not {self.bounds.tolist()}; use another checkpoint file."
+        if state.get("checksum") != _state_checksum(state):
+            raise EDSDCheckpointError(
+                f"{where} was modified after EDSD wrote it (checksum mismatch); "
+                "delete it to start over"
             )
-        if self.random_state is not None and int(state["seed"]) != self.random_state:
-            raise ValueError(
-                f"`checkpoint` {str(checkpoint)!r} was written with random_state {state['seed']}, "
-                f"not {self.random_state}."
+        _check_state(state, where)
+        if not np.array_equal(np.asarray(state["bounds"], dtype=float), self._v.bounds):
+            raise EDSDCheckpointError(
+                f"{where} was written for bounds {state['bounds']}, "
+                f"not {self._v.bounds.tolist()}; use another checkpoint file."
+            )
+        if self._v.random_state is not None and state["seed"] != self._v.random_state:
+            raise EDSDCheckpointError(
+                f"{where} was written with random_state {state['seed']}, "
+                f"not {self._v.random_state}."
+            )
+        if state["key"] != key:
+            raise EDSDCheckpointError(
+                f"{where} was written for another labelling function (key {state['key']!r}, "
+                f"this run's is {key!r}); its labels would be wrong here. Use another "
+                "checkpoint file, delete it to start over, or pass the same `checkpoint_key` "
+                "if the function is the same"
+            )
+        algo = self._algorithm()
+        diff = sorted(k for k in algo if state["algorithm"].get(k) != algo[k])
+        if diff:
+            raise EDSDCheckpointError(
+                f"{where} was written with other EDSD settings ({', '.join(diff)}: "
+                f"{', '.join(repr(state['algorithm'].get(k)) for k in diff)}, now "
+                f"{', '.join(repr(algo[k]) for k in diff)}); use another checkpoint file."
             )
         return state
 
     @staticmethod
     def _save(state, checkpoint):
         if checkpoint is not None:
+            state["checksum"] = _state_checksum(state)
             atomic_write_json(checkpoint, state)
 
     # ----------------------------------------------------------- sampling
     def _existing_scaled(self, state, extra=()):
         pts = [s["x"] for s in state["samples"]] + [p["x"] for p in extra]
-        return self._scale(np.asarray(pts, dtype=float).reshape(-1, self.bounds.shape[0]))
+        return self._scale(np.asarray(pts, dtype=float).reshape(-1, self._v.bounds.shape[0]))
 
     @staticmethod
     def _min_dist(C, P):
@@ -338,8 +408,8 @@ class EDSD:
         return Z, f
 
     def _propose_space_filling(self, state, rng):
-        d = self.bounds.shape[0]
-        cand = rng.random((self.n_candidates, d))
+        d = self._v.bounds.shape[0]
+        cand = rng.random((self._v.n_candidates, d))
         chosen = []
         for _ in range(self._batch_room(state)):
             P = self._existing_scaled(state, chosen)
@@ -348,11 +418,11 @@ class EDSD:
         return chosen
 
     def _propose_refinement(self, state, svm, rng):
-        d = self.bounds.shape[0]
+        d = self._v.bounds.shape[0]
         room = self._batch_room(state)
         chosen = []
-        cand = rng.random((self.n_candidates, d))
-        if self.anti_locking and room >= 1:
+        cand = rng.random((self._v.n_candidates, d))
+        if self._v.anti_locking and room >= 1:
             ok = [s for s in state["samples"] if s["label"] is not None]
             Zs = self._scale(np.asarray([s["x"] for s in ok]))
             lab = np.asarray([s["label"] for s in ok])
@@ -373,7 +443,7 @@ class EDSD:
             Zp, f = self._project(svm, cand)
             on = np.abs(f) < 1e-2
             if np.count_nonzero(on) < 1:
-                on = np.argsort(np.abs(f))[: max(1, self.n_candidates // 20)]
+                on = np.argsort(np.abs(f))[: max(1, self._v.n_candidates // 20)]
             Zp = Zp[on]
             for _ in range(n_maxmin):
                 P = self._existing_scaled(state, chosen)
@@ -385,12 +455,12 @@ class EDSD:
         return chosen
 
     def _batch_room(self, state):
-        return max(0, min(self.batch_size, self.max_samples - len(state["samples"])))
+        return max(0, min(self._v.batch_size, self._v.max_samples - len(state["samples"])))
 
     # -------------------------------------------------------- evaluation
     def _evaluate_pending(self, state, label_fn, executor, checkpoint, progress):
         todo = [i for i, p in enumerate(state["pending"]) if "result" not in p]
-        budget = self.max_samples - len(state["samples"]) - (len(state["pending"]) - len(todo))
+        budget = self._v.max_samples - len(state["samples"]) - (len(state["pending"]) - len(todo))
         todo = todo[: max(0, budget)]
         task = _LabelTask(label_fn)
 
@@ -421,7 +491,9 @@ class EDSD:
         self._save(state, checkpoint)
 
     # ----------------------------------------------------------------- run
-    def run(self, label_fn, executor=None, checkpoint=None, *, progress=None) -> EDSDResult:
+    def run(
+        self, label_fn, executor=None, checkpoint=None, *, checkpoint_key=None, progress=None
+    ) -> EDSDResult:
         """Refine the boundary by evaluating ``label_fn`` at chosen samples.
 
         Parameters
@@ -437,7 +509,18 @@ class EDSD:
         checkpoint : str or path, optional
             JSON file written atomically after every evaluated sample. If it
             exists, the run resumes from it: evaluated samples are never re-run
-            and the continued run equals an uninterrupted one.
+            and the continued run equals an uninterrupted one. The file records
+            what it was computed for (bounds, seed, the EDSD settings that shape
+            the samples, and ``checkpoint_key``) and a checksum; a checkpoint
+            of another run, a hand-edited or a damaged one raises
+            :class:`EDSDCheckpointError` naming the reason.
+        checkpoint_key : str, optional
+            Identifies the labelling function in the checkpoint. Default: derived
+            from ``label_fn`` (its qualified name, code and constants, closure and
+            default values, and the scalar attributes of a callable object), so
+            that editing e.g. a threshold in the function refuses the old
+            checkpoint. Pass a key of your own to resume with an equivalent
+            function object, or to tie the checkpoint to data the function reads.
         progress : callable, optional
             ``progress(1)`` after each evaluated sample (e.g. ``tqdm.update``).
 
@@ -445,15 +528,22 @@ class EDSD:
         -------
         EDSDResult
         """
+        self._v = self._check_params()
         if not callable(label_fn):
             raise ValueError(f"`label_fn` must be callable; got {type(label_fn).__name__}.")
-        state = self._load_state(checkpoint)
-        if state["converged"] and self.min_samples is not None:
+        if checkpoint_key is None:
+            checkpoint_key = label_key(label_fn)
+        elif not isinstance(checkpoint_key, str) or not checkpoint_key:
+            raise ValueError(
+                f"`checkpoint_key` must be a non-empty string; got {checkpoint_key!r}."
+            )
+        state = self._load_state(checkpoint, checkpoint_key)
+        if state["converged"] and self._v.min_samples is not None:
             # resumed with a larger minimum: keep refining from where it stopped
-            state["converged"] = len(state["samples"]) >= self.min_samples
+            state["converged"] = len(state["samples"]) >= self._v.min_samples
         seed = int(state["seed"])
-        d = self.bounds.shape[0]
-        conv_pts = np.random.default_rng([seed, 0]).random((self.n_convergence, d))
+        d = self._v.bounds.shape[0]
+        conv_pts = np.random.default_rng([seed, 0]).random((self._v.n_convergence, d))
         prev_pred = None
         if state["history"]:
             prev_pred = self._refit_prediction(state, state["history"][-1]["n_samples"], conv_pts)
@@ -476,10 +566,10 @@ class EDSD:
                 prev_pred = pred
                 met = self._is_converged(state["history"])
                 entry["criterion_met"] = met
-                enough = self.min_samples is None or len(state["samples"]) >= self.min_samples
+                enough = self._v.min_samples is None or len(state["samples"]) >= self._v.min_samples
                 state["converged"] = bool(met and enough)
                 self._save(state, checkpoint)
-            if state["converged"] or len(state["samples"]) >= self.max_samples:
+            if state["converged"] or len(state["samples"]) >= self._v.max_samples:
                 break
             rng = np.random.default_rng([seed, 1, state["n_proposals"]])
             state["n_proposals"] += 1
@@ -509,12 +599,12 @@ class EDSD:
         k = r.size
         value = a * np.exp(b * k)
         slope = a * b * np.exp(b * k)
-        return bool(value <= self.eps1 and slope >= -self.eps2)
+        return bool(value <= self._v.eps1 and slope >= -self._v.eps2)
 
     def _result(self, state, svm):
         import pandas as pd
 
-        d = self.bounds.shape[0]
+        d = self._v.bounds.shape[0]
         ok = [s for s in state["samples"] if s["label"] is not None]
         bad = [s for s in state["samples"] if s["label"] is None]
         r = [h["change_fraction"] for h in state["history"] if h["change_fraction"] is not None]
@@ -542,3 +632,143 @@ class EDSD:
                 }
             ),
         )
+
+
+# --------------------------------------------------------------------------
+# checkpoint integrity and the derived key of a labelling function
+# --------------------------------------------------------------------------
+def _state_checksum(state) -> str:
+    body = {k: v for k, v in state.items() if k != "checksum"}
+    text = json.dumps(body, sort_keys=True, default=float)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _check_state(state, where) -> None:
+    """Check the structure of a checkpoint: a clear error instead of a KeyError later."""
+
+    def bad(what):
+        raise EDSDCheckpointError(f"{where} is not a valid EDSD checkpoint: {what}")
+
+    for k, typ in (
+        ("bounds", list),
+        ("seed", int),
+        ("key", str),
+        ("algorithm", dict),
+        ("samples", list),
+        ("pending", list),
+        ("n_proposals", int),
+        ("history", list),
+        ("converged", bool),
+    ):
+        if k not in state:
+            bad(f"the key {k!r} is missing")
+        if not isinstance(state[k], typ) or (typ is int and isinstance(state[k], bool)):
+            bad(f"{k!r} must be a {typ.__name__}; got {state[k]!r}")
+
+    d = len(state["bounds"])
+
+    def point(x, what):
+        if not (isinstance(x, list) and len(x) == d and all(_is_number(v) for v in x)):
+            bad(f"{what} must be a list of {d} numbers; got {x!r}")
+
+    for i, smp in enumerate(state["samples"]):
+        if not isinstance(smp, dict):
+            bad(f"sample {i} must be an object; got {smp!r}")
+        for k in ("x", "kind", "label", "error"):
+            if k not in smp:
+                bad(f"sample {i} has no {k!r}")
+        point(smp["x"], f"sample {i} 'x'")
+        if smp["label"] not in (0, 1, None) or isinstance(smp["label"], bool):
+            bad(f"sample {i} has label {smp['label']!r}; labels are 0, 1 or null (failed)")
+    for i, p in enumerate(state["pending"]):
+        if not isinstance(p, dict) or "x" not in p or "kind" not in p:
+            bad(f"pending entry {i} must have 'x' and 'kind'; got {p!r}")
+        point(p["x"], f"pending entry {i} 'x'")
+        res = p.get("result")
+        if res is not None and (
+            not isinstance(res, dict) or res.get("label") not in (0, 1, None) or "error" not in res
+        ):
+            bad(f"pending entry {i} has an invalid result {res!r}")
+    for i, h in enumerate(state["history"]):
+        if not isinstance(h, dict) or not isinstance(h.get("n_samples"), int):
+            bad(f"history entry {i} must have an integer 'n_samples'; got {h!r}")
+        cf = h.get("change_fraction")
+        if cf is not None and not _is_number(cf):
+            bad(f"history entry {i} has change_fraction {cf!r}")
+        if h["n_samples"] > len(state["samples"]):
+            bad(f"history entry {i} refers to {h['n_samples']} samples, more than stored")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and np.isfinite(v)
+
+
+def _describe(obj, depth: int = 0):
+    """JSON-able description of a labelling function for :func:`label_key`."""
+    if depth > 6:
+        return f"{type(obj).__module__}.{type(obj).__qualname__}"
+    nxt = functools.partial(_describe, depth=depth + 1)
+    if obj is None or isinstance(obj, bool | int | float | complex | str | bytes):
+        return repr(obj)
+    if isinstance(obj, np.generic):
+        return repr(obj.item())
+    if isinstance(obj, np.ndarray):
+        digest = hashlib.sha256(np.ascontiguousarray(obj).tobytes()).hexdigest()[:16]
+        return f"array{obj.shape}{obj.dtype}:{digest}"
+    if isinstance(obj, tuple | list | frozenset | set):
+        items = [nxt(v) for v in obj]
+        return sorted(map(str, items)) if isinstance(obj, set | frozenset) else items
+    if isinstance(obj, dict):
+        return {str(k): nxt(v) for k, v in sorted(obj.items(), key=lambda kv: str(kv[0]))}
+    if isinstance(obj, types.CodeType):
+        return [obj.co_name, obj.co_code.hex(), [nxt(c) for c in obj.co_consts], list(obj.co_names)]
+    if isinstance(obj, functools.partial):
+        return ["partial", nxt(obj.func), nxt(obj.args), nxt(obj.keywords)]
+    if isinstance(obj, types.MethodType):
+        return ["method", nxt(obj.__self__), nxt(obj.__func__)]
+    if isinstance(obj, types.FunctionType):
+        cells = []
+        for c in obj.__closure__ or ():
+            try:
+                cells.append(nxt(c.cell_contents))
+            except ValueError:  # an empty cell
+                cells.append("<empty>")
+        return [
+            "function",
+            obj.__module__,
+            obj.__qualname__,
+            nxt(obj.__code__),
+            nxt(obj.__defaults__),
+            nxt(obj.__kwdefaults__),
+            cells,
+        ]
+    if isinstance(obj, type):
+        return f"{obj.__module__}.{obj.__qualname__}"
+    name = f"{type(obj).__module__}.{type(obj).__qualname__}"
+    if is_dataclass(obj):
+        return [name, {f.name: nxt(getattr(obj, f.name)) for f in fields(obj)}]
+    if callable(obj) and hasattr(obj, "__dict__"):
+        call = type(obj).__call__
+        # settings-like attributes only (not mutable state such as counters or caches)
+        state = {k: nxt(v) for k, v in sorted(vars(obj).items()) if _is_setting(v)}
+        return ["object", name, nxt(call), state]
+    return name
+
+
+def _is_setting(v) -> bool:
+    if v is None or isinstance(v, bool | int | float | str | np.generic):
+        return True
+    if isinstance(v, tuple):
+        return all(_is_setting(x) for x in v)
+    return is_dataclass(v) and not isinstance(v, type) and v.__dataclass_params__.frozen
+
+
+def label_key(label_fn) -> str:
+    """Key of a labelling function derived from its code and settings (checkpoint guard).
+
+    Functions: qualified name, byte code, constants, default and closure values
+    (editing a threshold changes it). Callable objects: class, ``__call__`` code
+    and the attributes that are scalars, strings, tuples or frozen dataclasses.
+    """
+    text = json.dumps(_describe(label_fn), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]

@@ -133,8 +133,9 @@ def test_alpha_limit_with_real_aero_stops_cleanly(vehicle_parts):
 
 def test_study_runs_caches_and_draws(tmp_path, monkeypatch):
     from fsji_cases.studies import flight as study
+    from fsji_cases.studies import reproduce
 
-    tiny = study._Settings(
+    tiny = study.FlightSettings(
         alphas_deg=(0.0, 10.0),
         deflections_pct=(0.0, 5.0),
         sigmas=(0.0, 1.0),
@@ -149,29 +150,34 @@ def test_study_runs_caches_and_draws(tmp_path, monkeypatch):
     monkeypatch.setattr(study, "settings", lambda quick: tiny)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FlightLimitWarning)
-        tables = study.run(tmp_path, quick=True)
+        report = reproduce("flight", tmp_path, quick=True)
+    tables = report.tables
     for name in (
         "static_deflection",
         "static_sigma",
         "flight_peaks",
-        "flight_table_7_2",
-        "flight_table_7_3",
+        "table_7_2_flight_percent",
+        "table_7_3_flight_percent",
     ):
         assert (tmp_path / f"{name}.csv").exists()
         pd.testing.assert_frame_equal(
             pd.read_csv(tmp_path / f"{name}.csv"), tables[name], check_dtype=False
         )
-    t72 = tables["flight_table_7_2"]
+    t72 = tables["table_7_2_flight_percent"]
     assert len(t72) == 6 and set(t72["impulse"]) == {"short", "long"}
     assert t72["dissertation_pct"].tolist()[:3] == [13.08, 11.92, 7.10]
     assert np.all(np.isfinite(t72["ours_pct"]))
     assert len(list((tmp_path / "responses").glob("*.csv"))) == 8
-    assert len(list(tmp_path.glob("fig_7_*.png"))) == 10
+    assert len(list(tmp_path.glob("fig_7_*.png"))) == len(report.figures) == 10
     # rerun: everything comes from the cache, no simulation is repeated
     monkeypatch.setattr(study, "_run_response", lambda item: pytest.fail("re-simulated"))
     monkeypatch.setattr(study, "_static_task", lambda item: pytest.fail("re-swept"))
     again = study.run(tmp_path, quick=True)
-    pd.testing.assert_frame_equal(again["flight_table_7_3"], tables["flight_table_7_3"])
+    pd.testing.assert_frame_equal(
+        again["table_7_3_flight_percent"], tables["table_7_3_flight_percent"]
+    )
+    # a resumed run gives the same tables as the fresh one, column order included
+    pd.testing.assert_frame_equal(again["flight_peaks"], tables["flight_peaks"])
     assert math.isclose(
         again["flight_peaks"]["peak_normal_accel"].sum(),
         tables["flight_peaks"]["peak_normal_accel"].sum(),
@@ -182,7 +188,8 @@ def test_study_runs_caches_and_draws(tmp_path, monkeypatch):
     monkeypatch.setattr(study, "settings", lambda quick: replace(tiny, t_end=0.2))
     with pytest.raises(pytest.fail.Exception, match="re-swept"):
         study.run(tmp_path, quick=False)
-    assert not (tmp_path / "flight_pieces" / "static_sigma.csv").exists()
+    # ... and the pieces of the first settings are kept in their own folder
+    assert len(list((tmp_path / "cache").glob("pieces-*/static_sigma.csv"))) == 1
 
 
 def test_piece_dir_drops_pieces_of_other_settings(tmp_path):

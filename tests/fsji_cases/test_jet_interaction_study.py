@@ -12,7 +12,7 @@ from fsji_cases.studies import ji
 def test_flat_plate_tables_cached_and_figures(tmp_path):
     t = ji.flat_plate_tables(tmp_path, quick=True)
     assert set(t) == {
-        "flat_plate_summary",
+        "table_4_1_flat_plate_summary",
         "flat_plate_sensitivity",
         "flat_plate_distributions",
         "flat_plate_field",
@@ -24,13 +24,22 @@ def test_flat_plate_tables_cached_and_figures(tmp_path):
         assert sub["x_s_over_b"].nunique() == 1
         assert sub["R_x10_over_b"].nunique() == len(sub)
     # cached: a second call reads the piece instead of recomputing, and republishes it
-    path = tmp_path / "ji_pieces" / "flat_plate_summary.csv"
-    df = pd.read_csv(path)
+    from fsji_cases.studies._resume import PieceStore, PieceWarning
+
+    store = PieceStore(tmp_path, ji.settings(True))
+    name = "table_4_1_flat_plate_summary.csv"
+    (tmp_path / name).unlink()
+    ji.flat_plate_tables(tmp_path, quick=True)
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / name), pd.read_csv(store.path(name)))
+    # a hand-edited piece is not trusted: recomputed, with a warning
+    df = pd.read_csv(store.path(name))
+    x_s = df.loc[0, "x_s_over_b"]
     df.loc[0, "x_s_over_b"] = -1.0
-    df.to_csv(path, index=False)
-    again = ji.flat_plate_tables(tmp_path, quick=True)
-    assert again["flat_plate_summary"].loc[0, "x_s_over_b"] == -1.0
-    assert pd.read_csv(tmp_path / "flat_plate_summary.csv").loc[0, "x_s_over_b"] == -1.0
+    df.to_csv(store.path(name), index=False)
+    with pytest.warns(PieceWarning, match="checksum|truncated"):
+        again = ji.flat_plate_tables(tmp_path, quick=True)
+    assert again["table_4_1_flat_plate_summary"].loc[0, "x_s_over_b"] == x_s
+    assert pd.read_csv(tmp_path / name).loc[0, "x_s_over_b"] == x_s
     from paper_figures import ji as figs
 
     paths = figs.flat_plate_figures(tmp_path)
@@ -91,7 +100,9 @@ def test_flight_claims_logic():
 
 @pytest.mark.slow
 def test_quick_study_end_to_end(tmp_path):
-    tables = ji.run(tmp_path, quick=True)
+    from fsji_cases.studies import reproduce
+
+    tables = reproduce("ji", tmp_path, quick=True).tables
     for name in (
         "amplification_baseline",
         "amplification_finned",
@@ -99,8 +110,8 @@ def test_quick_study_end_to_end(tmp_path):
         "flight_claims",
     ):
         assert name in tables and len(tables[name]) > 0
-    assert (tmp_path / "fig5_1_amplification_finned.png").exists()
-    assert (tmp_path / "fig4_13_step.png").exists()
+    assert (tmp_path / "fig_5_1_amplification_finned.png").exists()
+    assert (tmp_path / "fig_4_13_step.png").exists()
     summ = tables["flight_summary"].set_index(["input", "combo"])
     assert np.isnan(summ.loc[("impulse", "EEF"), "mean_jet_amp_normal"])  # ideal jet: no JI
     assert np.isfinite(summ.loc[("impulse", "EJF"), "mean_jet_amp_normal"])

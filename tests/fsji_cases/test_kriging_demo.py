@@ -7,13 +7,18 @@ from fsji_cases.studies import kriging_demo
 
 
 def test_quick_run_writes_tables_figure_and_resumes(tmp_path):
+    from fsji_cases.studies import reproduce
+
     with cf.ThreadPoolExecutor(2) as ex:
-        tables = kriging_demo.run(tmp_path, quick=True, executor=ex)
+        report = reproduce("kriging", tmp_path, quick=True, executor=ex)
+    tables = report.tables
     assert set(tables) == {"loo_errors", "loo_median_ci", "holdout", "energy_ratio"}
     for name, df in tables.items():
         saved = pd.read_csv(tmp_path / f"{name}.csv")
         assert len(saved) == len(df) > 0
-    assert (tmp_path / "kriging_demo.png").stat().st_size > 10_000
+    assert report.figures == [tmp_path / "fig_kriging_demo.png"]
+    assert (tmp_path / "fig_kriging_demo.png").stat().st_size > 10_000
+    assert report.reused == 0
 
     ci = tables["loo_median_ci"]
     assert set(ci.metric) == set(kriging_demo.METRICS)
@@ -31,12 +36,13 @@ def test_quick_run_writes_tables_figure_and_resumes(tmp_path):
     assert np.all(np.diff(e) >= -1e-12) and abs(e[-1] - 1) < 1e-9
 
     # rerun: finished pieces are reused, not recomputed
-    piece = tmp_path / "pieces" / "loo_n20.csv"
+    (piece,) = (tmp_path / "cache").glob("pieces-*/loo_n20.csv")
     mtime = piece.stat().st_mtime_ns
-    again = kriging_demo.run(tmp_path, quick=True)
+    again = reproduce("kriging", tmp_path, quick=True)
     assert piece.stat().st_mtime_ns == mtime
+    assert again.reused == 6  # 3 tables of 2 design sizes
     pd.testing.assert_frame_equal(
-        again["loo_errors"], pd.read_csv(tmp_path / "loo_errors.csv"), check_dtype=False
+        again.tables["loo_errors"], pd.read_csv(tmp_path / "loo_errors.csv"), check_dtype=False
     )
 
 

@@ -45,7 +45,7 @@ def test_tables_written_and_consistent(tiny_run):
         "volterra_kernel",
         "step_variation",
         "integrator_error",
-        "system",
+        "table_6_10_system",
     ):
         assert (out / f"{name}.csv").exists(), name
         pd.testing.assert_frame_equal(
@@ -82,36 +82,45 @@ def test_reference_in_time_histories_matches_simulation(tiny_run):
 
 
 def test_figures_drawn(tiny_run):
+    from paper_figures import msd as figures
+
     out, _, _ = tiny_run
+    paths = figures.draw(out)
     pngs = {p.name for p in out.glob("*.png")}
+    assert pngs == {p.name for p in paths}
     for stem in (
-        "fig6_10_steady_state",
-        "fig6_12_volterra_kernel",
-        "fig6_14_linearity",
-        "fig6_16_models_case0_A0_0.1",
-        "fig6_26_errors_case2_A0_1",
+        "fig_6_10_steady_state",
+        "fig_6_12_volterra_kernel",
+        "fig_6_14_linearity",
+        "fig_6_16_models_case0_A0_0.1",
+        "fig_6_26_errors_case2_A0_1",
     ):
         assert f"{stem}.png" in pngs, sorted(pngs)
 
 
 def test_rerun_resumes_from_cache(tiny_run, tmp_path):
+    from fsji_cases.studies._resume import PieceWarning
+
     out, tables, _ = tiny_run
-    # a finished piece is reused: plant a recognizable value in one cached result
-    cache = next((out / "cache").iterdir())
-    path = cache / "case1_ED+EDC.npz"
-    with np.load(path) as d:
-        arrays = dict(d)
-    arrays["errors_ED"] = np.full_like(arrays["errors_ED"], 0.123)
-    np.savez(path, **arrays)
+    (cache,) = (out / "cache").glob("pieces-*")
     (cache / "case0_CV.npz").unlink()  # an interrupted run: one piece missing
+    # a corrupted piece (bytes changed after it was written) is not reused
+    path = cache / "case1_ED+EDC.npz"
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
     ex = CountingExecutor()
-    again = study.run(out, executor=ex, config=TINY, figures=False)
-    assert [(t.case_index, t.models) for t in ex.submitted] == [(0, ("CV",))]
-    e = again["errors"]
-    assert np.all(e[(e["case"] == 1) & (e["model"] == "ED")]["error"] == 0.123)
-    redo = e[(e["case"] == 0) & (e["model"] == "CV")]["error"].to_numpy()
-    old = tables["errors"]
-    np.testing.assert_allclose(redo, old[(old["case"] == 0) & (old["model"] == "CV")]["error"])
+    with pytest.warns(PieceWarning, match="case1_ED"):
+        again = study.run(out, executor=ex, config=TINY)
+    assert sorted((t.case_index, t.models) for t in ex.submitted) == [
+        (0, ("CV",)),
+        (1, ("ED", "EDC")),
+    ]
+    pd.testing.assert_frame_equal(again["errors"], tables["errors"])
+    # and now everything is cached
+    ex = CountingExecutor()
+    study.run(out, executor=ex, config=TINY)
+    assert ex.submitted == []
 
 
 def test_signals_deterministic_and_prefix_stable():

@@ -1,7 +1,5 @@
 """Tests of the Sec. 7.3 stability study (fsji_cases.studies.stability)."""
 
-import json
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -20,19 +18,15 @@ class AnalyticLabel(st.VehicleStabilityLabel):
 
     def evaluate(self, x):
         xp = [float(v) for v in self.box.to_physical(x)[0]]
-        path = self._path(xp)
-        if path is not None and path.exists():
-            return json.loads(path.read_text())
+        rec = self.cached(xp)
+        if rec is not None:
+            return rec
         type(self).calls += 1
         h, _, k = xp
         shift = 0.15 if self.vehicle == "finned" else 0.0
         rec = {"label": int(np.log10(k) < 0.9 + shift - 0.03 * (h - 12.0)), "stop_reason": ""}
         rec.update(dict(zip(st.NAMES, xp)))
-        if path is not None:
-            from romkit.utils import atomic_write_json
-
-            atomic_write_json(path, rec)
-        return rec
+        return self.store_record(xp, rec)
 
 
 def test_box_coordinates_round_trip():
@@ -54,6 +48,9 @@ def test_study_pipeline_with_analytic_labels_and_resume(tmp_path):
         budgets={"table74": 10, "extended": 24},
     )
     tables = st.run_study(tmp_path, **kw)
+    from paper_figures import stability as figs
+
+    figs.draw(tmp_path)
     n_first = AnalyticLabel.calls
     assert n_first > 0
     for name in (
@@ -67,7 +64,7 @@ def test_study_pipeline_with_analytic_labels_and_resume(tmp_path):
         "edsd_runs.csv",
         "fig_7_16_boundary_3d_extended.png",
         "fig_7_17_side_view_extended.png",
-        "edsd_convergence_extended.png",
+        "fig_edsd_convergence_extended.png",
     ):
         assert (tmp_path / name).exists(), name
     runs = tables["edsd_runs"].set_index(["box", "vehicle"])
@@ -84,8 +81,21 @@ def test_study_pipeline_with_analytic_labels_and_resume(tmp_path):
     k12 = b[b.altitude_km == 12].boundary_stiffness_pct.iloc[0]
     assert k12 == pytest.approx(10**0.9, rel=0.35)
     # a rerun resumes from the checkpoints and the cache: no new evaluations
+    names = ("claims", "samples_extended_finned", "grid_comparison_extended")
+    first_csv = {n: (tmp_path / f"{n}.csv").read_text() for n in names}
     st.run_study(tmp_path, **kw)
     assert AnalyticLabel.calls == n_first
+    assert {n: (tmp_path / f"{n}.csv").read_text() for n in names} == first_csv
+    # a damaged EDSD checkpoint is not fatal: restarted with a warning, from cached samples
+    from fsji_cases.studies._resume import PieceWarning
+
+    (ck,) = (tmp_path / "cache").glob("edsd-*/edsd_extended_finned.json")
+    ck.write_text(ck.read_text()[:-40])
+    with pytest.warns(PieceWarning, match="not a readable EDSD checkpoint"):
+        redo = st.run_study(tmp_path, **kw)
+    assert AnalyticLabel.calls == n_first
+    pd.testing.assert_frame_equal(redo["claims"], tables["claims"], check_dtype=False)
+    assert (tmp_path / "samples_extended_finned.csv").read_text() == first_csv[names[1]]
     # other simulation settings: the old checkpoints are not resumed
     from dataclasses import replace
 

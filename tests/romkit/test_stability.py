@@ -234,12 +234,12 @@ def test_edsd_resume_after_interruption_equals_uninterrupted(tmp_path):
     ck = tmp_path / "edsd.json"
     first = CountingLabel(stop_after=13)  # stops in the middle of a batch
     with pytest.raises(Interrupt):
-        EDSD(BOUNDS3, **kw).run(first, checkpoint=ck)
+        EDSD(BOUNDS3, **kw).run(first, checkpoint=ck, checkpoint_key="sphere")
     saved = json.loads(ck.read_text())
     n_saved = len(saved["samples"]) + sum("result" in p for p in saved["pending"])
     assert n_saved == 13  # every finished sample was checkpointed
     second = CountingLabel()
-    res = EDSD(BOUNDS3, **kw).run(second, checkpoint=ck)
+    res = EDSD(BOUNDS3, **kw).run(second, checkpoint=ck, checkpoint_key="sphere")
     assert len(first.calls) + len(second.calls) == len(ref_fn.calls) == ref.n_evaluations
     assert not any(c in first.calls for c in second.calls)  # nothing re-run
     np.testing.assert_array_equal(res.X, ref.X)
@@ -247,7 +247,7 @@ def test_edsd_resume_after_interruption_equals_uninterrupted(tmp_path):
     np.testing.assert_allclose(res.change_fraction, ref.change_fraction)
     # a third run on the finished checkpoint evaluates nothing
     third = CountingLabel()
-    again = EDSD(BOUNDS3, **kw).run(third, checkpoint=ck)
+    again = EDSD(BOUNDS3, **kw).run(third, checkpoint=ck, checkpoint_key="sphere")
     assert third.calls == [] and again.n_evaluations == ref.n_evaluations
 
 
@@ -287,14 +287,17 @@ def test_edsd_space_filling_until_both_classes_seen():
 
 
 def test_edsd_bad_input(tmp_path):
+    # parameters are stored as given and checked when the run starts (not in __init__)
+    bad = EDSD([[0, 1], [2, 2]])
+    assert bad.bounds == [[0, 1], [2, 2]]
     with pytest.raises(ValueError, match="lower < upper"):
-        EDSD([[0, 1], [2, 2]])
+        bad.run(one_class_at_corners)
     with pytest.raises(ValueError, match="max_samples"):
-        EDSD([[0, 1]], max_samples=0)
+        EDSD([[0, 1]], max_samples=0).run(one_class_at_corners)
     with pytest.raises(ValueError, match="eps1"):
-        EDSD([[0, 1]], eps1=-1)
+        EDSD([[0, 1]], eps1=-1).run(one_class_at_corners)
     with pytest.raises(ValueError, match="outside"):
-        EDSD([[0, 1]], initial=[[2.0]])
+        EDSD([[0, 1]], initial=[[2.0]]).run(one_class_at_corners)
     with pytest.raises(ValueError, match="callable"):
         EDSD([[0, 1]]).run("not a function")
     ck = tmp_path / "c.json"
@@ -309,7 +312,7 @@ def test_edsd_bad_input(tmp_path):
     with pytest.raises(ValueError, match="has version None"):
         EDSD([[0, 1], [0, 1]]).run(one_class_at_corners, checkpoint=other)
     with pytest.raises(ValueError, match="`eps2` must be a finite number"):
-        EDSD([[0, 1]], eps2="tight")
+        EDSD([[0, 1]], eps2="tight").run(one_class_at_corners)
 
 
 def test_edsd_dask_local_cluster_equals_serial():
@@ -339,7 +342,9 @@ def label(X):
     time.sleep(0.15)
     Z = (np.asarray(X) - B[:, 0]) / np.ptp(B, axis=1)
     return (np.linalg.norm(Z, axis=1) < 0.8).astype(int)
-EDSD(B, max_samples=30, random_state=3, batch_size=3).run(label, checkpoint={ck!r})
+EDSD(B, max_samples=30, random_state=3, batch_size=3).run(
+    label, checkpoint={ck!r}, checkpoint_key="sphere"
+)
 """
 
 
@@ -370,7 +375,9 @@ def test_edsd_resumes_after_the_process_is_killed(tmp_path):
     n_saved = len(saved["samples"]) + sum("result" in p for p in saved["pending"])
     assert 10 <= n_saved < 30, n_saved
     resumed_fn = CountingLabel()
-    res = EDSD(BOUNDS3, max_samples=30, random_state=3, batch_size=3).run(resumed_fn, checkpoint=ck)
+    res = EDSD(BOUNDS3, max_samples=30, random_state=3, batch_size=3).run(
+        resumed_fn, checkpoint=ck, checkpoint_key="sphere"
+    )
     ref = EDSD(BOUNDS3, max_samples=30, random_state=3, batch_size=3).run(sphere_label)
     assert n_saved + len(resumed_fn.calls) == ref.n_evaluations == res.n_evaluations
     np.testing.assert_array_equal(res.X, ref.X)
@@ -379,13 +386,88 @@ def test_edsd_resumes_after_the_process_is_killed(tmp_path):
 
 def test_edsd_min_samples_extends_a_converged_run(tmp_path):
     ck = tmp_path / "c.json"
-    first = EDSD(BOUNDS3, max_samples=100, random_state=0).run(sphere_label, checkpoint=ck)
+    first = EDSD(BOUNDS3, max_samples=100, random_state=0).run(
+        sphere_label, checkpoint=ck, checkpoint_key="sphere"
+    )
     assert first.converged and first.n_evaluations < 70
     more = EDSD(BOUNDS3, max_samples=70, random_state=0, min_samples=70)
     fn = CountingLabel()
-    res = more.run(fn, checkpoint=ck)
+    res = more.run(fn, checkpoint=ck, checkpoint_key="sphere")
     assert res.n_evaluations == 70 and len(fn.calls) == 70 - first.n_evaluations
     np.testing.assert_array_equal(res.X[: first.n_evaluations], first.X)
     straight = EDSD(BOUNDS3, max_samples=70, random_state=0, min_samples=70).run(sphere_label)
     np.testing.assert_array_equal(res.X, straight.X)
     assert res.first_converged_at == first.n_evaluations
+
+
+def _threshold_label(t):
+    def label(X):
+        return (np.linalg.norm(np.asarray(X), axis=1) < t).astype(int)
+
+    return label
+
+
+def test_edsd_checkpoint_of_another_label_function_is_refused(tmp_path):
+    """The README example: changing the label threshold must not print the old result."""
+    from romkit.stability import EDSDCheckpointError
+
+    ck = tmp_path / "edsd.json"
+    kw = dict(max_samples=12, random_state=0)
+
+    def label(X):  # 1 = unstable
+        return (np.linalg.norm(X, axis=1) < 0.8).astype(int)
+
+    EDSD([[0, 1]] * 3, **kw).run(label, checkpoint=ck)
+
+    def label(X):  # noqa: F811 - the same function with another threshold
+        return (np.linalg.norm(X, axis=1) < 0.5).astype(int)
+
+    with pytest.raises(EDSDCheckpointError, match="another labelling function"):
+        EDSD([[0, 1]] * 3, **kw).run(label, checkpoint=ck)
+    # closures: the captured threshold is part of the key
+    ck2 = tmp_path / "closure.json"
+    EDSD([[0, 1]] * 3, **kw).run(_threshold_label(0.8), checkpoint=ck2)
+    EDSD([[0, 1]] * 3, **kw).run(_threshold_label(0.8), checkpoint=ck2)  # same: resumes
+    with pytest.raises(EDSDCheckpointError, match="another labelling function"):
+        EDSD([[0, 1]] * 3, **kw).run(_threshold_label(0.5), checkpoint=ck2)
+    # an explicit key overrides the derived one
+    ck3 = tmp_path / "keyed.json"
+    EDSD([[0, 1]] * 3, **kw).run(_threshold_label(0.8), checkpoint=ck3, checkpoint_key="v1")
+    with pytest.raises(EDSDCheckpointError, match="'v1'"):
+        EDSD([[0, 1]] * 3, **kw).run(_threshold_label(0.8), checkpoint=ck3, checkpoint_key="v2")
+    # other EDSD settings that shape the samples are refused too
+    with pytest.raises(EDSDCheckpointError, match="batch_size"):
+        EDSD([[0, 1]] * 3, batch_size=3, **kw).run(
+            _threshold_label(0.8), checkpoint=ck3, checkpoint_key="v1"
+        )
+    with pytest.raises(ValueError, match="checkpoint_key"):
+        EDSD([[0, 1]] * 3, **kw).run(_threshold_label(0.8), checkpoint_key=3)
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda s: s["samples"][0].update(label=1 - s["samples"][0]["label"]), "modified"),
+        (lambda s: s.pop("samples"), "modified"),
+        (lambda s: s["samples"][0].update(label=2), "label 2"),
+        (lambda s: s["samples"][0].pop("x"), "has no 'x'"),
+        (lambda s: s.update(seed="7"), "'seed' must be a int"),
+        (lambda s: s["history"][0].update(n_samples=10_000), "more than stored"),
+    ],
+)
+def test_edsd_hand_edited_checkpoint_gives_a_clear_error(tmp_path, edit, message):
+    from romkit.stability import EDSDCheckpointError
+    from romkit.stability._edsd import _state_checksum
+
+    ck = tmp_path / "edsd.json"
+    EDSD([[0, 1]] * 3, max_samples=12, random_state=0).run(sphere_label, checkpoint=ck)
+    state = json.loads(ck.read_text())
+    edit(state)
+    if message != "modified":  # an edit that also fixed the checksum: the structure check
+        state["checksum"] = _state_checksum(state)
+    ck.write_text(json.dumps(state))
+    with pytest.raises(EDSDCheckpointError, match=message):
+        EDSD([[0, 1]] * 3, max_samples=12, random_state=0).run(sphere_label, checkpoint=ck)
+    ck.write_text(ck.read_text()[:50])  # truncated
+    with pytest.raises(EDSDCheckpointError, match="not a readable EDSD checkpoint"):
+        EDSD([[0, 1]] * 3, max_samples=12, random_state=0).run(sphere_label, checkpoint=ck)

@@ -89,3 +89,102 @@ def test_process_workers_use_one_blas_thread():
     finally:
         ex.shutdown()
     assert threads and all(t == 1 for t in threads)
+
+
+def test_serial_executor_streams_results_as_each_task_finishes():
+    # before: SerialExecutor ran every task inside submit(), so on_result (the
+    # checkpoint) saw nothing until all tasks had run
+    events = []
+
+    def task(i):
+        events.append(("run", i))
+        return i
+
+    executor_map(task, range(3), on_result=lambda i, r: events.append(("saved", i)))
+    assert events == [("run", 0), ("saved", 0), ("run", 1), ("saved", 1), ("run", 2), ("saved", 2)]
+    events.clear()
+    it = SerialExecutor().map(task, range(3))
+    assert events == []  # lazy
+    assert next(it) == 0 and events == [("run", 0)]
+
+
+def test_serial_executor_map_keeps_finished_results_on_failure():
+    saved = []
+
+    def task(i):
+        if i == 2:
+            raise RuntimeError("task 2 failed")
+        return i
+
+    with pytest.raises(RuntimeError, match="task 2"):
+        executor_map(task, range(4), on_result=lambda i, r: saved.append(i))
+    assert saved == [0, 1]
+
+
+def test_atomic_writes_use_normal_permissions(tmp_path):
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        p = atomic_to_csv(pd.DataFrame({"a": [1]}), tmp_path / "t.csv")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(p.stat().st_mode) == 0o644  # mkstemp alone gives 0600
+
+
+_ORPHAN_PARENT = """
+import os, sys, time
+from romkit.utils import make_executor
+
+ex = make_executor(workers=2)
+futs = [ex.submit(time.sleep, 600) for _ in range(2)]
+time.sleep(0.5)
+print(" ".join(str(p) for p in ex._processes), flush=True)
+time.sleep(600)
+"""
+
+
+def test_worker_processes_exit_when_the_parent_is_killed(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, PYTHONPATH=str(root))
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _ORPHAN_PARENT], env=env, stdout=subprocess.PIPE, text=True
+    )
+    try:
+        pids = [int(p) for p in proc.stdout.readline().split()]
+        assert len(pids) == 2
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(30)
+
+        def alive(pid):
+            try:
+                os.kill(pid, 0)
+            except ProcessLookupError:
+                return False
+            # a zombie (exited, not yet reaped by init) counts as gone
+            try:
+                with open(f"/proc/{pid}/stat") as fh:
+                    return fh.read().split(")")[-1].split()[0] != "Z"
+            except FileNotFoundError:
+                return False
+
+        end = time.monotonic() + 60  # a guard against hangs, not a speed check
+        while any(alive(p) for p in pids) and time.monotonic() < end:
+            time.sleep(0.1)
+        assert not any(alive(p) for p in pids)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        for p in locals().get("pids", []):
+            try:
+                os.kill(p, signal.SIGKILL)
+            except ProcessLookupError:
+                pass

@@ -1,0 +1,143 @@
+"""The results index that ``fsji reproduce`` writes into the output folder (``index.md``).
+
+Per study: what it reproduces, where its numbers come from, each figure and table
+with its dissertation number (read from the file name, see the naming scheme in
+:mod:`fsji_cases.studies`) and one line of what it shows (the study's
+``CAPTIONS``), and the claims checked (every table with a ``holds`` or
+``same_sign`` column).
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import re
+from pathlib import Path
+
+import pandas as pd
+
+from fsji_cases.studies import STUDIES, load_study
+from fsji_cases.studies._resume import CACHE_DIR
+
+__all__ = ["dissertation_number", "write_index"]
+
+_NUMBER = re.compile(r"^(fig|table)_(\d+)_(\d+)(?:_(\d+))?_")
+
+
+def dissertation_number(file_name: str) -> str:
+    """``"Fig. 6.10"``, ``"Figs. 7.14-7.15"``, ``"Table 7.2"`` or ``""`` from a file name."""
+    m = _NUMBER.match(file_name)
+    if not m:
+        return ""
+    kind, chapter, first, last = m.groups()
+    word = "Fig." if kind == "fig" else "Table"
+    if last:
+        return f"{word[:-1]}s. {chapter}.{first}-{chapter}.{last}" if kind == "fig" else ""
+    return f"{word} {chapter}.{first}"
+
+
+def _caption(captions: dict, rel: str) -> str:
+    for pattern, text in captions.items():
+        if fnmatch.fnmatch(rel, pattern):
+            return text
+    return ""
+
+
+def _deliverables(folder: Path) -> list[Path]:
+    return sorted(
+        p
+        for p in folder.rglob("*")
+        if p.is_file()
+        and CACHE_DIR not in p.relative_to(folder).parts
+        and p.suffix in (".png", ".csv")
+    )
+
+
+def _claims(folder: Path, tables: list[Path]) -> list[str]:
+    lines = []
+    for p in tables:
+        try:
+            df = pd.read_csv(p)
+        except (OSError, ValueError, pd.errors.EmptyDataError):
+            continue
+        col = "holds" if "holds" in df else "same_sign" if "same_sign" in df else None
+        if col is None or df.empty:
+            continue
+        keys = ("box", "claim", "comparison", "impulse", "metric", "vehicle")
+        what = [c for c in keys if c in df]
+        ours = next((c for c in ("ours", "ours_pct") if c in df), None)
+        held = int(df[col].astype(str).str.lower().eq("true").sum())
+        lines.append(f"\n`{p.relative_to(folder).as_posix()}`: {held} of {len(df)} hold\n")
+        lines.append(f"| {' / '.join(what)} | ours | {col} |")
+        lines.append("|---|---|---|")
+        for _, row in df.iterrows():
+            desc = " / ".join(str(row[c]) for c in what).replace("|", "/")
+            val = row[ours] if ours else ""
+            if isinstance(val, float):
+                val = f"{val:.4g}"
+            lines.append(f"| {desc} | {val} | {row[col]} |")
+    return lines
+
+
+def _study_section(name: str, folder: Path) -> list[str]:
+    module = load_study(name)
+    captions = getattr(module, "CAPTIONS", {})
+    files = _deliverables(folder)
+    figures = [p for p in files if p.suffix == ".png"]
+    tables = [p for p in files if p.suffix == ".csv"]
+    out = [
+        f"## {name}",
+        "",
+        module.DESCRIPTION,
+        "",
+        f"Source of the numbers: {getattr(module, 'SOURCE', 'not stated')}.",
+        "",
+        f"Figures: {len(figures)}, tables: {len(tables)}, in `{folder.name}/`.",
+        "",
+        "| file | dissertation | what it shows |",
+        "|---|---|---|",
+    ]
+    grouped: dict[str, list[Path]] = {}
+    for p in figures + tables:
+        rel = p.relative_to(folder)
+        key = rel.parts[0] + "/" if len(rel.parts) > 1 else rel.as_posix()
+        grouped.setdefault(key, []).append(p)
+    for key, paths in grouped.items():
+        rel = paths[0].relative_to(folder).as_posix()
+        label = f"`{key}` ({len(paths)} files)" if key.endswith("/") else f"`{key}`"
+        out.append(f"| {label} | {dissertation_number(key)} | {_caption(captions, rel)} |")
+    claims = _claims(folder, tables)
+    if claims:
+        out += ["", "### Claims checked", *claims]
+    out.append("")
+    return out
+
+
+def write_index(out_root) -> Path:
+    """Write ``out_root/index.md`` for every study folder present in ``out_root``.
+
+    Returns
+    -------
+    pathlib.Path
+        The index file.
+    """
+    from romkit.utils import atomic_write_text
+
+    out_root = Path(out_root)
+    lines = [
+        "# Reproduced results",
+        "",
+        "Written by `fsji reproduce`; one section per study folder. File names follow one "
+        "scheme: `fig_<chapter>_<number>_<what>.png` and `table_<chapter>_<number>_<what>.csv` "
+        "reproduce the dissertation's numbered figures and tables, `fig_<what>.png` have no "
+        "dissertation counterpart, other CSV files hold the data behind them. Each study's "
+        f"`{CACHE_DIR}/` subfolder holds resumable pieces only (safe to delete).",
+        "",
+    ]
+    for name in STUDIES:
+        folder = out_root / name
+        if folder.is_dir():
+            try:
+                lines += _study_section(name, folder)
+            except ValueError:  # a study folder of a study not installed here
+                continue
+    return atomic_write_text(out_root / "index.md", "\n".join(lines) + "\n")

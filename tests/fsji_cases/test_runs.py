@@ -1,0 +1,365 @@
+"""The run layer of `fsji reproduce`: piece store, resume after a kill, locks, the command line."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fsji_cases.studies import STUDIES, available_studies
+from fsji_cases.studies._resume import (
+    OutputInUseError,
+    PieceStore,
+    PieceWarning,
+    reused_count,
+    study_lock,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])
+    env.setdefault("MPLBACKEND", "Agg")
+    return env
+
+
+def _wait_for(predicate, timeout=60.0, what="condition"):
+    """Poll ``predicate`` (a generous timeout: a guard against hangs, not a speed test)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+# --------------------------------------------------------------------------
+# piece store
+# --------------------------------------------------------------------------
+def test_store_round_trip_and_reuse_count(tmp_path):
+    store = PieceStore(tmp_path, {"n": 3})
+    df = pd.DataFrame({"a": [1.0, 2.0], "b": ["x", "y"]})
+    store.save("t.csv", df)
+    store.save("sub/s.json", {"v": [1, 2]})
+    store.save("a.npz", {"x": np.arange(4.0)})
+    before = reused_count()
+    pd.testing.assert_frame_equal(store.load("t.csv"), df)
+    assert store.load("sub/s.json") == {"v": [1, 2]}
+    np.testing.assert_array_equal(store.load("a.npz")["x"], np.arange(4.0))
+    assert reused_count() - before == 3
+    assert store.load("missing.csv") is None
+    calls = []
+    assert store.get("g.csv", lambda: calls.append(1) or df).equals(df)
+    assert store.get("g.csv", lambda: calls.append(1) or df).equals(df)
+    assert calls == [1]
+    # the folder records its settings, and other settings get another folder
+    assert json.loads((store.root / "settings.json").read_text())["settings"] == {"n": 3}
+    other = PieceStore(tmp_path, {"n": 4})
+    assert other.root != store.root and other.load("t.csv") is None
+    assert store.root.parent == tmp_path / "cache"
+
+
+@pytest.mark.parametrize(
+    "damage",
+    ["truncate_csv", "empty_csv", "flip_npz_byte", "truncate_npz", "no_record", "bad_record"],
+)
+def test_damaged_pieces_are_recomputed_with_a_warning(tmp_path, damage):
+    store = PieceStore(tmp_path, {"k": 1})
+    df = pd.DataFrame({"x": np.arange(50.0)})
+    store.save("loo.csv", df)
+    store.save("m.npz", {"e": np.linspace(0, 1, 200)})
+    name = "loo.csv" if "csv" in damage or "record" in damage else "m.npz"
+    path = store.path(name)
+    data = path.read_bytes()
+    if damage == "truncate_csv":  # cut to 10 lines: a silently shorter table before
+        path.write_text("".join(path.read_text().splitlines(keepends=True)[:10]))
+    elif damage == "empty_csv":
+        path.write_text("")
+    elif damage == "flip_npz_byte":
+        b = bytearray(data)
+        b[len(b) // 2] ^= 0x01
+        path.write_bytes(bytes(b))
+    elif damage == "truncate_npz":
+        path.write_bytes(data[: len(data) // 2])
+    elif damage == "no_record":  # killed between the piece and its checksum record
+        path.with_name(path.name + ".sha256").unlink()
+    elif damage == "bad_record":
+        path.with_name(path.name + ".sha256").write_text("not a record")
+    with pytest.warns(PieceWarning, match=name.replace(".", r"\.")):
+        assert store.load(name) is None
+    assert not path.exists()  # never used again
+    # the study then recomputes it
+    assert len(store.get("loo.csv", lambda: df)) == 50
+
+
+def test_broken_settings_stamp_is_not_fatal(tmp_path):
+    store = PieceStore(tmp_path, {"k": 1})
+    store.save("t.csv", pd.DataFrame({"x": [1]}))
+    (store.root / "settings.json").write_text("{broken")
+    again = PieceStore(tmp_path, {"k": 1})
+    assert again.load("t.csv")["x"].tolist() == [1]
+
+
+def test_pieces_written_by_a_worker_process_are_verified(tmp_path):
+    import concurrent.futures as cf
+
+    store = PieceStore(tmp_path, {"k": 2})
+    with cf.ProcessPoolExecutor(1) as ex:
+        ex.submit(_save_in_worker, store).result()
+    assert store.load("w.csv")["x"].tolist() == [7]
+
+
+def _save_in_worker(store):
+    store.save("w.csv", pd.DataFrame({"x": [7]}))
+
+
+# --------------------------------------------------------------------------
+# one run per output folder
+# --------------------------------------------------------------------------
+def test_second_run_into_the_same_folder_is_refused(tmp_path):
+    with study_lock(tmp_path):
+        with pytest.raises(OutputInUseError, match=f"pid {os.getpid()}"):
+            with study_lock(tmp_path):
+                pass
+    with study_lock(tmp_path):  # released after the first run
+        pass
+
+
+def test_cli_concurrent_run_one_line_error(tmp_path, capsys):
+    from fsji_cases.cli import main
+
+    with study_lock(tmp_path / "kriging"):
+        rc = main(["reproduce", "kriging", "--quick", "--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 3
+    assert err[-1].startswith("fsji: ") and "in use by another fsji run" in err[-1]
+
+
+# --------------------------------------------------------------------------
+# kill and resume with the serial executor
+# --------------------------------------------------------------------------
+_SLOW_STUDY = """
+import sys, time
+import pandas as pd
+from fsji_cases.studies._resume import PieceStore
+from romkit.utils import executor_map
+
+def task(i):
+    time.sleep(float(sys.argv[2]))
+    return pd.DataFrame({"i": [i], "sq": [i * i]})
+
+out = sys.argv[1]
+store = PieceStore(out, {"n": 6})
+todo = [i for i in range(6) if store.load(f"p{i}.csv") is None]
+print("todo", todo, flush=True)
+executor_map(task, todo, None, on_result=lambda j, df: store.save(f"p{todo[j]}.csv", df))
+print("done", flush=True)
+"""
+
+
+def test_killed_serial_run_resumes_from_finished_pieces(tmp_path):
+    script = tmp_path / "slow.py"
+    script.write_text(_SLOW_STUDY)
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [sys.executable, str(script), str(out), "0.3"], env=_env(), stdout=subprocess.PIPE
+    )
+    try:
+        _wait_for(lambda: len(list(out.glob("cache/*/p*.csv.sha256"))) >= 2, what="2 pieces")
+        proc.kill()  # SIGKILL: no cleanup at all
+        proc.wait(30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    done = sorted(int(p.name[1]) for p in out.glob("cache/*/p*.csv.sha256"))
+    assert 2 <= len(done) < 6  # results were saved as each task finished
+    rerun = subprocess.run(
+        [sys.executable, str(script), str(out), "0"],
+        env=_env(),
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    todo = json.loads(rerun.stdout.splitlines()[0].split(" ", 1)[1])
+    assert todo == [i for i in range(6) if i not in done]
+    store = PieceStore(out, {"n": 6})
+    assert [int(store.load(f"p{i}.csv")["sq"].iloc[0]) for i in range(6)] == [
+        i * i for i in range(6)
+    ]
+
+
+# --------------------------------------------------------------------------
+# the command line
+# --------------------------------------------------------------------------
+def test_cli_version_help_and_unknown_study(capsys):
+    from fsji_cases import __version__
+    from fsji_cases.cli import main
+
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0 and __version__ in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["reproduce", "--help"])
+    out = capsys.readouterr().out
+    assert "quick / full" in out
+    for name in available_studies():
+        assert f"  {name} " in out
+    with pytest.raises(SystemExit) as e:
+        main(["reproduce", "krigin"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "unknown study 'krigin'" in err and all(n in err for n in available_studies())
+
+
+def test_cli_unwritable_out_is_one_line(tmp_path, capsys):
+    from fsji_cases.cli import main
+
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    for out in (a_file, a_file / "sub"):
+        assert main(["reproduce", "kriging", "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("fsji: ") and str(out) in err[0]
+
+
+def test_cli_ctrl_c_is_one_line_and_exit_130(tmp_path, monkeypatch, capsys):
+    import fsji_cases.studies as studies
+    from fsji_cases.cli import main
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(studies, "reproduce", interrupted)
+    assert main(["reproduce", "kriging", "--out", str(tmp_path)]) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["fsji: interrupted; rerun the same command to resume"]
+
+
+_SLEEPY_STUDY = """
+import time
+
+DESCRIPTION = "sleeps"
+FIGURES = "sleepy"
+
+
+def run(out_dir, *, quick=False, executor=None):
+    from romkit.utils import executor_map
+
+    print("started", flush=True)
+    executor_map(time.sleep, [0.2] * 500, executor)
+    return {}
+
+
+def draw(out_dir):
+    return []
+"""
+
+_LAUNCH = """
+import sys
+
+import fsji_cases.studies as studies
+from fsji_cases.cli import main
+
+studies.STUDIES["sleepy"] = "sleepy"
+sys.exit(main(["reproduce", "sleepy", "--out", sys.argv[1]] + sys.argv[2:]))
+"""
+
+
+@pytest.mark.parametrize("workers", [[], ["--workers", "2"]])
+def test_cli_sigint_prints_one_line_no_traceback(tmp_path, workers):
+    (tmp_path / "sleepy.py").write_text(textwrap.dedent(_SLEEPY_STUDY))
+    (tmp_path / "launch.py").write_text(textwrap.dedent(_LAUNCH))
+    env = _env()
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env["PYTHONPATH"]])
+    proc = subprocess.Popen(
+        [sys.executable, str(tmp_path / "launch.py"), str(tmp_path / "out"), *workers],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert proc.stdout.readline().strip().endswith("sleeps")
+        assert proc.stdout.readline().strip() == "started"
+        time.sleep(0.5)  # let it get into the tasks
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130
+    assert "Traceback" not in err
+    assert err.strip().splitlines()[-1] == "fsji: interrupted; rerun the same command to resume"
+
+
+def test_cli_reports_reuse_figures_and_writes_the_index(tmp_path, capsys):
+    from fsji_cases.cli import main
+
+    args = ["reproduce", "kriging", "--quick", "--out", str(tmp_path)]
+    assert main(args) == 0
+    first = capsys.readouterr().out
+    assert "kriging: 4 tables, 1 figure in" in first and "reused" not in first
+    assert main(args) == 0
+    again = capsys.readouterr().out
+    assert "kriging: 4 tables, 1 figure (reused 6 cached pieces)" in again
+    index = (tmp_path / "index.md").read_text()
+    assert "## kriging" in index and "`fig_kriging_demo.png`" in index
+    assert "Source of the numbers: analytic stand-in" in index
+    assert "cache" not in {p.name for p in (tmp_path / "kriging").glob("*.csv")}
+
+
+def test_index_numbers_and_claims(tmp_path):
+    from fsji_cases.studies._index import dissertation_number, write_index
+
+    assert dissertation_number("fig_6_10_steady_state.png") == "Fig. 6.10"
+    assert dissertation_number("fig_7_14_15_responses.png") == "Figs. 7.14-7.15"
+    assert dissertation_number("table_7_2_flight_percent.csv") == "Table 7.2"
+    assert dissertation_number("fig_kriging_demo.png") == ""
+    d = tmp_path / "stability"
+    d.mkdir()
+    pd.DataFrame(
+        {"claim": ["a", "b"], "ours": ["1 of 2", "x"], "holds": [True, False], "box": "t"}
+    ).to_csv(d / "claims.csv", index=False)
+    (d / "cache").mkdir()
+    pd.DataFrame({"x": [1]}).to_csv(d / "cache" / "piece.csv", index=False)
+    text = write_index(tmp_path).read_text()
+    assert "`claims.csv`: 1 of 2 hold" in text
+    assert "| t / a | 1 of 2 | True |" in text
+    assert "piece.csv" not in text
+
+
+def test_every_study_follows_the_protocol():
+    import importlib
+
+    from fsji_cases.studies import figure_module, load_study
+
+    for name in STUDIES:
+        if importlib.util.find_spec(STUDIES[name]) is None:
+            continue
+        module = load_study(name)
+        for attr in ("DESCRIPTION", "SOURCE", "RUN_TIME", "CAPTIONS", "settings", "run"):
+            assert hasattr(module, attr), (name, attr)
+        for quick in (True, False):
+            st = module.settings(quick)
+            with pytest.raises(AttributeError):  # frozen dataclass
+                setattr(st, next(iter(st.__dataclass_fields__)), None)
+        assert callable(figure_module(name).draw)
+
+
+def test_vehicle_factory_refuses_unknown_names():
+    from fsji_cases.studies._vehicles import make_vehicle, vehicle_model
+
+    assert make_vehicle("finned").fins and not make_vehicle("baseline").fins
+    with pytest.raises(ValueError, match="`vehicle` must be one of baseline, finned; got 'fined'"):
+        vehicle_model("fined")
