@@ -302,7 +302,7 @@ def _edsd(box, label, budget, executor, store: PieceStore, desc):
 
 
 def _n_done(checkpoint: Path) -> int:
-    """Samples already evaluated in an EDSD checkpoint (for the progress line only)."""
+    """Count the samples already evaluated in an EDSD checkpoint (for the progress line)."""
     try:
         state = json.loads(checkpoint.read_text())
         return len(state["samples"]) + sum("result" in p for p in state["pending"])
