@@ -30,7 +30,7 @@ __all__ = [
     "MSDStudyConfig",
     "MSDSystem",
     "force_signals",
-    "relative_error",
+    "record_mae_peak_to_peak",
 ]
 
 _METHODS = ("euler", "rk4")
@@ -433,28 +433,34 @@ def force_signals(
     return scale * s + A1 * np.sin(np.pi * t)[None, :]
 
 
-def relative_error(prediction, reference) -> float:
-    """Relative error of Sec. 6.3.2: MAE normalized by the reference peak-to-peak.
+def record_mae_peak_to_peak(y_true, y_pred) -> float:
+    """Relative error of Sec. 6.3.2 of a whole record: MAE over the reference peak-to-peak.
 
-    The whole record is one signal (arrays are flattened); the metric itself is
-    :func:`romkit.validation.mae_peak_to_peak`.
+    The whole record is one signal (arrays are flattened, so several output
+    channels share one peak-to-peak); the metric itself is
+    :func:`romkit.validation.mae_peak_to_peak`, with the same argument order
+    (reference first). Not :func:`romkit.validation.relative_error`, the
+    element-wise ``|q_pred - q_true| / |q_true|`` of integrated quantities.
 
     Parameters
     ----------
-    prediction, reference : array_like, same shape
+    y_true : array_like
+        Reference record (e.g. the RK4 simulation).
+    y_pred : array_like, same shape
+        Approximation (e.g. a dynamic model's prediction).
 
     Returns
     -------
     float
-        ``mean(|prediction - reference|) / ptp(reference)``.
+        ``mean(|y_pred - y_true|) / ptp(y_true)``.
     """
     from romkit.validation import mae_peak_to_peak
 
-    p = check_array(prediction, "prediction")
-    r = check_array(reference, "reference")
+    r = check_array(y_true, "y_true")
+    p = check_array(y_pred, "y_pred")
     if p.shape != r.shape:
         raise ValueError(
-            f"`prediction` and `reference` must have the same shape; got {p.shape} and {r.shape}."
+            f"`y_true` and `y_pred` must have the same shape; got {r.shape} and {p.shape}."
         )
     return float(mae_peak_to_peak(r.ravel(), p.ravel()))
 

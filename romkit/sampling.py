@@ -29,7 +29,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from romkit.utils import Interval, check_array, check_random_state, check_scalar
+from romkit.utils import (
+    Interval,
+    _from_unit_box,
+    _to_unit_box,
+    check_array,
+    check_bounds,
+    check_random_state,
+    check_scalar,
+)
 
 __all__ = [
     "FSJI_INPUTS",
@@ -78,21 +86,6 @@ FSJI_INPUTS: tuple[tuple[str, float, float, str], ...] = (
 # --------------------------------------------------------------------------
 # bounds and unit-cube designs
 # --------------------------------------------------------------------------
-def _check_bounds(bounds) -> np.ndarray:
-    b = check_array(bounds, "bounds", ndim=2)
-    if b.shape[1] != 2 or b.shape[0] < 1:
-        raise ValueError(
-            f"`bounds` must have shape (n_dims, 2) as (low, high) rows; got {b.shape}."
-        )
-    bad = np.flatnonzero(b[:, 0] >= b[:, 1])
-    if bad.size:
-        i = int(bad[0])
-        raise ValueError(
-            f"`bounds` rows must satisfy low < high; row {i} is ({b[i, 0]!r}, {b[i, 1]!r})."
-        )
-    return b
-
-
 def _check_n(n, name="n") -> int:
     return check_scalar(n, name, Interval(int, 1, None))
 
@@ -112,11 +105,11 @@ def scale_to_bounds(U, bounds) -> np.ndarray:
     ndarray of shape (n, d)
         ``low + U * (high - low)``.
     """
-    b = _check_bounds(bounds)
+    b = check_bounds(bounds)
     U = check_array(U, "U", ndim=2)
     if U.shape[1] != b.shape[0]:
         raise ValueError(f"`U` must have {b.shape[0]} columns (one per bound); got {U.shape}.")
-    return b[:, 0] + U * (b[:, 1] - b[:, 0])
+    return _from_unit_box(U, b)
 
 
 def scale_from_bounds(X, bounds) -> np.ndarray:
@@ -134,11 +127,11 @@ def scale_from_bounds(X, bounds) -> np.ndarray:
     ndarray of shape (n, d)
         ``(X - low) / (high - low)``.
     """
-    b = _check_bounds(bounds)
+    b = check_bounds(bounds)
     X = check_array(X, "X", ndim=2)
     if X.shape[1] != b.shape[0]:
         raise ValueError(f"`X` must have {b.shape[0]} columns (one per bound); got {X.shape}.")
-    return (X - b[:, 0]) / (b[:, 1] - b[:, 0])
+    return _to_unit_box(X, b)
 
 
 def _min_distance(U: np.ndarray) -> float:
@@ -181,7 +174,7 @@ def latin_hypercube(
     from scipy.stats import qmc
 
     n = _check_n(n)
-    b = _check_bounds(bounds)
+    b = check_bounds(bounds)
     rng = check_random_state(random_state)
     d = b.shape[0]
     if optimization is None:
@@ -230,7 +223,7 @@ def halton(n, bounds, *, scramble: bool = True, random_state=0) -> np.ndarray:
     from scipy.stats import qmc
 
     n = _check_n(n)
-    b = _check_bounds(bounds)
+    b = check_bounds(bounds)
     U = qmc.Halton(d=b.shape[0], scramble=bool(scramble), rng=check_random_state(random_state))
     return scale_to_bounds(U.random(n), b)
 

@@ -39,6 +39,7 @@ __all__ = [
     "atomic_to_csv",
     "atomic_save_npz",
     "check_array",
+    "check_bounds",
     "check_positive",
     "check_random_state",
     "check_scalar",
@@ -136,6 +137,59 @@ def check_positive(
     """
     rule = Interval(float, 0, None, closed="neither" if strict else "left")
     return check_scalar(value, name, rule, owner=owner)
+
+
+def check_bounds(bounds, name: str = "bounds") -> np.ndarray:
+    """Validate box bounds given as ``(d, 2)`` rows ``[lower, upper]``.
+
+    The one bounds check of romkit (sampling, :class:`romkit.stability.SVMBoundary`,
+    :class:`romkit.stability.EDSD`).
+
+    Parameters
+    ----------
+    bounds : array_like, shape (d, 2)
+    name : str, default "bounds"
+        Argument name used in error messages.
+
+    Returns
+    -------
+    ndarray, shape (d, 2)
+
+    Raises
+    ------
+    ValueError
+        If the shape is wrong, an entry is not finite, or some ``lower >= upper``.
+    """
+    b = check_array(bounds, name, ndim=2)
+    if b.shape[1] != 2 or b.shape[0] < 1:
+        raise ValueError(
+            f"`{name}` must have shape (n_dims, 2) with rows [lower, upper]; got shape {b.shape}."
+        )
+    bad = np.flatnonzero(b[:, 0] >= b[:, 1])
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(
+            f"`{name}` must have lower < upper in every row; row {i} is [{b[i, 0]!r}, {b[i, 1]!r}]."
+        )
+    return b
+
+
+def _to_unit_box(X: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``(X - lower) / (upper - lower)``, without overflow when a width exceeds float max."""
+    width = b[:, 1] - b[:, 0]
+    if np.all(np.isfinite(width)):
+        return (X - b[:, 0]) / width
+    half = 0.5 * b  # bounds near +-1.8e308: widths overflow, halved ones do not
+    return (0.5 * X - half[:, 0]) / (half[:, 1] - half[:, 0])
+
+
+def _from_unit_box(U: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``lower + U (upper - lower)``, without overflow when a width exceeds float max."""
+    width = b[:, 1] - b[:, 0]
+    if np.all(np.isfinite(width)):
+        return b[:, 0] + U * width
+    half = 0.5 * b
+    return 2.0 * (half[:, 0] + U * (half[:, 1] - half[:, 0]))
 
 
 # --------------------------------------------------------------------------

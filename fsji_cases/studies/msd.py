@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from fsji_cases.msd import MSDStudyConfig, MSDSystem, force_signals, relative_error
+from fsji_cases.msd import MSDStudyConfig, MSDSystem, force_signals, record_mae_peak_to_peak
 from romkit.utils import atomic_save_npz, atomic_to_csv, executor_map
 
 DESCRIPTION = (
@@ -226,7 +226,7 @@ def run_case_models(task: _Task) -> list[CaseModelResult]:
                 f"Model {model} gave non-finite predictions for case "
                 f"{config.cases[task.case_index]}."
             )
-        errors = np.array([relative_error(p, r) for p, r in zip(pred, ref)])
+        errors = np.array([record_mae_peak_to_peak(r, p) for p, r in zip(pred, ref)])
         out.append(CaseModelResult(task.case_index, model, errors, pred))
     return out
 
@@ -351,7 +351,7 @@ def system_tables(config: MSDStudyConfig) -> dict[str, pd.DataFrame]:
         force = case_signals(config, ci, "test")
         euler = s.simulate(force, dt, method="euler")
         rk4 = s.simulate(force, dt, method="rk4")
-        errs = [relative_error(e, r) for e, r in zip(euler, rk4)]
+        errs = [record_mae_peak_to_peak(r, e) for e, r in zip(euler, rk4)]
         rows.append(
             {
                 "case": ci,
@@ -393,7 +393,7 @@ def ed_processing_table(config: MSDStudyConfig, case_index: int = 0) -> pd.DataF
     rows = []
 
     def score(pred):
-        return float(np.median([relative_error(p, r) for p, r in zip(pred, ref)]))
+        return float(np.median([record_mae_peak_to_peak(r, p) for p, r in zip(pred, ref)]))
 
     cv = _time_domain_model(lin, "CV")
     rows.append(

@@ -154,17 +154,19 @@ def _model(vehicle: str, f1: float, n_modes: int, n_x: int, n_phi: int):
 
 
 def _diverged(exc: Exception) -> bool:
-    """Whether a simulator exception means the state blew up (a divergence)."""
+    """Whether a simulator exception means the state blew up (a divergence).
+
+    Decided by type: a non-finite state, or the motion leaving the altitude
+    range of the atmosphere or the angle-of-attack range of the aerodynamics
+    (a :class:`~fsji_cases.errors.ModelRangeError` on a state quantity; a Mach
+    number below the aero range is a bad start, not a divergence).
+    """
+    from fsji_cases.errors import ModelRangeError
     from fsji_cases.vehicle.flight import FlightSimulationError
 
     if isinstance(exc, FlightSimulationError):
         return True
-    msg = str(exc)
-    # raised from inside an RK4 stage when one step throws the state out of the
-    # models' range (before the simulator's own limit check at the next step)
-    return isinstance(exc, ValueError) and (
-        "atmosphere range" in msg or "`alpha` must be within" in msg
-    )
+    return isinstance(exc, ModelRangeError) and exc.quantity in ("altitude", "alpha")
 
 
 def simulate_pair(vehicle: str, altitude_km: float, mach: float, stiffness_pct: float, s):

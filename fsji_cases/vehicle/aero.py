@@ -44,6 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from fsji_cases.errors import ModelRangeError
 from fsji_cases.vehicle import _gasdynamics as gd
 from romkit.utils import check_positive
 
@@ -353,8 +354,12 @@ class AeroModel:
         """
         mach = _finite_scalar(mach, "mach")
         if mach <= MACH_MIN:
-            raise ValueError(
-                f"`mach` must be > {MACH_MIN} (supersonic shock-expansion range); got {mach}."
+            raise ModelRangeError(
+                f"`mach` must be > {MACH_MIN} (supersonic shock-expansion range); got {mach}.",
+                model="aero",
+                quantity="mach",
+                value=mach,
+                low=MACH_MIN,
             )
         p_inf = _finite_scalar(p_inf, "p_inf")
         T_inf = _finite_scalar(T_inf, "T_inf")
@@ -362,7 +367,14 @@ class AeroModel:
             raise ValueError(f"`p_inf` and `T_inf` must be > 0; got p_inf={p_inf}, T_inf={T_inf}.")
         alpha = _finite_scalar(alpha, "alpha")
         if abs(alpha) > 0.5 * math.pi:
-            raise ValueError(f"`alpha` must be within [-pi/2, pi/2] rad; got {alpha}.")
+            raise ModelRangeError(
+                f"`alpha` must be within [-pi/2, pi/2] rad; got {alpha}.",
+                model="aero",
+                quantity="alpha",
+                value=alpha,
+                low=-0.5 * math.pi,
+                high=0.5 * math.pi,
+            )
         q = _finite_scalar(q, "q")
         gamma = _finite_scalar(gamma, "gamma")
         if gamma <= 1.0:

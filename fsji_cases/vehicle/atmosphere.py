@@ -13,6 +13,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from fsji_cases.errors import ModelRangeError
+
 __all__ = [
     "FAST_H_MAX",
     "FAST_H_MIN",
@@ -73,9 +75,14 @@ def atmosphere(h_m) -> AtmosphereState:
     if not np.all(np.isfinite(h)):
         raise ValueError(f"`h_m` must be finite; got {h_m!r}.")
     if np.any(h < H_MIN) or np.any(h > H_MAX):
-        raise ValueError(
+        raise ModelRangeError(
             f"`h_m` must be within the ICAO 1993 atmosphere range [{H_MIN:g}, {H_MAX:g}] m; "
-            f"got {h_m!r}."
+            f"got {h_m!r}.",
+            model="atmosphere",
+            quantity="altitude",
+            value=h_m,
+            low=H_MIN,
+            high=H_MAX,
         )
     atm = Atmosphere(np.atleast_1d(h))
     scalar = h.ndim == 0
@@ -141,9 +148,14 @@ def atmosphere_fast(altitude: float) -> tuple[float, float, float, float]:
     """
     h = altitude
     if not (FAST_H_MIN <= h <= FAST_H_MAX):
-        raise ValueError(
+        raise ModelRangeError(
             f"`altitude` must be within the ICAO 1993 atmosphere range "
-            f"[{FAST_H_MIN:.0f}, {FAST_H_MAX:.0f}] m; got {h!r}."
+            f"[{FAST_H_MIN:.0f}, {FAST_H_MAX:.0f}] m; got {h!r}.",
+            model="atmosphere",
+            quantity="altitude",
+            value=h,
+            low=FAST_H_MIN,
+            high=FAST_H_MAX,
         )
     hh, lnp, tt, lnr = _fast_table()
     i = min(int((h - FAST_H_MIN) // _FAST_STEP), len(hh) - 2)

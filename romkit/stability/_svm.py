@@ -8,37 +8,19 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
-from romkit.utils import Interval, Options, check_array, validate_params
+from romkit.utils import (
+    Interval,
+    Options,
+    _from_unit_box,
+    _to_unit_box,
+    check_array,
+    check_bounds,
+    validate_params,
+)
 
 __all__ = ["SVMBoundary", "DecisionGrid", "check_bounds"]
 
 _GAMMA_GRID = np.logspace(-1.0, 3.0, 41)  # on coordinates scaled to [0, 1]
-
-
-def check_bounds(bounds, name: str = "bounds") -> np.ndarray:
-    """Validate box bounds given as ``(d, 2)`` rows ``[lower, upper]``.
-
-    Returns
-    -------
-    ndarray, shape (d, 2)
-
-    Raises
-    ------
-    ValueError
-        If the shape is wrong, an entry is not finite, or some ``lower >= upper``.
-    """
-    b = check_array(bounds, name, ndim=2)
-    if b.shape[1] != 2 or b.shape[0] < 1:
-        raise ValueError(
-            f"`{name}` must have shape (n_dims, 2) with rows [lower, upper]; got shape {b.shape}."
-        )
-    bad = np.flatnonzero(b[:, 0] >= b[:, 1])
-    if bad.size:
-        i = int(bad[0])
-        raise ValueError(
-            f"`{name}` must have lower < upper in every row; row {i} is [{b[i, 0]!r}, {b[i, 1]!r}]."
-        )
-    return b
 
 
 def _check_labels(labels, n: int, name: str = "labels") -> np.ndarray:
@@ -196,12 +178,10 @@ class SVMBoundary(ClassifierMixin, BaseEstimator):
 
     # ------------------------------------------------------------- helpers
     def _scale(self, X):
-        b = self.bounds_
-        return (X - b[:, 0]) / (b[:, 1] - b[:, 0])
+        return _to_unit_box(X, self.bounds_)
 
     def _unscale(self, Z):
-        b = self.bounds_
-        return b[:, 0] + Z * (b[:, 1] - b[:, 0])
+        return _from_unit_box(Z, self.bounds_)
 
     def _check_X(self, X, name="X"):
         X = check_array(X, name, ndim=(1, 2))

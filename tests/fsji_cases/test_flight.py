@@ -456,3 +456,79 @@ def test_stage_leaving_the_model_range_stops_as_divergence():
     assert df["alpha"].abs().max() <= 0.5 and df["t"].iloc[-1] < 2.0
     with pytest.raises(ValueError, match="alpha"):
         sim.simulate(2.0, 0.02, start, stop_on_limits=False)
+
+
+# ------------------------------------------------------------- typed errors
+class RenamedAtmosphereAero(LinearAero):
+    """Loads that raise the atmosphere's typed error with an unrelated wording."""
+
+    def __init__(self, fail_at, error):
+        super().__init__()
+        self.fail_at, self.error = fail_at, error
+
+    def loads(self, *args, **kwargs):
+        if self.calls >= self.fail_at:
+            raise self.error
+        return super().loads(*args, **kwargs)
+
+
+def test_stop_reasons_follow_the_error_type_not_its_wording():
+    from fsji_cases.errors import ModelRangeError
+
+    typed = ModelRangeError("h out of table", model="atmosphere", quantity="altitude", value=1e6)
+    sim = FlightSimulator(VEH, RenamedAtmosphereAero(4, typed), gravity=0.0)  # k1 of step 1
+    with pytest.warns(FlightLimitWarning, match="altitude left the atmosphere range"):
+        df = sim.simulate(0.1, 0.01, {"mach": 3.0, "altitude": H0})
+    assert df.attrs["stop_reason"].startswith("altitude left the atmosphere range")
+    # a plain ValueError that mentions the atmosphere is not an atmosphere stop
+    # (and at the initial state it is the caller's error)
+    plain = ValueError("bad atmosphere model configuration")
+    sim = FlightSimulator(VEH, RenamedAtmosphereAero(0, plain), gravity=0.0)
+    with pytest.raises(ValueError, match="bad atmosphere model configuration"):
+        sim.simulate(0.1, 0.01, {"mach": 3.0, "altitude": H0})
+
+
+def test_models_raise_model_range_error():
+    import pickle as _pickle
+
+    from fsji_cases.errors import ModelRangeError
+    from fsji_cases.vehicle.atmosphere import atmosphere, atmosphere_fast
+
+    with pytest.raises(ModelRangeError) as err:
+        atmosphere_fast(1e7)
+    assert (err.value.model, err.value.quantity, err.value.value) == ("atmosphere", "altitude", 1e7)
+    with pytest.raises(ModelRangeError) as err:
+        atmosphere(-1e5)
+    assert err.value.quantity == "altitude" and isinstance(err.value, ValueError)
+    again = _pickle.loads(_pickle.dumps(err.value))
+    assert (again.model, again.quantity, str(again)) == ("atmosphere", "altitude", str(err.value))
+    assert again.low == err.value.low and again.high == err.value.high
+
+
+def test_flight_module_is_a_facade_over_three_modules():
+    from fsji_cases.vehicle import flight, flight_cases, flight_schedules, flight_simulator
+
+    for name in flight.__all__:
+        obj = getattr(flight, name)
+        homes = [m for m in (flight_cases, flight_schedules, flight_simulator) if name in vars(m)]
+        assert homes and all(getattr(m, name) is obj for m in homes), name
+    assert flight.FlightSimulator.__module__ == "fsji_cases.vehicle.flight_simulator"
+    assert flight.simulate_case.__module__ == "fsji_cases.vehicle.flight_cases"
+    assert flight.DACSPulse.__module__ == "fsji_cases.vehicle.flight_schedules"
+
+
+def test_output_columns_come_from_one_list():
+    from fsji_cases.vehicle.flight_simulator import _Row
+
+    modes = UniformBeamModes(n=2)
+    sim = FlightSimulator(VEH, LinearAero(k=2), modes, gravity=0.0)
+    df = sim.simulate(0.02, 0.001, {"mach": 3.0, "altitude": H0})
+    derived = {"alpha_deg", "gamma_ddot", "normal_accel_g"}
+    base = [c for c in df.columns if c not in derived and not c.startswith("eta")]
+    assert base == list(_Row._fields)
+    assert [c for c in df.columns if c.startswith("eta")] == [
+        "eta_1",
+        "eta_2",
+        "eta_dot_1",
+        "eta_dot_2",
+    ]

@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from fsji_cases.msd import MSDStudyConfig, MSDSystem, force_signals, relative_error
+import fsji_cases.msd as msd_module
+from fsji_cases.msd import MSDStudyConfig, MSDSystem, force_signals, record_mae_peak_to_peak
 
 
 def _linear_step(t, sys, f0):
@@ -110,13 +111,21 @@ def test_force_signals_eq_6_4_properties():
     np.testing.assert_allclose(drift[0], 2.0 * np.sin(np.pi * np.arange(200) * dt))
 
 
-def test_relative_error():
+def test_record_mae_peak_to_peak():
     ref = np.array([0.0, 2.0, 0.0, -2.0])
-    assert relative_error(ref + 0.4, ref) == pytest.approx(0.1)
+    assert record_mae_peak_to_peak(ref, ref + 0.4) == pytest.approx(0.1)
+    # reference first, as romkit.validation.mae_peak_to_peak: swapping the
+    # arguments normalizes by the other record's peak-to-peak
+    pred = 2.0 * ref
+    assert record_mae_peak_to_peak(ref, pred) == pytest.approx(0.25)  # mean 1 / ptp 4
+    assert record_mae_peak_to_peak(pred, ref) == pytest.approx(
+        0.5 * record_mae_peak_to_peak(ref, pred)
+    )
     with pytest.raises(ValueError, match="same shape"):
-        relative_error(ref[:3], ref)
+        record_mae_peak_to_peak(ref, ref[:3])
     with pytest.raises(ValueError, match="zero peak-to-peak"):
-        relative_error(np.zeros(3), np.ones(3))
+        record_mae_peak_to_peak(np.ones(3), np.zeros(3))
+    assert "relative_error" not in dir(msd_module)
 
 
 @pytest.mark.parametrize(

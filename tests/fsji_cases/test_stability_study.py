@@ -152,3 +152,18 @@ def test_analysis_cuts_the_window_where_the_response_turns_nonlinear():
     assert rec["label"] == 0 and rec["nonlinear_at_s"] == -1.0
     assert rec["arma_alpha_margin"] == pytest.approx(0.5, rel=0.05)
     assert rec["dmd_stable"]
+
+
+def test_divergence_is_detected_by_error_type():
+    from fsji_cases.errors import ModelRangeError
+    from fsji_cases.studies.stability import _diverged
+    from fsji_cases.vehicle.flight import FlightSimulationError
+
+    assert _diverged(FlightSimulationError("non-finite"))
+    assert _diverged(ModelRangeError("x", model="aero", quantity="alpha", value=2.0))
+    assert _diverged(ModelRangeError("y", model="atmosphere", quantity="altitude", value=1e6))
+    # a Mach below the aero range is a bad start, not a divergence
+    assert not _diverged(ModelRangeError("z", model="aero", quantity="mach", value=1.0))
+    # the old message texts no longer decide anything
+    assert not _diverged(ValueError("`h` must be within the ICAO 1993 atmosphere range"))
+    assert not _diverged(ValueError("`alpha` must be within [-pi/2, pi/2] rad; got 2"))

@@ -355,3 +355,18 @@ def test_top_bottom_mirror_symmetry_property(veh, modes):
         np.testing.assert_allclose(up.generalized_forces, -dn.generalized_forces, atol=1e-9 * scale)
 
     check()
+
+
+def test_out_of_range_states_raise_the_typed_error(aero):
+    from fsji_cases.errors import ModelRangeError
+
+    with pytest.raises(ModelRangeError) as err:
+        aero.loads(1.0, P, T, 0.0)
+    assert (err.value.model, err.value.quantity, err.value.value) == ("aero", "mach", 1.0)
+    with pytest.raises(ModelRangeError) as err:
+        aero.loads(3.0, P, T, 2.0)
+    assert (err.value.quantity, err.value.value) == ("alpha", 2.0)
+    # a non-finite value is a bad argument, not a state outside the model's range
+    with pytest.raises(ValueError) as err:
+        aero.loads(3.0, P, T, float("nan"))
+    assert not isinstance(err.value, ModelRangeError)

@@ -52,7 +52,7 @@ def test_halton_and_scaling_round_trip():
     ("call", "match"),
     [
         (lambda: S.latin_hypercube(0, BOUNDS), "`n`"),
-        (lambda: S.latin_hypercube(5, [[1.0, 0.0]]), "low < high"),
+        (lambda: S.latin_hypercube(5, [[1.0, 0.0]]), "lower < upper"),
         (lambda: S.latin_hypercube(5, [[0.0, 1.0, 2.0]]), "`bounds`"),
         (lambda: S.latin_hypercube(5, BOUNDS, optimization="best"), "`optimization`"),
         (lambda: S.latin_hypercube(5, [[0.0, 1.0]], optimization="lloyd"), "lloyd"),
