@@ -4,45 +4,70 @@ POD/SVD bases, universal Kriging and co-Kriging (including the fast-rho method
 of the FSJI dissertation), multi-fidelity field surrogates, convolution with a
 nonlinear correction factor, time- and frequency-domain Volterra models
 ("effective dynamics"), ARMA and DMD stability analysis, SVM boundaries with
-explicit design space decomposition, and leave-one-out validation with
-bootstrap confidence intervals.
+explicit design space decomposition, leave-one-out validation with bootstrap
+confidence intervals, and versioned pickle-free model files (:func:`save`,
+:func:`load`).
 
-Public names are imported lazily, so ``import romkit`` stays light; the heavy
-dependencies (statsmodels, pydmd) load only when the feature that needs them is
-used.
+The public names are listed statically in ``__all__`` (and imported under
+``TYPE_CHECKING`` for type checkers and IDEs). The light modules (``utils``,
+``sampling``, persistence) are imported explicitly; the estimators and the
+``validation``, ``dynamics`` and ``stability`` subpackages, which pull in
+scikit-learn, pandas, statsmodels or PyDMD, load on first access through a
+module ``__getattr__``, so ``import romkit`` stays light.
 """
 
-from __future__ import annotations
+import importlib as _importlib
+import typing as _typing
 
-import importlib
+from romkit import sampling, utils
+from romkit._persistence import ModelVersionWarning, load, save
 
 __version__ = "0.1.0"
 
-# public name -> private module that defines it
-_LAZY_ATTRS = {
+__all__ = [
+    "CoKriging",
+    "Kriging",
+    "ModelVersionWarning",
+    "MultiFidelityPOD",
+    "PODBasis",
+    "PODSurrogate",
+    "dynamics",
+    "load",
+    "sampling",
+    "save",
+    "stability",
+    "utils",
+    "validation",
+]
+
+if _typing.TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
+    from romkit import dynamics, stability, validation
+    from romkit._cokriging import CoKriging
+    from romkit._kriging import Kriging
+    from romkit._pod import MultiFidelityPOD, PODBasis, PODSurrogate
+
+# heavy public name -> the module that defines it (loaded on first access)
+_LAZY = {
+    "CoKriging": "romkit._cokriging",
+    "Kriging": "romkit._kriging",
+    "MultiFidelityPOD": "romkit._pod",
     "PODBasis": "romkit._pod",
     "PODSurrogate": "romkit._pod",
-    "Kriging": "romkit._kriging",
-    "CoKriging": "romkit._cokriging",
-    "MultiFidelityPOD": "romkit._pod",
+    "dynamics": "romkit.dynamics",
+    "stability": "romkit.stability",
+    "validation": "romkit.validation",
 }
-_SUBMODULES = ("dynamics", "stability", "validation", "sampling", "utils")
-
-__all__ = sorted([*_LAZY_ATTRS, *_SUBMODULES])
 
 
 def __getattr__(name: str):
-    if name in _LAZY_ATTRS:
-        module = importlib.import_module(_LAZY_ATTRS[name])
-        value = getattr(module, name)
-        globals()[name] = value
-        return value
-    if name in _SUBMODULES:
-        module = importlib.import_module(f"romkit.{name}")
-        globals()[name] = module
-        return module
-    raise AttributeError(f"module 'romkit' has no attribute {name!r}")
+    module_name = _LAZY.get(name)
+    if module_name is None:
+        raise AttributeError(f"module 'romkit' has no attribute {name!r}")
+    module = _importlib.import_module(module_name)
+    value = module if module_name == f"romkit.{name}" else getattr(module, name)
+    globals()[name] = value
+    return value
 
 
 def __dir__():
-    return sorted(set(globals()) | set(__all__))
+    return sorted(set(__all__) | {n for n in globals() if n.startswith("__")})

@@ -88,7 +88,8 @@ class CoKriging(RegressorMixin, BaseEstimator):
         an independent co-Kriging per output column (``estimators_``), which
         is ``n_outputs`` times the work but lets each output have its own
         theta: better when outputs of very different energy (POD modes) share
-        one model (see docs/parts/cokriging.md).
+        one model (docs/reproduction.md, "A limitation found (shared theta across
+        many outputs)"; benchmarks/README.md, "5-D field problem").
 
     Attributes
     ----------

@@ -6,9 +6,7 @@ atmosphere (``atmosphere``, ``atmosphere_fast``, ``AtmosphereState``) is importe
 directly, as it is light and the function shadows its submodule's name.
 """
 
-from __future__ import annotations
-
-import importlib
+import importlib as _importlib
 
 # the function shadows its submodule of the same name (bound after the submodule import)
 from fsji_cases.vehicle.atmosphere import (  # noqa: F401
@@ -49,15 +47,48 @@ _NAMES = {
     "simulate_case": "flight",
 }
 
-__all__ = sorted([*_NAMES, "AtmosphereState", "atmosphere", "atmosphere_fast"])
+__all__ = [
+    "AeroLoads",
+    "AeroModel",
+    "AeroModel3D",
+    "AtmosphereState",
+    "BeamStructure",
+    "CombinedSchedule",
+    "DACSPulse",
+    "DESIGN",
+    "FinSet",
+    "FlightCase",
+    "FlightLimitWarning",
+    "FlightLimits",
+    "FlightSimulationError",
+    "FlightSimulator",
+    "FlowState",
+    "JetPressureSchedule",
+    "JetState",
+    "Loads3D",
+    "Modes",
+    "Nozzle",
+    "PanelMesh",
+    "PointForce",
+    "RectangularPulse",
+    "TrimState",
+    "Vehicle",
+    "atmosphere",
+    "atmosphere_fast",
+    "f1_for_stiffness_percent",
+    "ideal_jet_thrust",
+    "simulate_case",
+    "static_margin",
+    "static_sweep",
+]
 
 
 def __getattr__(name):
     if name in _NAMES:
-        mod = importlib.import_module(f"fsji_cases.vehicle.{_NAMES[name]}")
+        mod = _importlib.import_module(f"fsji_cases.vehicle.{_NAMES[name]}")
         return getattr(mod, name)
     raise AttributeError(f"module 'fsji_cases.vehicle' has no attribute {name!r}")
 
 
 def __dir__():
-    return sorted(set(globals()) | set(__all__))
+    return sorted(set(__all__) | {n for n in globals() if n.startswith("__")})

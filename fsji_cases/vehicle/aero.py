@@ -9,7 +9,8 @@ past detachment) or, optionally, a tangent cone or modified Newtonian value;
 leeward panels get a Prandtl-Meyer expansion through ``|delta|`` (vacuum cap).
 This is the panel-wise, two-dimensional shock-expansion of UM/HSV; it "does not
 account for three-dimensional effects" (dissertation Sec. 2.1), so a long
-cylinder at incidence carries strip-theory lift (see ``docs/parts/vehicle.md``).
+cylinder at incidence carries strip-theory lift (docs/reproduction.md, section
+"Vehicle", "Model choices and why numbers differ").
 
 Unsteady part: third-order *local* piston theory from the surface normal
 velocity ``w`` (rigid pitch rate and elastic velocity), about the local steady
@@ -529,7 +530,9 @@ class AeroModel:
 
         ``K[b, i, m, o]``: contribution of basis ``b`` in (c, s, w c, w s, w' s, w' c)
         of ring ``i`` times ``S_m`` to output ``o`` in (F_x, F_z, M, Q_1..Q_k), where
-        ``c = cos(th)``, ``s = sin(th)``, ``th = -w'`` (derivation in docs/parts/vehicle.md).
+        ``c = cos(th)``, ``s = sin(th)``, ``th = -w'``: a ring of the deflected body is the
+        undeformed ring shifted by ``w`` and rotated by ``th`` about the y axis (its normals
+        rotate with it), so every load is linear in these six bases.
         """
         nb = m.n_x * m.n_phi
         self._n_body, self._n_rings = nb, m.n_x

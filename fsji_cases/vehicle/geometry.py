@@ -1,6 +1,7 @@
 """Vehicle geometry: the finless baseline and the finned configuration, and panel meshes.
 
-Conventions (``docs/parts/vehicle.md``, vehicle interface contract): SI units;
+Conventions (the vehicle interface contract, shared by every ``fsji_cases.vehicle``
+module; model choices in docs/reproduction.md, section "Vehicle"): SI units;
 body station ``x`` from the nose tip aft; body axes ``(x aft, y, z up)`` where
 "up" is the lift direction at positive angle of attack; the azimuth ``phi`` of a
 body panel is measured from the *bottom* ray (``phi = 0`` is the windward ray at

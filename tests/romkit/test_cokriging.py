@@ -136,7 +136,7 @@ def test_multifidelity_field_beats_single_fidelity(mode, kw, factor):
     err_e = np.median(normalized_l2_error(Pt, exp_only.predict(Xt)))
     err_c = np.median(normalized_l2_error(Pt, cheap_only.predict(Xt)))
     # the exact linear discrepancy makes mle/ls nearly exact; the cosine rho of "fast" is not a
-    # scale factor, so it gains less (see docs/parts/cokriging.md)
+    # scale factor, so it gains less (docs/reproduction.md, "What `"fast"` gets on Forrester")
     assert err_mf < factor * err_e and err_mf < factor * err_c, (err_mf, err_e, err_c)
     assert mf.cokriging_.n_outputs_ == mf.basis_.n_components_
     np.testing.assert_allclose(mf.predict_integrated(Xt), mf.predict(Xt) @ L.T)
