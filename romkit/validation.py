@@ -131,6 +131,7 @@ def leave_one_out(
         fitted = clone(estimator).fit(X, y)
         if hasattr(fitted, "loo_predict"):
             pred = np.asarray(fitted.loo_predict(), dtype=float).reshape(y.shape)
+            _check_finite_predictions(pred, estimator, "closed form")
             return LeaveOneOutResult(predictions=pred, y=y, method="closed_form")
         if method == "closed_form":
             raise ValueError(
@@ -139,7 +140,22 @@ def leave_one_out(
             )
     tasks = [(estimator, X, y, i) for i in range(X.shape[0])]
     rows = executor_map(_fit_predict_left_out, tasks, executor, progress=progress)
-    return LeaveOneOutResult(predictions=np.stack(rows).reshape(y.shape), y=y, method="refit")
+    pred = np.stack(rows).reshape(y.shape)
+    _check_finite_predictions(pred, estimator, "refits")
+    return LeaveOneOutResult(predictions=pred, y=y, method="refit")
+
+
+def _check_finite_predictions(pred: np.ndarray, estimator, how: str) -> None:
+    """No silent NaN: a leave-one-out prediction that is NaN or infinite is an error."""
+    bad = ~np.isfinite(pred)
+    if bad.any():
+        rows = np.flatnonzero(bad.reshape(pred.shape[0], -1).any(axis=1))
+        raise ValueError(
+            f"{type(estimator).__name__} returned NaN or infinite leave-one-out predictions "
+            f"({how}) for {rows.size} of {pred.shape[0]} samples (first left-out rows "
+            f"{rows[:5].tolist()}); the error metrics would be NaN. Check the estimator on "
+            "those samples (e.g. a singular fit without them)."
+        )
 
 
 # --------------------------------------------------------------------------
@@ -341,11 +357,18 @@ def bootstrap_median_ci(
     for name, e in metrics.items():
         n = e.size
         B = 100 * n if n_resamples is None else int(n_resamples)
-        medians = _bootstrap_medians(e, B, rng)
+        # values near the float maximum (1.7e308): the mean of the two middle values
+        # and the quantile interpolation would overflow, so work on e / 2^k
+        peak = float(np.max(np.abs(e)))
+        k = int(np.ceil(np.log2(peak))) if peak > 1e300 else 0  # exact scaling by 2^-k
+        es = np.ldexp(e, -k) if k else e
+        medians = _bootstrap_medians(es, B, rng)
         lo, hi = np.quantile(medians, [alpha, 1.0 - alpha])
-        rows.append(
-            {"metric": name, "n": n, "median": float(np.median(e)), "lower": lo, "upper": hi}
-        )
+        med = np.median(es)
+        if k:
+            lo, hi, med = np.ldexp(lo, k), np.ldexp(hi, k), np.ldexp(med, k)
+        med = float(med)
+        rows.append({"metric": name, "n": n, "median": med, "lower": lo, "upper": hi})
     return pd.DataFrame(rows, columns=["metric", "n", "median", "lower", "upper"])
 
 

@@ -120,14 +120,19 @@ def arma_stability(y, dt, order=(2, 1), *, remove_mean: bool = False) -> ModalSt
         )
     if remove_mean:
         arr = arr - arr.mean()
-    scale = float(np.std(arr))
     level = float(np.max(np.abs(arr))) if arr.size else 0.0
+    if 1e-150 < level < 1e150:
+        scale = float(np.std(arr))
+    else:
+        # the squares in std() would underflow (|y| ~ 1e-300 looked constant) or
+        # overflow (|y| ~ 1e200 gave inf and a bogus verdict): take it of y / level
+        scale = float(np.std(arr / level)) * level if level > 0.0 else 0.0
     if scale == 0.0 or scale <= 1e-12 * max(level, 1e-300):
         raise ValueError(
-            f"`y` is constant (standard deviation {scale:.3g}); a constant response carries no "
-            "dynamics to test for stability."
+            f"`y` is constant (standard deviation {scale:.3g}, largest |y| {level:.3g}); a "
+            "constant response carries no dynamics to test for stability."
         )
-    z = arr / scale
+    z = arr / scale if 1e-150 < level < 1e150 else (arr / level) / (scale / level)
 
     from statsmodels.tsa.arima.model import ARIMA  # heavy import, lazily
 
