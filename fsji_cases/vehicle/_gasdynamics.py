@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from romkit.utils import check_positive
+from romkit.utils import Interval, check_scalar
 
 __all__ = [
     "check_gamma",
@@ -59,10 +59,7 @@ def check_gamma(gamma, name="gamma") -> float:
     ValueError
         If ``gamma`` is not a finite number > 1.
     """
-    g = check_positive(gamma, name)
-    if g <= 1.0:
-        raise ValueError(f"`{name}` (ratio of specific heats) must be > 1; got {gamma!r}.")
-    return g
+    return check_scalar(gamma, name, Interval(float, 1.0, None, closed="neither"))
 
 
 def prandtl_meyer(mach, gamma=1.4):

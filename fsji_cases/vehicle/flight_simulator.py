@@ -222,10 +222,7 @@ class FlightSimulator:
         self.i_yy_ = check_positive(
             self.mass_ * self.length_**2 / 12.0 if iyy is None else iyy, "vehicle.i_yy"
         )
-        g = float(gravity)
-        if not math.isfinite(g) or g < 0:
-            raise ValueError(f"`gravity` must be a finite number >= 0; got {gravity!r}.")
-        self.g_ = g
+        self.g_ = check_positive(gravity, "gravity", strict=False)
         if jet_schedule is not None and not callable(jet_schedule):
             raise ValueError(
                 f"`jet_schedule` must be a callable t -> list of PointForce/JetState; "

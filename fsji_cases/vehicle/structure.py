@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from romkit.utils import check_positive
+from romkit.utils import Interval, Options, check_positive, check_scalar, validate_params
 
 __all__ = [
     "BASELINE_F1_HZ",
@@ -209,6 +209,15 @@ class Modes:
         return eta
 
 
+#: Parameter constraints of :class:`BeamStructure` (romkit.utils.validate_params).
+_BEAM_CONSTRAINTS = {
+    "config": [Options((1, 2))],
+    "sigma": [Interval(float, 0.0, 1.0)],
+    "f1_hz": [Interval(float, 0.0, None, closed="neither")],
+    "n_elements": [Interval(int, 4, None, integral_floats=True)],
+}
+
+
 class BeamStructure:
     """Free-free Hermite beam model of the vehicle (uniform mass).
 
@@ -246,16 +255,14 @@ class BeamStructure:
         self.damping_ratio = damping_ratio
         self.length_ = check_positive(getattr(vehicle, "length", None), "vehicle.length")
         self.mass_ = check_positive(getattr(vehicle, "mass", None), "vehicle.mass")
-        if config not in (1, 2):
-            raise ValueError(f"`config` must be 1 or 2; got {config!r}.")
-        s = float(sigma)
-        if not np.isfinite(s) or not 0.0 <= s <= 1.0:
-            raise ValueError(f"`sigma` must be a number in [0, 1]; got {sigma!r}.")
-        self.sigma_ = s
-        self.f1_hz_ = check_positive(f1_hz, "f1_hz")
-        if int(n_elements) != n_elements or n_elements < 4:
-            raise ValueError(f"`n_elements` must be an integer >= 4; got {n_elements!r}.")
-        self.n_elements_ = int(n_elements)
+        p = validate_params(
+            {"config": config, "sigma": sigma, "f1_hz": f1_hz, "n_elements": n_elements},
+            _BEAM_CONSTRAINTS,
+            owner="BeamStructure",
+        )
+        self.sigma_ = p["sigma"]
+        self.f1_hz_ = p["f1_hz"]
+        self.n_elements_ = p["n_elements"]
         self.stiffness_percent_ = 100.0 * (self.f1_hz_ / BASELINE_F1_HZ) ** 2
 
     # -- FE ------------------------------------------------------------------
@@ -338,9 +345,9 @@ class BeamStructure:
         -------
         Modes
         """
-        if int(n_modes) != n_modes or n_modes < 1:
-            raise ValueError(f"`n_modes` must be a positive integer; got {n_modes!r}.")
-        n_modes = int(n_modes)
+        n_modes = check_scalar(
+            n_modes, "n_modes", Interval(int, 1, None, integral_floats=True), owner="modes"
+        )
         zeta = np.broadcast_to(np.asarray(self.damping_ratio, dtype=float), (n_modes,)).copy()
         if not np.all(np.isfinite(zeta)) or np.any(zeta < 0):
             raise ValueError(

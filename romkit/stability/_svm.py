@@ -15,6 +15,7 @@ from romkit.utils import (
     _to_unit_box,
     check_array,
     check_bounds,
+    check_scalar,
     validate_params,
 )
 
@@ -303,9 +304,9 @@ class SVMBoundary(ClassifierMixin, BaseEstimator):
         """
         check_is_fitted(self)
         d = self.n_features_in_
-        n = int(n)
-        if n < 2:
-            raise ValueError(f"`n` must be an integer >= 2; got {n!r}.")
+        owner = "SVMBoundary.boundary_points"
+        n = check_scalar(n, "n", Interval(int, 2, None, integral_floats=True), owner=owner)
+        tol = check_scalar(tol, "tol", Interval(float, 0, None, closed="neither"), owner=owner)
         if n**d > 4_000_000:
             raise ValueError(f"`n`**n_dims = {n**d} grid nodes (> 4e6); lower `n`.")
         g = np.linspace(0.0, 1.0, n)
