@@ -1,43 +1,39 @@
 """Silverbox benchmark: effective dynamics (ED, EDV) against linear ARX, free-run test RMSE.
 
-Usage: python benchmarks/bench_silverbox.py [--n 256] [--hop 64] [--n-freq 60] [--quick] [--causal]
+Usage: python benchmarks/bench_silverbox.py [--n 256] [--hop 64] [--n-freq 60] [--quick]
+       [--two-sided]
 
-Split and score as in /work/shared/data/silverbox/README.md: train on the first 75 % of
-samples [40650:127400], test on the remaining 25 % (multisine) and on [100:40575] (arrow,
-full) and its first 32,000 samples (arrow, no extrapolation); RMSE of the free-run output
-in mV, skipping the first 50 samples of each test record. The training record is cut into
-overlapping maneuvers of ``n`` samples; each maneuver's first ``warmup`` samples (which
-depend on inputs before the cut) and its zero-padded tail are imputed (tail="fit").
-Prediction uses the two-sided identified kernels (EffectiveDynamics default); ``--causal``
-keeps only their causal part (``causal=True``).
+Data, split and score from ``romkit.datasets.load_silverbox()`` (shipped in the package):
+train on the first 75 % of samples [40650:127400], test on the remaining 25 % (multisine)
+and on [100:40575] (arrow, full) and its first 32,000 samples (arrow, no extrapolation);
+RMSE of the free-run output in mV, skipping the first 50 samples of each test record. The
+training record is cut into overlapping maneuvers of ``n`` samples (``segment_record``);
+each maneuver's first ``warmup`` samples (which depend on inputs before the cut) and its
+zero-padded tail are imputed (tail="fit"); training means removed (``offset="mean"``).
+Prediction uses the causal part of the kernels (EffectiveDynamics default);
+``--two-sided`` uses the two-sided identified kernels (``causal=False``).
 """
 
 from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 import numpy as np
 
-from romkit.dynamics import EffectiveDynamics
+from romkit.datasets import load_silverbox
+from romkit.dynamics import EffectiveDynamics, segment_record
 
-DATA = Path("/work/shared/data/silverbox/SNLS80mV.csv")
 PUBLISHED = {  # README reference figures (mV)
     "SysIdentPy NARX (published)": (7.73, 4.15, 2.23),
 }
 
 
 def load():
-    d = np.genfromtxt(DATA, delimiter=",", skip_header=1, usecols=(0, 1))
-    u, y = d[:, 0], d[:, 1]
-    a, b = 40650, 127400
-    n_train = int(0.75 * (b - a))
-    train = (u[a : a + n_train], y[a : a + n_train])
-    test_ms = (u[a + n_train : b], y[a + n_train : b])
-    arrow = (u[100:40575], y[100:40575])
-    arrow_ne = (arrow[0][:32000], arrow[1][:32000])
-    return train, {"multisine": test_ms, "arrow full": arrow, "arrow no-extrap.": arrow_ne}
+    bench = load_silverbox()
+    train = (bench.train.U[0][:, 0], bench.train.Y[0][:, 0])
+    tests = {k: (v.U[0][:, 0], v.Y[0][:, 0]) for k, v in bench.tests.items()}
+    return train, tests
 
 
 def rmse_mv(y_hat, y, skip=50):
@@ -60,30 +56,25 @@ def arx_free_run(train, tests, na=4, nb=4):
     return out
 
 
-def segments(u, y, n, hop):
-    starts = range(0, len(u) - n + 1, hop)
-    return [u[s : s + n, None] for s in starts], [y[s : s + n, None] for s in starts]
-
-
-def run_ed(train, tests, order, n, hop, warmup, n_freq, ridge, n_iter, tail="fit", causal=False):
+def run_ed(train, tests, order, n, hop, warmup, n_freq, ridge, n_iter, tail="fit", causal=True):
     u, y = train
-    u0, y0 = u.mean(), y.mean()
-    U, Y = segments(u - u0, y - y0, n, hop)
+    seg = segment_record(u, y, length=n, hop=hop, warmup=warmup if tail == "fit" else 0)
     t0 = time.perf_counter()
     ed = EffectiveDynamics(
         order=order,
         tail=tail,
-        warmup=warmup if tail == "fit" else 0,
+        warmup=seg.warmup,
         n_iter=n_iter,
         n_freq=n_freq,
         ridge=ridge,
         dt=1 / 610.35,
         causal=causal,
-    ).fit(U, Y)
+        offset="mean",
+    ).fit(seg.U, seg.Y)
     fit_s = time.perf_counter() - t0
     out = {}
     for name, (ut, yt) in tests.items():
-        out[name] = rmse_mv(ed.predict((ut - u0)[:, None])[:, 0] + y0, yt)
+        out[name] = rmse_mv(ed.predict(ut[:, None])[:, 0], yt)
     return out, fit_s, ed
 
 
@@ -97,10 +88,10 @@ def main(argv=None):
     ap.add_argument("--n-iter", type=int, default=20)
     ap.add_argument("--quick", action="store_true", help="fewer imputation passes")
     ap.add_argument(
-        "--causal",
+        "--two-sided",
         action="store_true",
-        help="predict with the causal part of the kernels only (causal=True); "
-        "default: two-sided kernels",
+        help="predict with the two-sided identified kernels (causal=False); "
+        "default: their causal part",
     )
     args = ap.parse_args(argv)
     n_iter = 5 if args.quick else args.n_iter
@@ -109,7 +100,7 @@ def main(argv=None):
     fits = {}
     for tail in ("mirror", "zero"):  # Fig. 2.2 processing without imputation
         res, fit_s, ed = run_ed(
-            train, tests, 1, args.n, args.hop, 0, None, 0.0, 1, tail=tail, causal=args.causal
+            train, tests, 1, args.n, args.hop, 0, None, 0.0, 1, tail=tail, causal=not args.two_sided
         )
         rows[f"ED, tail='{tail}'"] = res
         fits[f"ED, tail='{tail}'"] = (fit_s, ed.n_maneuvers_, ed.n_unknowns_, ed.solver_)
@@ -124,7 +115,7 @@ def main(argv=None):
             args.n_freq,
             args.ridge,
             n_iter,
-            causal=args.causal,
+            causal=not args.two_sided,
         )
         rows[label] = res
         fits[label] = (fit_s, ed.n_maneuvers_, ed.n_unknowns_, ed.solver_)
@@ -132,7 +123,7 @@ def main(argv=None):
     print(
         f"maneuvers of n={args.n} (hop {args.hop}, warmup {args.warmup}), "
         f"EDV band n_freq={args.n_freq}, ridge={args.ridge}, tail='fit' x{n_iter}, "
-        f"causal={args.causal}"
+        f"causal={not args.two_sided}"
     )
     print("| model | " + " | ".join(f"{k} (mV)" for k in names) + " |")
     print("|---|" + "---|" * len(names))
