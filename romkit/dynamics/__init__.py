@@ -49,19 +49,29 @@ TimeVolterra(kernel1, kernel2=None, dt=1.0, y0=None, input_ref=None)
     identifies the kernels from impulse, doubled-impulse and lagged-impulse
     responses (Eq. 2.8), including cross kernels for several inputs.
 EffectiveDynamics(order=1, kernel="impulse", ridge=0.0, steady_model=None, n_freq=None,
-                  memory=None, tail="mirror", input_ref=None, dt=1.0, n_iter=50, warmup=0,
-                  causal=False)
+                  band_hz=None, memory=None, tail="fit", input_ref=None, dt=1.0, n_iter=50,
+                  warmup=0, causal=True, offset="fit")
     Eq. 2.10-2.19: first (ED) and second order (EDV) kernels identified by
     least squares frequency bin by frequency bin from many maneuvers of equal
     length, with the zero padding of Fig. 2.2 (``tail="mirror"``; ``"zero"``
     is exact for records ending at rest; ``"fit"`` imputes the unobserved
     ringdown and, with ``warmup``, the start of segments cut from a long
-    record: the most accurate choice); ``steady_model`` gives the EDC / EDVC
-    zero-frequency correction. ``fit(U, Y)``, ``predict(u)`` (linear convolution
-    with the two-sided identified kernels, any length; equals the padded-grid
-    product on records of the training length), ``predict_frequency(u)`` (the
-    padded-grid product, training length only); ``causal=True``: ``predict``
-    with the causal part only (free run of long records).
+    record: the default); ``steady_model`` gives the EDC / EDVC
+    zero-frequency correction. ``fit(U, Y)``, ``predict(u)`` (causal part of
+    the kernels by default; ``causal=False``: the two-sided identified kernels,
+    equal to the padded-grid product on records of the training length),
+    ``predict_frequency(u)`` (the padded-grid product, training length only).
+    The dissertation's processing is ``tail="mirror", causal=False,
+    offset=None``.
+RegularizedVolterra(order=1, memory=100, memory2=None, prior="tc", dt=1.0)
+    First- and second-order kernels from records of any length by
+    regularized least squares with stable-spline (TC / DC) priors whose
+    hyperparameters maximize the marginal likelihood (Pillonetto, Chen &
+    Ljung; second order after Birpoutsoukis et al. 2017);
+    ``StepResponseModel.from_data`` uses it for step responses.
+SignalModel, segment_record(u, y, length, hop, warmup)
+    The shared base (``predict(u, u_past=None)``, ``score`` R^2, ``rmse``) and
+    the helper that cuts a long record into maneuvers.
 KernelSurrogate(regressor=None, kind="step", dt=1.0)
     Kriging (``romkit.Kriging`` by default) of kernels over condition
     parameters; ``fit(conditions (n, d), kernels (n, n_kernel, n_outputs, n_inputs))``,
@@ -73,6 +83,7 @@ KernelSurrogate(regressor=None, kind="step", dt=1.0)
 from ._base import Segments, SignalModel, segment_record
 from ._convolution import NonlinearCorrection, StepResponseModel
 from ._effective import EffectiveDynamics, IdentifiabilityWarning
+from ._regularized import RegularizedVolterra, prior_covariance
 from ._surrogate import KernelLOOResult, KernelSurrogate
 from ._volterra import TimeVolterra
 
@@ -82,9 +93,11 @@ __all__ = [
     "KernelLOOResult",
     "KernelSurrogate",
     "NonlinearCorrection",
+    "RegularizedVolterra",
     "Segments",
     "SignalModel",
     "StepResponseModel",
     "TimeVolterra",
+    "prior_covariance",
     "segment_record",
 ]

@@ -158,6 +158,35 @@ class StepResponseModel(SignalModel):
 
     # ---------------------------------------------------------- identification
     @classmethod
+    def from_data(cls, U, Y, memory=100, prior="tc", dt=1.0, method="fft"):
+        """Identify impulse / step responses from measured records (stable-spline prior).
+
+        A first-order :class:`RegularizedVolterra` (TC, DC or ridge prior,
+        hyperparameters by marginal likelihood) turned into a step-response
+        model: ``y0`` is the fitted output offset, the input reference zero.
+
+        Parameters
+        ----------
+        U, Y : signals or lists of signals (any lengths, more than ``memory`` samples)
+        memory : int, default 100
+            Kernel length (lags).
+        prior : {"tc", "dc", "ridge"}, default "tc"
+        dt : float, default 1.0
+        method : {"fft", "direct"}
+
+        Returns
+        -------
+        StepResponseModel
+            Fitted; ``identification_`` holds the :class:`RegularizedVolterra`.
+        """
+        from ._regularized import RegularizedVolterra
+
+        reg = RegularizedVolterra(order=1, memory=memory, prior=prior, dt=dt).fit(U, Y)
+        model = cls(reg.kernel1_, dt=dt, y0=reg.output_offset_, kind="impulse", method=method).fit()
+        model.identification_ = reg
+        return model
+
+    @classmethod
     def from_simulator(cls, simulate, u_ref, step_sizes, n_steps, dt, kind="step", method="fft"):
         """Identify step (or pulse) responses by stepping each input about a reference.
 

@@ -1,0 +1,92 @@
+"""Stable-spline (TC / DC) regularized kernels with hyperparameters by marginal likelihood."""
+
+import numpy as np
+import pytest
+from numpy.lib.stride_tricks import sliding_window_view
+from scipy import signal
+from scipy.stats import multivariate_normal
+
+from romkit.datasets import make_wiener_hammerstein
+from romkit.dynamics import RegularizedVolterra, StepResponseModel, prior_covariance
+from romkit.dynamics._regularized import _neg_log_marginal, _normal_equations
+
+RNG = np.random.default_rng(31)
+
+
+def _lowpass_record(n=300, noise=0.1, seed=0):
+    rng = np.random.default_rng(seed)
+    b, a = signal.cheby1(2, 1.0, 0.2)
+    imp = np.zeros(100)
+    imp[0] = 1.0
+    u = rng.standard_normal((n, 1))
+    y = signal.lfilter(b, a, u[:, 0]) + noise * rng.standard_normal(n)
+    return u, y[:, None], signal.lfilter(b, a, imp)
+
+
+def test_marginal_likelihood_equals_the_direct_gaussian_density():
+    u, y, _ = _lowpass_record(80)
+    M = 10
+    reg = _normal_equations([u], [y], M, 0, None)[0]
+    P = 0.3 * prior_covariance("dc", M, 0.7, 0.5)
+    value, _ = _neg_log_marginal(reg, P, 0.02)
+    Phi = sliding_window_view(u[:, 0], M)[:, ::-1]
+    yy = y[M - 1 :, 0]
+    Phic, yc = Phi - Phi.mean(axis=0), yy - yy.mean()  # flat prior on the offset
+    C = Phic @ P @ Phic.T + 0.02 * np.eye(yc.size)
+    direct = -multivariate_normal(np.zeros(yc.size), C).logpdf(yc) - 0.5 * yc.size * np.log(
+        2 * np.pi
+    )
+    assert value == pytest.approx(direct, rel=1e-7)
+    np.testing.assert_allclose(
+        prior_covariance("tc", 3, 0.5), [[1, 0.5, 0.25], [0.5, 0.5, 0.25], [0.25, 0.25, 0.25]]
+    )
+
+
+def test_tc_and_dc_beat_plain_ridge_and_least_squares_on_a_known_system():
+    u, y, h = _lowpass_record()
+    M = 60
+    err = {}
+    for prior in ("tc", "dc", "ridge"):
+        m = RegularizedVolterra(memory=M, prior=prior).fit(u, y)
+        err[prior] = np.linalg.norm(m.kernel1_[:, 0, 0] - h[:M]) / np.linalg.norm(h[:M])
+        assert m.hyperparameters_[0]["sigma2"] == pytest.approx(0.01, rel=0.4)
+    Phi = np.c_[sliding_window_view(u[:, 0], M)[:, ::-1], np.ones(u.shape[0] - M + 1)]
+    ls = np.linalg.lstsq(Phi, y[M - 1 :, 0], rcond=None)[0][:M]
+    err["ls"] = np.linalg.norm(ls - h[:M]) / np.linalg.norm(h[:M])
+    assert err["tc"] < 0.6 * err["ridge"] and err["dc"] < 0.6 * err["ridge"]
+    assert err["ridge"] <= err["ls"] * 1.01
+    assert 0.3 < RegularizedVolterra(memory=M).fit(u, y).hyperparameters_[0]["lam1"] < 0.95
+
+
+def test_second_order_prior_recovers_a_wiener_hammerstein_system():
+    bench = make_wiener_hammerstein(n_train=1500, n_test=1000, noise=0.05, seed=2)
+    u, y = bench.train.U[0], bench.train.Y[0] + 3.0  # an output offset, fitted
+    h1, h2 = bench.truth["kernel1"], bench.truth["kernel2"]
+    m2 = RegularizedVolterra(order=2, memory=49, memory2=12).fit(u, y)
+    m1 = RegularizedVolterra(order=1, memory=49).fit(u, y)
+    ut = bench.tests["test"].U[0]
+    s2 = bench.score(m2.predict(ut) - 3.0, "test")
+    assert s2 < 1.15 * 0.05 and s2 < 0.4 * bench.score(m1.predict(ut) - 3.0, "test")
+    np.testing.assert_allclose(m2.output_offset_, [3.0], atol=0.02)
+    e2 = np.linalg.norm(m2.kernel2_[:, :, 0, 0, 0] - h2[:12, :12]) / np.linalg.norm(h2[:12, :12])
+    assert e2 < 0.1
+    e1 = np.linalg.norm(m2.kernel1_[:, 0, 0] - h1) / np.linalg.norm(h1)
+    ridge = RegularizedVolterra(order=2, memory=49, memory2=12, prior="ridge").fit(u, y)
+    assert e1 < 0.8 * np.linalg.norm(ridge.kernel1_[:, 0, 0] - h1) / np.linalg.norm(h1)
+
+
+def test_step_response_model_from_data_and_errors():
+    u, y, h = _lowpass_record(400, noise=0.05)
+    model = StepResponseModel.from_data(u, y, memory=60)
+    np.testing.assert_allclose(
+        model.impulse_responses_[:, 0, 0], model.identification_.kernel1_[:, 0, 0]
+    )
+    ut = RNG.standard_normal((200, 1))
+    np.testing.assert_allclose(model.predict(ut), model.identification_.predict(ut), atol=1e-12)
+    assert model.dc_gain_[0, 0] == pytest.approx(h.sum(), rel=0.05)
+    with pytest.raises(ValueError, match="`prior` must be one of"):
+        RegularizedVolterra(prior="ss").fit(u, y)
+    with pytest.raises(ValueError, match="more than max\\(memory, memory2\\) = 60"):
+        RegularizedVolterra(memory=60).fit(u[:50], y[:50])
+    with pytest.raises(ValueError, match="`memory2` must be an integer >= 1"):
+        RegularizedVolterra(order=2, memory2=0).fit(u, y)
