@@ -169,6 +169,68 @@ def field(n_mfk: int, quick: bool, args_only=()):
         )
 
 
+def field_defaults(quick: bool, rho: str, per_output: bool):
+    """Default ``MultiFidelityPOD`` / ``PODSurrogate`` against shared and per-mode fits.
+
+    The fields of :func:`field_problem`; ``MultiFidelityPOD`` on the cheap and (nested)
+    expensive snapshots with the expensive POD basis (all modes), ``PODSurrogate`` on the
+    cheap snapshots alone (a single-fidelity field of more samples, all modes). Rows:
+    ``separate_modes=0`` (one shared model, the dissertation's setting), the default
+    ``"auto"``, and one model per mode (``separate_modes`` = number of modes). Field error:
+    median normalized L2 over the hold-out fields; time relative to the shared fit.
+    """
+    from romkit import CoKriging, Kriging, MultiFidelityPOD, PODSurrogate
+
+    n_c, n_e, n_t, d = (120, 25, 100, 5) if quick else (300, 40, 300, 5)
+    cheap, exp = field_problem()
+    bounds = [[0.0, 1.0]] * d
+    Xc = latin_hypercube(n_c, bounds, random_state=1)
+    Xe = Xc[:n_e]
+    Xt = latin_hypercube(n_t, bounds, random_state=2)
+    Pc, Pe, Pt, Pct = cheap(Xc), exp(Xe), exp(Xt), cheap(Xt)
+
+    def l2(P, T):
+        return float(np.median(np.linalg.norm(P - T, axis=1) / np.linalg.norm(T, axis=1)))
+
+    print(
+        f"\n== field surrogate defaults: n_cheap={n_c}, n_exp={n_e}, {n_t} hold-out, rho={rho!r} =="
+    )
+    print("| model | separate_modes | groups | fit s | t / t_shared | field L2 | L2 / per-mode |")
+    print("|---|---|---|---|---|---|---|")
+    cases = [
+        (
+            "MultiFidelityPOD",
+            lambda sm: MultiFidelityPOD(cokriging=CoKriging(rho=rho), separate_modes=sm),
+            lambda m: m.fit(Xc, Pc, Xe, Pe),
+            Pt,
+            n_e,
+        ),
+        (
+            "PODSurrogate (cheap data)",
+            lambda sm: PODSurrogate(regressor=Kriging(), separate_modes=sm),
+            lambda m: m.fit(Xc, Pc),
+            Pct,
+            n_c,
+        ),
+    ]
+    for name, make, fit, truth, n_modes in cases:
+        rows = []
+        settings = [0, "auto"] + ([n_modes] if per_output else [])
+        for sm in settings:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                m, t = timed(lambda sm=sm, fit=fit, make=make: fit(make(sm)))
+            rows.append((sm, len(m.mode_groups_), t, l2(m.predict(Xt), truth)))
+        t0 = rows[0][2]
+        ref = rows[-1][3] if per_output else np.nan
+        for sm, g, t, e in rows:
+            label = "per mode" if per_output and sm == n_modes else repr(sm)
+            print(
+                f"| {name} | {label} | {g} | {t:.2f} | {t / t0:.1f} | {e:.4f} | {e / ref:.2f} |",
+                flush=True,
+            )
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller field problem")
@@ -177,8 +239,18 @@ def main():
     )
     ap.add_argument("--only", nargs="*", default=(), help="field-problem romkit configs to run")
     ap.add_argument("--skip-forrester", action="store_true")
+    ap.add_argument(
+        "--field-defaults",
+        action="store_true",
+        help="only the MultiFidelityPOD / PODSurrogate separate_modes comparison",
+    )
+    ap.add_argument("--rho", default="mle", help="rho of the --field-defaults co-Kriging")
+    ap.add_argument("--no-per-mode", action="store_true", help="skip the per-mode reference")
     args = ap.parse_args()
     print(f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}")
+    if args.field_defaults:
+        field_defaults(args.quick, args.rho, not args.no_per_mode)
+        return
     if not args.skip_forrester:
         forrester()
     field(args.mfk_outputs, args.quick, tuple(args.only))

@@ -13,11 +13,17 @@ Usage::
 
     python benchmarks/bench_kriging.py            # full grid (~15-30 min on 2 shared cores)
     python benchmarks/bench_kriging.py --quick    # n = 200 and the n = 500, d = 5 target
+    python benchmarks/bench_kriging.py --threads-scan   # default call vs 1 / 2 BLAS threads
+
+Run it without ``OPENBLAS_NUM_THREADS`` / ``OMP_NUM_THREADS`` in the environment: the table
+times the default call (romkit picks the BLAS threads by problem size), and ``--threads N``
+pins all libraries to N threads instead.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 import warnings
 
@@ -101,6 +107,39 @@ def run_sklearn(X, Y, Xt, Yt):
     return t, rmse(gp.predict(Xt), Yt)
 
 
+def threads_scan(sizes=(200, 500, 1000, 2000), d=5, repeats=2):
+    """Time ``Kriging(poly=2).fit`` as called by default and pinned to 1 and to all BLAS threads."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    n_max = max(i.get("num_threads", 1) for i in threadpool_info() if i["user_api"] == "blas")
+    print(f"BLAS threads available: {n_max}")
+    print("| n | d | default s | 1 thread s | {0} threads s | default / best |".format(n_max))
+    print("|---" * 6 + "|")
+    for n in sizes:
+        X, Y, _, _ = make_data(n, d, 1)
+        y = Y[:, 0]
+
+        def fit():
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                Kriging(poly=2).fit(X, y)
+
+        times = {}
+        for label in ("default", 1, n_max) * repeats:  # interleaved: load drifts alike
+            if label == "default":
+                _, t = timed(fit)
+            else:
+                with threadpool_limits(limits=label, user_api="blas"):
+                    _, t = timed(fit)
+            times[label] = min(times.get(label, np.inf), t)
+        best = min(times[1], times[n_max])
+        print(
+            f"| {n} | {d} | {times['default']:.2f} | {times[1]:.2f} | {times[n_max]:.2f} "
+            f"| {times['default'] / best:.2f} |",
+            flush=True,
+        )
+
+
 def loo_timing(n, d, n_folds_fixed, n_folds_opt):
     X, Y, _, _ = make_data(n, d, 1)
     y = Y[:, 0]
@@ -160,11 +199,20 @@ def main(argv=None):
     ap.add_argument(
         "--threads",
         type=int,
-        default=1,
-        help="BLAS threads for all three libraries (default 1: multi-threaded "
-        "OpenBLAS collapses on an oversubscribed machine); 0 = library default",
+        default=0,
+        help="pin the BLAS threads of all three libraries (0, the default: each library's "
+        "own default; romkit then chooses by problem size)",
+    )
+    ap.add_argument(
+        "--threads-scan",
+        action="store_true",
+        help="only time the default call against 1 and all BLAS threads (n = 200 .. 2000)",
     )
     args = ap.parse_args(argv)
+    print(f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}")
+    if args.threads_scan:
+        threads_scan()
+        return
     if args.threads > 0:
         from threadpoolctl import threadpool_limits
 

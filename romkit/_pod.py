@@ -33,7 +33,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from romkit.utils import check_array
 
-__all__ = ["MultiFidelityPOD", "PODBasis", "PODSurrogate"]
+__all__ = ["ModeGroups", "MultiFidelityPOD", "PODBasis", "PODSurrogate", "mode_groups"]
 
 
 def _check_fields(P, name: str, n_points: int | None = None) -> np.ndarray:
@@ -319,6 +319,121 @@ class _IntegratedQuantitiesMixin:
         return self.integrate(self.predict(X))
 
 
+#: "auto" mode grouping: at most this many modes get a regressor of their own ...
+AUTO_MAX_SEPARATE = 8
+#: ... chosen as the fewest modes of largest amplitude variance holding this fraction of it
+AUTO_VARIANCE = 0.9999
+
+
+def _check_separate_modes(value, owner):
+    if value == "auto":
+        return value
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
+        raise ValueError(
+            f"The 'separate_modes' parameter of {owner} must be 'auto' or an int >= 0. "
+            f"Got {value!r} instead."
+        )
+    return int(value)
+
+
+def mode_groups(amplitudes, separate_modes="auto") -> list[np.ndarray]:
+    """Split modal amplitudes into groups fitted by separate regressors.
+
+    The ``k`` modes of largest amplitude variance (over the training samples)
+    get one regressor each; the remaining modes share one. With a Kriging
+    regressor each group has its own correlation model, so the dominant modes
+    no longer share the theta that the many low-energy modes pull towards
+    noise (on the 5-D field benchmark: field error 0.054 shared, 0.003 per
+    mode). ``"auto"``: the fewest modes holding ``AUTO_VARIANCE`` of the total
+    amplitude variance, at most ``AUTO_MAX_SEPARATE``, so the fit costs at
+    most ``AUTO_MAX_SEPARATE + 1`` single-group fits whatever the number of
+    modes.
+
+    Parameters
+    ----------
+    amplitudes : numpy.ndarray of shape (n_samples, n_modes)
+        Modal amplitudes in field units (scaled, ``PODBasis.transform``).
+    separate_modes : "auto" or int >= 0
+        Number of modes with a regressor of their own (0: one shared group).
+
+    Returns
+    -------
+    list of numpy.ndarray
+        Column indices per group (single modes first, ascending; the shared
+        rest last).
+    """
+    m = amplitudes.shape[1]
+    var = np.var(amplitudes, axis=0)
+    order = np.argsort(-var, kind="stable")
+    if separate_modes == "auto":
+        total = float(var.sum())
+        if total <= 0:
+            k = 0
+        else:
+            frac = np.cumsum(var[order]) / total
+            k = int(np.searchsorted(frac, AUTO_VARIANCE) + 1)
+        k = min(k, AUTO_MAX_SEPARATE)
+    else:
+        k = int(separate_modes)
+    k = min(k, m)
+    if k >= m - 1:  # a shared group of one mode is a separate mode
+        return [np.array([j]) for j in range(m)]
+    alone = np.sort(order[:k])
+    rest = np.setdiff1d(np.arange(m), alone)
+    return [np.array([j]) for j in alone] + [rest]
+
+
+class ModeGroups:
+    """Fitted regressors of groups of modal amplitudes, used as one multi-output regressor.
+
+    Built by :class:`PODSurrogate` and :class:`MultiFidelityPOD` when
+    ``separate_modes`` splits the modes (see :func:`mode_groups`).
+
+    Attributes
+    ----------
+    groups : list of numpy.ndarray
+        Output columns of each group.
+    estimators : list
+        One fitted estimator per group (single-mode groups fitted on 1-D ``y``).
+    n_outputs_ : int
+        Total number of outputs.
+    """
+
+    def __init__(self, groups, estimators, n_outputs):
+        self.groups = groups
+        self.estimators = estimators
+        self.n_outputs_ = n_outputs
+
+    def _gather(self, outputs):
+        n = np.asarray(outputs[0]).shape[0]
+        out = np.empty((n, self.n_outputs_))
+        for g, o in zip(self.groups, outputs):
+            out[:, g] = np.asarray(o, dtype=float).reshape(n, -1)
+        return out
+
+    def predict(self, X):
+        """Predictions of all outputs, shape (n, n_outputs_)."""
+        return self._gather([e.predict(X) for e in self.estimators])
+
+    @available_if(lambda self: all(hasattr(e, "loo_predict") for e in self.estimators))
+    def loo_predict(self):
+        """Closed-form leave-one-out predictions of all outputs (each group's own)."""
+        return self._gather([e.loo_predict() for e in self.estimators])
+
+    @property
+    def rho_(self):
+        """Co-Kriging scale factors of all outputs (when the estimators are co-Krigings)."""
+        return self._gather([np.atleast_1d(e.rho_)[None, :] for e in self.estimators])[0]
+
+
+def _fit_groups(estimator, groups, fit):
+    """Fit a clone of ``estimator`` per group: ``fit(est, cols, single)`` returns it fitted."""
+    if len(groups) == 1 and groups[0].size > 1:
+        return fit(clone(estimator), groups[0], False)
+    fitted = [fit(clone(estimator), g, g.size == 1) for g in groups]
+    return ModeGroups(groups, fitted, int(sum(g.size for g in groups)))
+
+
 def _regressor_has_loo(self) -> bool:
     reg = getattr(self, "regressor_", None)
     if reg is None:
@@ -347,14 +462,26 @@ class PODSurrogate(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
         Rows are linear functionals of the field: ``q = functionals @ p``
         (e.g. panel area times normal component for a force). Needed only by
         :meth:`predict_integrated`.
+    separate_modes : "auto" or int >= 0, default "auto"
+        Modes of largest amplitude variance that get a regressor of their own
+        (a clone of ``regressor``); the other modes share one (see
+        :func:`mode_groups`). ``"auto"``: the fewest modes holding 99.99 % of
+        the amplitude variance, at most 8. ``0`` fits all modes with one
+        regressor (one shared Kriging theta, as DACE and the dissertation).
+        Outputs of very different energy are the reason: with one shared
+        theta the many low-energy modes, each normalized to unit variance,
+        pull the correlation model of the dominant modes towards noise.
 
     Attributes
     ----------
     basis_ : PODBasis
         Fitted basis.
-    regressor_ : estimator
+    regressor_ : estimator or ModeGroups
         Fitted regressor of the scaled amplitudes (``basis_.transform``) of the
-        first ``n_modes_regressed_`` modes.
+        first ``n_modes_regressed_`` modes; a :class:`ModeGroups` (one fitted
+        clone per group) when ``separate_modes`` splits them.
+    mode_groups_ : list of numpy.ndarray
+        The groups of regressed modes (:func:`mode_groups`).
     n_modes_regressed_ : int
         Modes whose singular value is numerically nonzero (above
         ``s_max * max(n_samples, n_points) * eps``). Only these are given to
@@ -370,10 +497,11 @@ class PODSurrogate(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
         Points per field.
     """
 
-    def __init__(self, basis=None, regressor=None, functionals=None):
+    def __init__(self, basis=None, regressor=None, functionals=None, separate_modes="auto"):
         self.basis = basis
         self.regressor = regressor
         self.functionals = functionals
+        self.separate_modes = separate_modes
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -401,6 +529,7 @@ class PODSurrogate(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
         self._single = np.ndim(Y) == 1
         Y = np.asarray(Y, dtype=float).reshape(X.shape[0], -1)
         basis = _clone_basis(self.basis)
+        separate = _check_separate_modes(self.separate_modes, "PODSurrogate")
         if self.functionals is not None:
             _check_functionals(self.functionals, Y.shape[1])
         if self.regressor is None:
@@ -413,7 +542,13 @@ class PODSurrogate(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
         sv = self.basis_.singular_values_
         k = int(np.count_nonzero(sv > sv[0] * max(Y.shape) * np.finfo(float).eps))
         self.n_modes_regressed_ = k
-        self.regressor_ = regressor.fit(X, self.basis_.transform(Y)[:, :k])
+        A = self.basis_.transform(Y)[:, :k]
+        self.mode_groups_ = mode_groups(A, separate)
+        self.regressor_ = _fit_groups(
+            regressor,
+            self.mode_groups_,
+            lambda est, g, single: est.fit(X, A[:, g[0]] if single else A[:, g]),
+        )
         self.n_points_ = Y.shape[1]
         return self
 
@@ -500,19 +635,27 @@ class MultiFidelityPOD(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator
     functionals : array_like of shape (n_quantities, n_points), optional
         Linear functionals for :meth:`predict_integrated` (forces, moments,
         generalized forces).
+    separate_modes : "auto" or int >= 0, default "auto"
+        Modes of largest (expensive) amplitude variance that get a co-Kriging
+        of their own, as in :class:`PODSurrogate`; ``0`` fits all modes with
+        one co-Kriging (shared correlation per level, the dissertation's
+        setting).
 
     Attributes
     ----------
     basis_ : PODBasis
-    cokriging_ : CoKriging
+    cokriging_ : CoKriging or ModeGroups
+        One fitted co-Kriging, or a :class:`ModeGroups` of one per group.
+    mode_groups_ : list of numpy.ndarray
     n_features_in_ : int
     n_points_ : int
     """
 
-    def __init__(self, basis=None, cokriging=None, functionals=None):
+    def __init__(self, basis=None, cokriging=None, functionals=None, separate_modes="auto"):
         self.basis = basis
         self.cokriging = cokriging
         self.functionals = functionals
+        self.separate_modes = separate_modes
 
     def fit(self, X_cheap, P_cheap, X_exp, P_exp):
         """Build the expensive basis, project both snapshot sets and fit the co-Kriging.
@@ -540,6 +683,7 @@ class MultiFidelityPOD(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator
         from romkit._cokriging import CoKriging
 
         basis = _clone_basis(self.basis)
+        separate = _check_separate_modes(self.separate_modes, "MultiFidelityPOD")
         if self.cokriging is not None and not isinstance(self.cokriging, CoKriging):
             raise ValueError(
                 f"`cokriging` must be a CoKriging or None; got {type(self.cokriging).__name__}."
@@ -550,8 +694,15 @@ class MultiFidelityPOD(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator
         Ve = self.basis_.project(Pe)  # rows of V_e
         Vc = self.basis_.project(Pc)  # Eq. 2.30
         ck = CoKriging() if self.cokriging is None else clone(self.cokriging)
-        self.cokriging_ = ck.fit(X_cheap, Vc, X_exp, Ve)
-        self.n_features_in_ = self.cokriging_.n_features_in_
+        # groups by the variance of the expensive amplitudes in field units (V S)
+        self.mode_groups_ = mode_groups(Ve * self.basis_.singular_values_, separate)
+
+        def fit(est, g, single):
+            cols = g[0] if single else g
+            return est.fit(X_cheap, Vc[:, cols], X_exp, Ve[:, cols])
+
+        self.cokriging_ = _fit_groups(ck, self.mode_groups_, fit)
+        self.n_features_in_ = int(np.asarray(X_exp).shape[1])  # validated by CoKriging.fit
         self.n_points_ = Pe.shape[1]
         return self
 

@@ -136,8 +136,13 @@ def _run_piece(task: dict) -> dict:
     X = latin_hypercube(n, BOUNDS, optimization="maximin", random_state=1000 + n)
     Y = pressure_field(X, n_s, n_phi)
     L = functionals(n_s, n_phi)
+    # the settings of the published demo numbers, passed explicitly since the romkit defaults
+    # changed: one shared theta for all modes and theta bounds (1e-3, 1e2)
     surrogate = PODSurrogate(
-        basis=PODBasis(energy=cfg["energy"]), regressor=Kriging(poly=cfg["poly"]), functionals=L
+        basis=PODBasis(energy=cfg["energy"]),
+        regressor=Kriging(poly=cfg["poly"], theta_bounds=(1e-3, 1e2)),
+        functionals=L,
+        separate_modes=0,
     )
     loo = leave_one_out(surrogate, X, Y)  # closed form: theta and basis held fixed
     q_true, q_loo = Y @ L.T, loo.predictions @ L.T

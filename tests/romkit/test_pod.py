@@ -173,7 +173,10 @@ def test_surrogate_closed_form_loo_matches_refit_at_fixed_theta():
     refit = leave_one_out(fixed, X, Y, method="refit")
     assert closed.method == "closed_form" and refit.method == "refit"
     assert hasattr(fitted, "loo_predict")
-    assert isinstance(PODSurrogate().fit(X, Y).regressor_, Kriging)  # the default regressor
+    # the default regressor: Kriging, one per dominant mode plus one for the rest
+    default = PODSurrogate().fit(X, Y)
+    assert all(isinstance(e, Kriging) for e in default.regressor_.estimators)
+    assert isinstance(PODSurrogate(separate_modes=0).fit(X, Y).regressor_, Kriging)
     np.testing.assert_allclose(closed.predictions, refit.predictions, rtol=1e-8, atol=1e-9)
 
 
