@@ -113,13 +113,13 @@ def threads_scan(sizes=(200, 500, 1000, 2000), d=5, repeats=2):
 
     n_max = max(i.get("num_threads", 1) for i in threadpool_info() if i["user_api"] == "blas")
     print(f"BLAS threads available: {n_max}")
-    print("| n | d | default s | 1 thread s | {0} threads s | default / best |".format(n_max))
+    print(f"| n | d | default s | 1 thread s | {n_max} threads s | default / best |")
     print("|---" * 6 + "|")
     for n in sizes:
         X, Y, _, _ = make_data(n, d, 1)
         y = Y[:, 0]
 
-        def fit():
+        def fit(X=X, y=y):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 Kriging(poly=2).fit(X, y)
