@@ -25,6 +25,7 @@ _LAZY_ATTRS = {
     "Kriging": "romkit._kriging",
     "CoKriging": "romkit._cokriging",
     "MultiFidelityPOD": "romkit._pod",
+    "SMTRegressor": "romkit._smt",
 }
 _SUBMODULES = ("dynamics", "stability", "validation", "sampling", "utils")
 

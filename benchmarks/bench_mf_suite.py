@@ -1,0 +1,256 @@
+"""Two-fidelity problem suite: romkit CoKriging (fast / ls / mle) vs SMT MFK vs Kriging.
+
+Published two-fidelity test functions with known formulas, several designs (seeds) each,
+all models side by side in one run on the same designs:
+
+* Forrester 1-D (Forrester, Sobester & Keane 2007, Proc. R. Soc. A 463, 3251-3269):
+  ``f_e = (6x - 2)^2 sin(12x - 4)``, ``f_c = 0.5 f_e + 10 (x - 0.5) - 5`` on [0, 1].
+* Branin 2-D, two of the three levels of Perdikaris et al. (2017, Proc. R. Soc. A 473,
+  20160751), as in emukit's ``multi_fidelity_branin_function``: ``f_e = branin(x) / 100``,
+  ``f_c = (10 sqrt(branin(x - 2)) + 2 (x1 - 0.5) - 3 (3 x2 - 1) - 1) / 100`` on
+  [-5, 10] x [0, 15].
+* Park (1991) 4-D with the low-fidelity form of Xiong, Qian & Wu (2013, Technometrics 55,
+  37-46): ``f_e = x1/2 [sqrt(1 + (x2 + x3^2) x4 / x1^2) - 1] + (x1 + 3 x4) exp(1 + sin x3)``,
+  ``f_c = (1 + sin(x1) / 10) f_e - 2 x1 + x2^2 + x3^2 + 0.5`` on [0, 1]^4 (x1 >= 0.01).
+* Borehole 8-D (Morris, Mitchell & Ylvisaker 1993) with the low-fidelity form of Xiong et
+  al. (2013): ``f_e = 2 pi Tu (Hu - Hl) / (ln(r/rw) (1 + 2 L Tu / (ln(r/rw) rw^2 Kw) + Tu/Tl))``,
+  ``f_c = 5 Tu (Hu - Hl) / (ln(r/rw) (1.5 + 2 L Tu / (ln(r/rw) rw^2 Kw) + Tu/Tl))``.
+* Hartmann-3 (Dixon & Szego 1978), two-fidelity form of emukit's
+  ``multi_fidelity_hartmann_3d`` (high and low levels): ``f = sum_i a_i exp(-sum_j A_ij
+  (x_j - P_ij)^2)`` with ``a_e = (1, 1.2, 3, 3.2)`` and ``a_c = a_e + 2 (0.01, -0.01, -0.1,
+  0.1)`` on [0, 1]^3.
+
+Designs: a Latin hypercube of ``n_e`` expensive sites and one of ``n_c - n_e`` further cheap
+sites; the cheap function is also evaluated at the expensive sites (nested, as MFK wants).
+Forrester uses its classic fixed design (X_e = {0, 0.4, 0.6, 1}, 11 cheap points) for seed 0
+and random designs of the same sizes otherwise. Error: hold-out RMSE over 1000 uniform points
+divided by the standard deviation of f_e there. Table: median over seeds (and min-max), median
+fit time, and the ratio of romkit's median RMSE to MFK's.
+
+Run:  python benchmarks/bench_mf_suite.py [--quick] [--seeds 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+import warnings
+
+import numpy as np
+from scipy.stats import qmc
+
+from romkit import CoKriging, Kriging
+
+
+# ------------------------------------------------------------------ problems
+def forrester_e(X):
+    x = X[:, 0]
+    return (6 * x - 2) ** 2 * np.sin(12 * x - 4)
+
+
+def forrester_c(X):
+    return 0.5 * forrester_e(X) + 10 * (X[:, 0] - 0.5) - 5
+
+
+def _branin(X):
+    x1, x2 = X[:, 0], X[:, 1]
+    b, c, r, s, t = 5.1 / (4 * np.pi**2), 5 / np.pi, 6.0, 10.0, 1 / (8 * np.pi)
+    return (x2 - b * x1**2 + c * x1 - r) ** 2 + s * (1 - t) * np.cos(x1) + s
+
+
+def branin_e(X):
+    return _branin(X) / 100.0
+
+
+def branin_c(X):
+    x1, x2 = X[:, 0], X[:, 1]
+    return (10.0 * np.sqrt(_branin(X - 2.0)) + 2 * (x1 - 0.5) - 3 * (3 * x2 - 1) - 1) / 100.0
+
+
+def park_e(X):
+    x1, x2, x3, x4 = X.T
+    return x1 / 2 * (np.sqrt(1 + (x2 + x3**2) * x4 / x1**2) - 1) + (x1 + 3 * x4) * np.exp(
+        1 + np.sin(x3)
+    )
+
+
+def park_c(X):
+    x1, x2, x3, _ = X.T
+    return (1 + np.sin(x1) / 10) * park_e(X) - 2 * x1 + x2**2 + x3**2 + 0.5
+
+
+def _borehole(X, a, b):
+    rw, r, tu, hu, tl, hl, L, kw = X.T
+    lg = np.log(r / rw)
+    return a * tu * (hu - hl) / (lg * (b + 2 * L * tu / (lg * rw**2 * kw) + tu / tl))
+
+
+def borehole_e(X):
+    return _borehole(X, 2 * np.pi, 1.0)
+
+
+def borehole_c(X):
+    return _borehole(X, 5.0, 1.5)
+
+
+_HA = np.array([[3.0, 10, 30], [0.1, 10, 35], [3.0, 10, 30], [0.1, 10, 35]])
+_HP = 1e-4 * np.array(
+    [[3689, 1170, 2673], [4699, 4387, 7470], [1091, 8732, 5547], [381, 5743, 8828]]
+)
+_HALPHA = np.array([1.0, 1.2, 3.0, 3.2])
+_HDELTA = np.array([0.01, -0.01, -0.1, 0.1])
+
+
+def _hartmann3(X, alpha):
+    d2 = np.einsum("ij,nij->ni", _HA, (X[:, None, :] - _HP[None]) ** 2)
+    return np.exp(-d2) @ alpha
+
+
+def hartmann_e(X):
+    return _hartmann3(X, _HALPHA)
+
+
+def hartmann_c(X):
+    return _hartmann3(X, _HALPHA + 2 * _HDELTA)
+
+
+#: name -> (f_c, f_e, bounds, n_c, n_e)
+PROBLEMS = {
+    "Forrester": (forrester_c, forrester_e, [[0.0, 1.0]], 11, 4),
+    "Branin": (branin_c, branin_e, [[-5.0, 10.0], [0.0, 15.0]], 30, 8),
+    "Park": (park_c, park_e, [[0.01, 1.0]] * 4, 60, 15),
+    "Borehole": (
+        borehole_c,
+        borehole_e,
+        [
+            [0.05, 0.15],
+            [100, 50000],
+            [63070, 115600],
+            [990, 1110],
+            [63.1, 116],
+            [700, 820],
+            [1120, 1680],
+            [9855, 12045],
+        ],
+        80,
+        20,
+    ),
+    "Hartmann-3": (hartmann_c, hartmann_e, [[0.0, 1.0]] * 3, 40, 12),
+}
+
+
+def design(name, seed):
+    fc, fe, bounds, n_c, n_e = PROBLEMS[name]
+    b = np.asarray(bounds, dtype=float)
+    if name == "Forrester" and seed == 0:
+        Xe = np.array([0.0, 0.4, 0.6, 1.0])[:, None]
+        Xc = np.linspace(0, 1, 11)[:, None]
+    else:
+        d = b.shape[0]
+        Xe = qmc.scale(qmc.LatinHypercube(d=d, seed=100 + seed).random(n_e), b[:, 0], b[:, 1])
+        Xo = qmc.scale(qmc.LatinHypercube(d=d, seed=200 + seed).random(n_c - n_e), b[:, 0], b[:, 1])
+        Xc = np.vstack([Xe, Xo])
+    rng = np.random.default_rng(999)
+    Xt = b[:, 0] + (b[:, 1] - b[:, 0]) * rng.random((1000, b.shape[0]))
+    return Xc, fc(Xc), Xe, fe(Xe), Xt, fe(Xt)
+
+
+# ------------------------------------------------------------------ models
+def smt_mfk(Xc, yc, Xe, ye):
+    from smt.applications.mfk import MFK
+
+    sm = MFK(theta0=[1.0] * Xc.shape[1], print_global=False)
+    sm.set_training_values(Xc, yc[:, None], name=0)
+    sm.set_training_values(Xe, ye[:, None])
+    sm.train()
+    return lambda X: sm.predict_values(X)[:, 0]
+
+
+def smt_krg(Xc, yc, Xe, ye):
+    from smt.surrogate_models import KRG
+
+    sm = KRG(print_global=False)
+    sm.set_training_values(Xe, ye[:, None])
+    sm.train()
+    return lambda X: sm.predict_values(X)[:, 0]
+
+
+def romkit_ck(rho):
+    def fit(Xc, yc, Xe, ye):
+        return CoKriging(rho=rho).fit(Xc, yc, Xe, ye).predict
+
+    return fit
+
+
+def romkit_kriging(Xc, yc, Xe, ye):
+    return Kriging().fit(Xe, ye).predict
+
+
+MODELS = {
+    "SMT MFK": smt_mfk,
+    "romkit mle": romkit_ck("mle"),
+    "romkit ls": romkit_ck("ls"),
+    "romkit fast": romkit_ck("fast"),
+    "Kriging of f_e (romkit)": romkit_kriging,
+    "KRG of f_e (SMT)": smt_krg,
+}
+
+
+def run(seeds, problems):
+    rows = []
+    for name in problems:
+        for seed in range(seeds):
+            Xc, yc, Xe, ye, Xt, yt = design(name, seed)
+            for model, fit in MODELS.items():
+                t0 = time.perf_counter()
+                try:
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("ignore")
+                        pred = fit(Xc, yc, Xe, ye)
+                    t = time.perf_counter() - t0
+                    err = float(np.sqrt(np.mean((pred(Xt) - yt) ** 2)) / np.std(yt))
+                except ValueError as exc:  # e.g. fast's order-3 difference trend: too few points
+                    t, err = np.nan, np.nan
+                    print(f"  {name} seed {seed} {model}: ValueError {str(exc)[:70]}")
+                rows.append((name, seed, model, err, t))
+            print(f"  {name} seed {seed} done", flush=True)
+    return rows
+
+
+def table(rows, problems):
+    print("\n| problem | model | median rel. RMSE | min - max | median fit s | RMSE / MFK's |")
+    print("|---|---|---|---|---|---|")
+    for name in problems:
+        res = {
+            m: np.array([(e, t) for p, _, mm, e, t in rows if p == name and mm == m])
+            for m in MODELS
+        }
+        ref = np.nanmedian(res["SMT MFK"][:, 0])
+        for m, a in res.items():
+            e, t = a[:, 0], a[:, 1]
+            if np.all(np.isnan(e)):
+                print(f"| {name} | {m} | failed (ValueError) | - | - | - |")
+                continue
+            print(
+                f"| {name} | {m} | {np.nanmedian(e):.4f} | {np.nanmin(e):.4f} - "
+                f"{np.nanmax(e):.4f} | {np.nanmedian(t):.2f} | {np.nanmedian(e) / ref:.2f} |"
+            )
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=5, help="designs per problem (default 5)")
+    ap.add_argument("--quick", action="store_true", help="3 designs per problem")
+    ap.add_argument("--problems", nargs="*", default=list(PROBLEMS))
+    args = ap.parse_args(argv)
+    seeds = 3 if args.quick else args.seeds
+    import smt
+
+    print(f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}, SMT {smt.__version__}")
+    rows = run(seeds, args.problems)
+    table(rows, args.problems)
+
+
+if __name__ == "__main__":
+    main()

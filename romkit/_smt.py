@@ -1,0 +1,160 @@
+"""Any SMT surrogate as a scikit-learn regressor (optional extra ``romkit[smt]``).
+
+SMT (Bouhlel et al. 2019, the Surrogate Modeling Toolbox) is imported lazily, in
+``fit``: ``import romkit`` never needs it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import io
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+__all__ = ["SMTRegressor"]
+
+
+def _import_smt_models():
+    """``(smt.surrogate_models, SurrogateModel base class)``, imported on first use."""
+    try:
+        import smt.surrogate_models as sm
+        from smt.surrogate_models.surrogate_model import SurrogateModel
+    except ImportError as exc:  # pragma: no cover - exercised only without smt
+        raise ImportError(
+            "SMTRegressor needs the SMT package: install the optional extra "
+            "`pip install fsji-romkit[smt]` (or `pip install smt`)."
+        ) from exc
+    return sm, SurrogateModel
+
+
+class SMTRegressor(RegressorMixin, BaseEstimator):
+    """An SMT surrogate model (KRG, KPLS, KPLSK, RBF, IDW, LS, QP, ...) as a regressor.
+
+    It follows scikit-learn's estimator contract, so it can be the regressor of
+    :class:`romkit.PODSurrogate`, be validated with
+    :func:`romkit.validation.leave_one_out` (by refitting: SMT has no
+    closed-form LOO) and feed the bootstrap confidence intervals, and sit in
+    the benchmark tables beside romkit's own models.
+
+    Parameters
+    ----------
+    model : str or SMT surrogate, default "KRG"
+        Name of a class in ``smt.surrogate_models`` or an unfitted SMT
+        surrogate instance (deep-copied in ``fit``, so the given instance is
+        never trained).
+    options : dict, optional
+        Keyword options of the SMT constructor (only with a class name), e.g.
+        ``{"poly": "quadratic", "corr": "squar_exp"}``. ``print_global`` is
+        False unless given.
+
+    Attributes
+    ----------
+    model_ : SMT surrogate
+        The trained SMT model.
+    n_features_in_ : int
+    n_outputs_ : int
+
+    Notes
+    -----
+    SMT's Kriging models share one set of hyperparameters across the columns
+    of a multi-output ``y`` (and warn about it); with :class:`romkit.PODSurrogate`
+    the default ``separate_modes="auto"`` fits the dominant modes one by one.
+    SMT's own console output during training is suppressed.
+    """
+
+    def __init__(self, model="KRG", options=None):
+        self.model = model
+        self.options = options
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        tags.target_tags.single_output = True
+        return tags
+
+    def _build(self):
+        sm, base = _import_smt_models()
+        if isinstance(self.model, str):
+            cls = getattr(sm, self.model, None)
+            if not (isinstance(cls, type) and issubclass(cls, base)):
+                names = sorted(
+                    n
+                    for n in dir(sm)
+                    if isinstance(getattr(sm, n), type) and issubclass(getattr(sm, n), base)
+                )
+                raise ValueError(
+                    "The 'model' parameter of SMTRegressor must name a surrogate class of "
+                    f"smt.surrogate_models (one of {names}) or be an SMT surrogate instance. "
+                    f"Got {self.model!r} instead."
+                )
+            opts = {"print_global": False, **(self.options or {})}
+            return cls(**opts)
+        if isinstance(self.model, base):
+            if self.options:
+                raise ValueError(
+                    "The 'options' parameter of SMTRegressor must be None when 'model' is an "
+                    f"SMT instance (set them on the instance). Got {self.options!r} instead."
+                )
+            return copy.deepcopy(self.model)
+        raise ValueError(
+            "The 'model' parameter of SMTRegressor must be a class name of "
+            "smt.surrogate_models or an SMT surrogate instance. "
+            f"Got {type(self.model).__name__} instead."
+        )
+
+    def fit(self, X, y):
+        """Train the SMT model on ``(X, y)``.
+
+        Parameters
+        ----------
+        X : array_like of shape (n_samples, n_features)
+        y : array_like of shape (n_samples,) or (n_samples, n_outputs)
+
+        Returns
+        -------
+        self
+        """
+        X, y = validate_data(
+            self, X, y, multi_output=True, y_numeric=True, dtype=np.float64, ensure_min_samples=2
+        )
+        model = self._build()
+        self._single = np.ndim(y) == 1
+        Y = np.asarray(y, dtype=float).reshape(X.shape[0], -1)
+        model.set_training_values(X, Y)
+        with contextlib.redirect_stdout(io.StringIO()):
+            model.train()
+        self.model_ = model
+        self.n_outputs_ = Y.shape[1]
+        return self
+
+    def predict(self, X, return_std=False):
+        """SMT's ``predict_values`` (and ``sqrt(predict_variances)`` with ``return_std``).
+
+        Parameters
+        ----------
+        X : array_like of shape (n, n_features)
+        return_std : bool, default False
+            Only for SMT models that support variances (Kriging family).
+
+        Returns
+        -------
+        mean : ndarray of shape (n,) or (n, n_outputs)
+        std : ndarray, same shape, only when ``return_std`` is True
+        """
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False, dtype=np.float64)
+        mean = np.asarray(self.model_.predict_values(X), dtype=float)
+        if self._single:
+            mean = mean[:, 0]
+        if not return_std:
+            return mean
+        if not self.model_.supports.get("variances", False):
+            raise ValueError(
+                f"return_std=True needs an SMT model with variances; "
+                f"{type(self.model_).__name__} has none."
+            )
+        std = np.sqrt(np.maximum(np.asarray(self.model_.predict_variances(X), dtype=float), 0))
+        return mean, (std[:, 0] if self._single else std)
