@@ -175,8 +175,8 @@ def field_defaults(quick: bool, rho: str, per_output: bool):
     The fields of :func:`field_problem`; ``MultiFidelityPOD`` on the cheap and (nested)
     expensive snapshots with the expensive POD basis (all modes), ``PODSurrogate`` on the
     cheap snapshots alone (a single-fidelity field of more samples, all modes). Rows:
-    ``separate_modes=0`` (one shared model, the dissertation's setting), the default
-    ``"auto"``, and one model per mode (``separate_modes`` = number of modes). Field error:
+    ``mode_groups=1`` (one shared model, the dissertation's setting), the default
+    ``"auto"``, and one model per mode (``"separate"``). Field error:
     median normalized L2 over the hold-out fields; time relative to the shared fit.
     """
     from romkit import CoKriging, Kriging, MultiFidelityPOD, PODSurrogate
@@ -195,27 +195,25 @@ def field_defaults(quick: bool, rho: str, per_output: bool):
     print(
         f"\n== field surrogate defaults: n_cheap={n_c}, n_exp={n_e}, {n_t} hold-out, rho={rho!r} =="
     )
-    print("| model | separate_modes | groups | fit s | t / t_shared | field L2 | L2 / per-mode |")
+    print("| model | mode_groups | groups | fit s | t / t_shared | field L2 | L2 / per-mode |")
     print("|---|---|---|---|---|---|---|")
     cases = [
         (
             "MultiFidelityPOD",
-            lambda sm: MultiFidelityPOD(cokriging=CoKriging(rho=rho), separate_modes=sm),
+            lambda g: MultiFidelityPOD(cokriging=CoKriging(rho=rho), mode_groups=g),
             lambda m: m.fit(Xc, Pc, Xe, Pe),
             Pt,
-            n_e,
         ),
         (
             "PODSurrogate (cheap data)",
-            lambda sm: PODSurrogate(regressor=Kriging(), separate_modes=sm),
+            lambda g: PODSurrogate(regressor=Kriging(), mode_groups=g),
             lambda m: m.fit(Xc, Pc),
             Pct,
-            n_c,
         ),
     ]
-    for name, make, fit, truth, n_modes in cases:
+    for name, make, fit, truth in cases:
         rows = []
-        settings = [0, "auto"] + ([n_modes] if per_output else [])
+        settings = [1, "auto"] + (["separate"] if per_output else [])
         for sm in settings:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -224,7 +222,7 @@ def field_defaults(quick: bool, rho: str, per_output: bool):
         t0 = rows[0][2]
         ref = rows[-1][3] if per_output else np.nan
         for sm, g, t, e in rows:
-            label = "per mode" if per_output and sm == n_modes else repr(sm)
+            label = repr(sm)
             print(
                 f"| {name} | {label} | {g} | {t:.2f} | {t / t0:.1f} | {e:.4f} | {e / ref:.2f} |",
                 flush=True,
@@ -242,7 +240,7 @@ def main():
     ap.add_argument(
         "--field-defaults",
         action="store_true",
-        help="only the MultiFidelityPOD / PODSurrogate separate_modes comparison",
+        help="only the MultiFidelityPOD / PODSurrogate mode_groups comparison",
     )
     ap.add_argument("--rho", default="mle", help="rho of the --field-defaults co-Kriging")
     ap.add_argument("--no-per-mode", action="store_true", help="skip the per-mode reference")

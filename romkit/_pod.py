@@ -33,7 +33,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from romkit.utils import check_array
 
-__all__ = ["ModeGroups", "MultiFidelityPOD", "PODBasis", "PODSurrogate", "mode_groups"]
+__all__ = ["ModeGroups", "MultiFidelityPOD", "PODBasis", "PODSurrogate", "group_modes"]
 
 
 def _check_fields(P, name: str, n_points: int | None = None) -> np.ndarray:
@@ -319,75 +319,73 @@ class _IntegratedQuantitiesMixin:
         return self.integrate(self.predict(X))
 
 
-#: "auto" mode grouping: at most this many modes get a regressor of their own ...
-AUTO_MAX_SEPARATE = 8
-#: ... chosen as the fewest modes of largest amplitude variance holding this fraction of it
-AUTO_VARIANCE = 0.9999
+#: ``mode_groups="auto"``: at most this many groups of modes ...
+AUTO_MAX_GROUPS = 8
+#: ... each spanning at most this factor in amplitude variance
+GROUP_VARIANCE_RATIO = 3.0
 
 
-def _check_separate_modes(value, owner):
-    if value == "auto":
+def _check_mode_groups(value, owner):
+    if value in ("auto", "separate"):
         return value
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
         raise ValueError(
-            f"The 'separate_modes' parameter of {owner} must be 'auto' or an int >= 0. "
+            f"The 'mode_groups' parameter of {owner} must be 'auto', 'separate' or an int >= 1. "
             f"Got {value!r} instead."
         )
     return int(value)
 
 
-def mode_groups(amplitudes, separate_modes="auto") -> list[np.ndarray]:
-    """Split modal amplitudes into groups fitted by separate regressors.
+def group_modes(amplitudes, mode_groups="auto") -> list[np.ndarray]:
+    """Split modal amplitudes into groups of similar energy, each fitted by its own regressor.
 
-    The ``k`` modes of largest amplitude variance (over the training samples)
-    get one regressor each; the remaining modes share one. With a Kriging
-    regressor each group has its own correlation model, so the dominant modes
-    no longer share the theta that the many low-energy modes pull towards
-    noise (on the 5-D field benchmark: field error 0.054 shared, 0.003 per
-    mode). ``"auto"``: the fewest modes holding ``AUTO_VARIANCE`` of the total
-    amplitude variance, at most ``AUTO_MAX_SEPARATE``, so the fit costs at
-    most ``AUTO_MAX_SEPARATE + 1`` single-group fits whatever the number of
-    modes.
+    The modes are sorted by the variance of their amplitudes over the training
+    samples and cut into consecutive groups whose variances lie within a
+    factor :data:`GROUP_VARIANCE_RATIO` of the group's first mode; the last
+    allowed group takes all remaining modes. With a Kriging regressor each
+    group gets its own correlation model: the dominant modes no longer share
+    the theta that the many low-energy modes (each normalized to unit
+    variance) pull towards noise, and modes of similar energy still share one
+    fit. On the 5-D field benchmark (``benchmarks/bench_cokriging.py
+    --field-defaults --quick``) this reached 1.13x (MultiFidelityPOD) and
+    0.96x (PODSurrogate) the field error of one model per mode at 6.4x and
+    2.2x the cost of one shared fit; one shared model had 7.9x and 18.6x the
+    per-mode error.
 
     Parameters
     ----------
     amplitudes : numpy.ndarray of shape (n_samples, n_modes)
         Modal amplitudes in field units (scaled, ``PODBasis.transform``).
-    separate_modes : "auto" or int >= 0
-        Number of modes with a regressor of their own (0: one shared group).
+    mode_groups : "auto", "separate" or int >= 1
+        Largest number of groups (``"auto"``: :data:`AUTO_MAX_GROUPS`; ``1``:
+        all modes in one group); ``"separate"``: one group per mode.
 
     Returns
     -------
     list of numpy.ndarray
-        Column indices per group (single modes first, ascending; the shared
-        rest last).
+        Column indices (ascending) per group, most energetic group first.
     """
     m = amplitudes.shape[1]
+    if mode_groups == "separate":
+        return [np.array([j]) for j in range(m)]
+    max_groups = AUTO_MAX_GROUPS if mode_groups == "auto" else int(mode_groups)
     var = np.var(amplitudes, axis=0)
     order = np.argsort(-var, kind="stable")
-    if separate_modes == "auto":
-        total = float(var.sum())
-        if total <= 0:
-            k = 0
-        else:
-            frac = np.cumsum(var[order]) / total
-            k = int(np.searchsorted(frac, AUTO_VARIANCE) + 1)
-        k = min(k, AUTO_MAX_SEPARATE)
-    else:
-        k = int(separate_modes)
-    k = min(k, m)
-    if k >= m - 1:  # a shared group of one mode is a separate mode
-        return [np.array([j]) for j in range(m)]
-    alone = np.sort(order[:k])
-    rest = np.setdiff1d(np.arange(m), alone)
-    return [np.array([j]) for j in alone] + [rest]
+    groups, chunk = [], []
+    for j in order:
+        if chunk and len(groups) < max_groups - 1 and var[j] * GROUP_VARIANCE_RATIO < var[chunk[0]]:
+            groups.append(np.sort(np.array(chunk)))
+            chunk = []
+        chunk.append(j)
+    groups.append(np.sort(np.array(chunk)))
+    return groups
 
 
 class ModeGroups:
     """Fitted regressors of groups of modal amplitudes, used as one multi-output regressor.
 
     Built by :class:`PODSurrogate` and :class:`MultiFidelityPOD` when
-    ``separate_modes`` splits the modes (see :func:`mode_groups`).
+    ``mode_groups`` splits the modes (see :func:`group_modes`).
 
     Attributes
     ----------
@@ -462,15 +460,15 @@ class PODSurrogate(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
         Rows are linear functionals of the field: ``q = functionals @ p``
         (e.g. panel area times normal component for a force). Needed only by
         :meth:`predict_integrated`.
-    separate_modes : "auto" or int >= 0, default "auto"
-        Modes of largest amplitude variance that get a regressor of their own
-        (a clone of ``regressor``); the other modes share one (see
-        :func:`mode_groups`). ``"auto"``: the fewest modes holding 99.99 % of
-        the amplitude variance, at most 8. ``0`` fits all modes with one
-        regressor (one shared Kriging theta, as DACE and the dissertation).
-        Outputs of very different energy are the reason: with one shared
-        theta the many low-energy modes, each normalized to unit variance,
-        pull the correlation model of the dominant modes towards noise.
+    mode_groups : "auto", "separate" or int >= 1, default "auto"
+        The modes are fitted in groups of similar amplitude variance, each
+        with its own clone of ``regressor`` (see :func:`group_modes`):
+        ``"auto"`` makes at most 8 groups, an int at most that many, ``1`` one
+        regressor for all modes (one shared Kriging theta, as DACE and the
+        dissertation), ``"separate"`` one per mode. Outputs of very different
+        energy are the reason: with one shared theta the many low-energy modes,
+        each normalized to unit variance, pull the correlation model of the
+        dominant modes towards noise.
 
     Attributes
     ----------
@@ -479,9 +477,9 @@ class PODSurrogate(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
     regressor_ : estimator or ModeGroups
         Fitted regressor of the scaled amplitudes (``basis_.transform``) of the
         first ``n_modes_regressed_`` modes; a :class:`ModeGroups` (one fitted
-        clone per group) when ``separate_modes`` splits them.
+        clone per group) when ``mode_groups`` splits them.
     mode_groups_ : list of numpy.ndarray
-        The groups of regressed modes (:func:`mode_groups`).
+        The groups of regressed modes (:func:`group_modes`).
     n_modes_regressed_ : int
         Modes whose singular value is numerically nonzero (above
         ``s_max * max(n_samples, n_points) * eps``). Only these are given to
@@ -497,11 +495,11 @@ class PODSurrogate(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
         Points per field.
     """
 
-    def __init__(self, basis=None, regressor=None, functionals=None, separate_modes="auto"):
+    def __init__(self, basis=None, regressor=None, functionals=None, mode_groups="auto"):
         self.basis = basis
         self.regressor = regressor
         self.functionals = functionals
-        self.separate_modes = separate_modes
+        self.mode_groups = mode_groups
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -529,7 +527,7 @@ class PODSurrogate(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
         self._single = np.ndim(Y) == 1
         Y = np.asarray(Y, dtype=float).reshape(X.shape[0], -1)
         basis = _clone_basis(self.basis)
-        separate = _check_separate_modes(self.separate_modes, "PODSurrogate")
+        groups = _check_mode_groups(self.mode_groups, "PODSurrogate")
         if self.functionals is not None:
             _check_functionals(self.functionals, Y.shape[1])
         if self.regressor is None:
@@ -543,7 +541,7 @@ class PODSurrogate(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
         k = int(np.count_nonzero(sv > sv[0] * max(Y.shape) * np.finfo(float).eps))
         self.n_modes_regressed_ = k
         A = self.basis_.transform(Y)[:, :k]
-        self.mode_groups_ = mode_groups(A, separate)
+        self.mode_groups_ = group_modes(A, groups)
         self.regressor_ = _fit_groups(
             regressor,
             self.mode_groups_,
@@ -635,11 +633,11 @@ class MultiFidelityPOD(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator
     functionals : array_like of shape (n_quantities, n_points), optional
         Linear functionals for :meth:`predict_integrated` (forces, moments,
         generalized forces).
-    separate_modes : "auto" or int >= 0, default "auto"
-        Modes of largest (expensive) amplitude variance that get a co-Kriging
-        of their own, as in :class:`PODSurrogate`; ``0`` fits all modes with
-        one co-Kriging (shared correlation per level, the dissertation's
-        setting).
+    mode_groups : "auto", "separate" or int >= 1, default "auto"
+        Modes fitted in groups of similar (expensive) amplitude variance, each
+        with its own co-Kriging, as in :class:`PODSurrogate`; ``1`` fits all
+        modes with one co-Kriging (shared correlation per level, the
+        dissertation's setting).
 
     Attributes
     ----------
@@ -651,11 +649,11 @@ class MultiFidelityPOD(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator
     n_points_ : int
     """
 
-    def __init__(self, basis=None, cokriging=None, functionals=None, separate_modes="auto"):
+    def __init__(self, basis=None, cokriging=None, functionals=None, mode_groups="auto"):
         self.basis = basis
         self.cokriging = cokriging
         self.functionals = functionals
-        self.separate_modes = separate_modes
+        self.mode_groups = mode_groups
 
     def fit(self, X_cheap, P_cheap, X_exp, P_exp):
         """Build the expensive basis, project both snapshot sets and fit the co-Kriging.
@@ -683,7 +681,7 @@ class MultiFidelityPOD(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator
         from romkit._cokriging import CoKriging
 
         basis = _clone_basis(self.basis)
-        separate = _check_separate_modes(self.separate_modes, "MultiFidelityPOD")
+        groups = _check_mode_groups(self.mode_groups, "MultiFidelityPOD")
         if self.cokriging is not None and not isinstance(self.cokriging, CoKriging):
             raise ValueError(
                 f"`cokriging` must be a CoKriging or None; got {type(self.cokriging).__name__}."
@@ -695,7 +693,7 @@ class MultiFidelityPOD(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator
         Vc = self.basis_.project(Pc)  # Eq. 2.30
         ck = CoKriging() if self.cokriging is None else clone(self.cokriging)
         # groups by the variance of the expensive amplitudes in field units (V S)
-        self.mode_groups_ = mode_groups(Ve * self.basis_.singular_values_, separate)
+        self.mode_groups_ = group_modes(Ve * self.basis_.singular_values_, groups)
 
         def fit(est, g, single):
             cols = g[0] if single else g

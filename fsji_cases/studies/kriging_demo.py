@@ -142,7 +142,7 @@ def _run_piece(task: dict) -> dict:
         basis=PODBasis(energy=cfg["energy"]),
         regressor=Kriging(poly=cfg["poly"], theta_bounds=(1e-3, 1e2)),
         functionals=L,
-        separate_modes=0,
+        mode_groups=1,
     )
     loo = leave_one_out(surrogate, X, Y)  # closed form: theta and basis held fixed
     q_true, q_loo = Y @ L.T, loo.predictions @ L.T

@@ -176,7 +176,7 @@ def test_surrogate_closed_form_loo_matches_refit_at_fixed_theta():
     # the default regressor: Kriging, one per dominant mode plus one for the rest
     default = PODSurrogate().fit(X, Y)
     assert all(isinstance(e, Kriging) for e in default.regressor_.estimators)
-    assert isinstance(PODSurrogate(separate_modes=0).fit(X, Y).regressor_, Kriging)
+    assert isinstance(PODSurrogate(mode_groups=1).fit(X, Y).regressor_, Kriging)
     np.testing.assert_allclose(closed.predictions, refit.predictions, rtol=1e-8, atol=1e-9)
 
 
@@ -210,3 +210,61 @@ def test_energy_ratio_is_scale_free():
         b = PODBasis(energy=0.9).fit(P * scale)
         np.testing.assert_allclose(b.energy_ratio_, ref, rtol=1e-12)
         assert b.n_components_ == PODBasis(energy=0.9).fit(P).n_components_
+
+
+def test_group_modes_by_energy():
+    from romkit._pod import GROUP_VARIANCE_RATIO, group_modes
+
+    rng = np.random.default_rng(7)
+    # amplitude stds 10, 9 (one group: variances within 3x), 3, 1, 0.5, 0.1 x 20
+    scales = np.array([10.0, 9.0, 3.0, 1.0, 0.5] + [0.1] * 20)
+    A = rng.normal(size=(40, scales.size)) * scales
+    groups = group_modes(A)
+    assert sorted(np.concatenate(groups).tolist()) == list(range(scales.size))
+    var = A.var(axis=0)
+    for g in groups[:-1]:
+        assert var[g].max() / var[g].min() <= GROUP_VARIANCE_RATIO
+    assert groups[0].tolist() == [0, 1] and len(groups[-1]) >= 20
+    assert [g.tolist() for g in group_modes(A, 1)] == [list(range(scales.size))]
+    assert len(group_modes(A, 2)) == 2 and len(group_modes(A, "separate")) == scales.size
+
+
+def test_default_mode_groups_beat_one_shared_theta_on_modes_of_different_energy():
+    # issue 15 sec. 3: POD amplitudes of very different energy under one shared Kriging theta
+    from romkit import Kriging
+
+    rng = np.random.default_rng(8)
+    X = rng.uniform(0, 1, (60, 2))
+    Xt = rng.uniform(0, 1, (200, 2))
+    s = np.linspace(0, 1, 80)
+
+    def field(X):
+        smooth = np.sin(2 * np.pi * s + 2 * X[:, :1]) * (1 + X[:, 1:])
+        rough = 0.01 * np.sin(25 * X[:, :1] * X[:, 1:] + 10 * s)
+        return smooth + rough
+
+    P, Pt = field(X), field(Xt)
+    errs = {}
+    for groups in (1, "auto", "separate"):
+        sur = PODSurrogate(regressor=Kriging(), mode_groups=groups).fit(X, P)
+        errs[groups] = np.median(
+            np.linalg.norm(sur.predict(Xt) - Pt, axis=1) / np.linalg.norm(Pt, axis=1)
+        )
+        if groups == "auto":
+            assert 1 < len(sur.mode_groups_) <= 8
+            # closed-form LOO is still available and per group
+            assert sur.loo_predict().shape == P.shape
+    assert errs["auto"] < 0.5 * errs[1], errs
+    assert errs["auto"] < 1.5 * errs["separate"], errs
+
+
+def test_bad_mode_groups_raise():
+    from romkit import CoKriging, MultiFidelityPOD
+
+    X = np.random.default_rng(0).uniform(size=(6, 2))
+    P = np.column_stack([X.sum(axis=1), X[:, 0] ** 2, np.sin(X[:, 1])])
+    for bad in (0, -1, "all", 1.5, True):
+        with pytest.raises(ValueError, match="'mode_groups' parameter of PODSurrogate"):
+            PODSurrogate(mode_groups=bad).fit(X, P)
+    with pytest.raises(ValueError, match="'mode_groups' parameter of MultiFidelityPOD"):
+        MultiFidelityPOD(cokriging=CoKriging(rho="ls"), mode_groups=0).fit(X, P, X, P)
