@@ -31,6 +31,8 @@ __all__ = [
     "MultiFidelityPOD",
     "PODBasis",
     "PODSurrogate",
+    "SMTRegressor",
+    "datasets",
     "dynamics",
     "load",
     "sampling",
@@ -41,10 +43,11 @@ __all__ = [
 ]
 
 if _typing.TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
-    from romkit import dynamics, stability, validation
+    from romkit import datasets, dynamics, stability, validation
     from romkit._cokriging import CoKriging
     from romkit._kriging import Kriging
     from romkit._pod import MultiFidelityPOD, PODBasis, PODSurrogate
+    from romkit._smt import SMTRegressor
 
 # heavy public name -> the module that defines it (loaded on first access)
 _LAZY = {
@@ -53,9 +56,11 @@ _LAZY = {
     "MultiFidelityPOD": "romkit._pod",
     "PODBasis": "romkit._pod",
     "PODSurrogate": "romkit._pod",
+    "datasets": "romkit.datasets",
     "dynamics": "romkit.dynamics",
     "stability": "romkit.stability",
     "validation": "romkit.validation",
+    "SMTRegressor": "romkit._smt",
 }
 
 
