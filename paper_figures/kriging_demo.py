@@ -60,7 +60,7 @@ def draw(out_dir: str | Path) -> Path:
     ax.set_xticks(range(len(sizes)), [str(n) for n in sizes])
     ax.set_yscale("log")
     ax.set_xlabel("training samples n")
-    ax.set_ylabel("LOO normalized L2 field error")
+    ax.set_ylabel("LOO normalized $L_2$ field error (-)")
     ax.legend(fontsize=8)
     ax.set_title("closed-form LOO field error")
 
@@ -71,13 +71,21 @@ def draw(out_dir: str | Path) -> Path:
         ax.fill_between(sub.n_train, sub.lower, sub.upper, color=c, alpha=0.25)
         ax.plot(sub.n_train, sub["median"], "o-", color=c, label=_LABELS.get(metric, metric))
         ax.plot(sub.n_train, sub.median_holdout, "x--", color=c, alpha=0.8)
+    from matplotlib.lines import Line2D
+
+    handles, labels = ax.get_legend_handles_labels()
+    handles += [
+        Line2D([], [], color="0.3", marker="o"),
+        Line2D([], [], color="0.3", marker="x", ls="--"),
+    ]
+    labels += ["median of LOO, band: 95 % CI", "median on a hold-out set"]
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xticks(sizes, [str(n) for n in sizes])
     ax.minorticks_off()
     ax.set_xlabel("training samples n")
-    ax.set_ylabel("median relative error (o LOO, x hold-out)")
-    ax.legend(fontsize=8)
+    ax.set_ylabel("median relative error (-)")
+    ax.legend(handles, labels, fontsize=7)
     ax.set_title("median and 95% CI per metric")
 
     ax = axes[2]
@@ -88,7 +96,7 @@ def draw(out_dir: str | Path) -> Path:
     ax.legend(fontsize=8)
     ax.set_yscale("log")
     ax.set_xlabel("number of modes retained")
-    ax.set_ylabel("1 - cumulative energy ratio")
+    ax.set_ylabel("1 - cumulative energy ratio (-)")
     ax.set_title(f"POD energy decay (n = {int(energy.n_train.iloc[0])})")
     fig.suptitle("Kriging + LOO demonstration on an analytic field (not dissertation data)")
     fig.tight_layout()

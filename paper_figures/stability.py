@@ -24,6 +24,40 @@ __all__ = ["draw_all", "fig_boundary_3d", "fig_convergence", "fig_responses", "f
 
 _COLORS = {"baseline": "tab:blue", "finned": "tab:red"}
 _NAMES = {"baseline": "advanced concept (finless)", "finned": "state of the art (finned)"}
+_MARKERS = {"baseline": ("o", 40), "finned": ("^", 16)}  # both vehicles share the samples
+_BOXES = {"table74": "the Table 7.4 box", "extended": "the extended box (stiffness down to 1 %)"}
+
+
+def _box_name(box: str) -> str:
+    return _BOXES.get(box, f"box '{box}'")
+
+
+def _say(ax, text: str, **kw):
+    """Write a sentence in the middle of ``ax`` (2-D or 3-D axes)."""
+    style = {"ha": "center", "va": "center", "fontsize": 9, "wrap": True}
+    style["bbox"] = {"facecolor": "white", "edgecolor": "0.6", "alpha": 0.9}
+    style.update(kw)
+    if hasattr(ax, "text2D"):
+        return ax.text2D(0.5, 0.5, text, transform=ax.transAxes, **style)
+    return ax.text(0.5, 0.5, text, transform=ax.transAxes, **style)
+
+
+def _runs(out_dir: Path, box: str) -> pd.DataFrame:
+    p = out_dir / "edsd_runs.csv"
+    if not p.exists():
+        return pd.DataFrame(columns=["box", "vehicle", "n_evaluations", "n_unstable"])
+    r = pd.read_csv(p)
+    return r[r.box == box]
+
+
+def _no_unstable_sentence(out_dir: Path, box: str) -> str:
+    r = _runs(out_dir, box)
+    counts = ", ".join(f"{int(n)} per vehicle" for n in sorted(set(r.n_evaluations)))
+    return (
+        f"No unstable sample in {_box_name(box)}"
+        + (f" ({counts})" if counts else "")
+        + ":\nevery simulated flight is stable, so there is no boundary to draw."
+    )
 
 
 def fig_responses(out_dir: Path):
@@ -39,24 +73,28 @@ def fig_responses(out_dir: Path):
         squeeze=False,
         layout="constrained",
     )
+    st_path = out_dir / "response_stability.csv"
+    st = pd.read_csv(st_path) if st_path.exists() else None
     for j, pct in enumerate(pcts):
         d = df[df.stiffness_pct == pct]
         axes[0, j].plot(d.t, d.alpha_deg, "k")
-        axes[0, j].set_ylabel("alpha (deg)")
-        axes[0, j].set_title(f"12 km, Mach 3, {pct:.0f} % stiffness")
+        axes[0, j].set_ylabel(r"angle of attack $\alpha$ (deg)")
+        title = f"12 km, Mach 3, {pct:g} % stiffness"
+        r = st[st.stiffness_pct == pct] if st is not None else ()
+        if len(r):  # the verdict goes in the title, where it cannot sit on a curve
+            title += "\nARMA(2,1): " + ("unstable" if int(r.label.iloc[0]) else "stable")
+        axes[0, j].set_title(title)
         axes[1, j].plot(d.t, d.d_alpha_deg, "tab:blue")
-        axes[1, j].set_ylabel("alpha - unperturbed (deg)")
+        axes[1, j].set_ylabel(r"$\Delta\alpha$ (deg)")
         axes[2, j].plot(d.t, 1000 * d.d_tip_deflection, "tab:red")
-        axes[2, j].set_ylabel("nose deflection - unperturbed (mm)")
-        axes[2, j].set_xlabel("t (s)")
-    st_path = out_dir / "response_stability.csv"
-    if st_path.exists():
-        st = pd.read_csv(st_path)
-        for j, pct in enumerate(pcts):
-            r = st[st.stiffness_pct == pct]
-            if len(r):
-                verdict = "unstable" if int(r.label.iloc[0]) else "stable"
-                axes[0, j].text(0.02, 0.9, f"ARMA(2,1): {verdict}", transform=axes[0, j].transAxes)
+        axes[2, j].set_ylabel(r"$\Delta$ nose deflection (mm)")
+        axes[2, j].set_xlabel("time (s)")
+        for ax in axes[:, j]:
+            ax.grid(alpha=0.3)
+    fig.suptitle(
+        "Figs. 7.14-7.15: responses to a pitch perturbation at three stiffness levels "
+        "($\\Delta$: minus the unperturbed flight; label from ARMA(2,1) on the response)"
+    )
     return savefig(fig, out_dir / "fig_7_14_15_responses.png")
 
 
@@ -102,10 +140,13 @@ def _crossing_surface(grid: pd.DataFrame):
 
 def fig_boundary_3d(out_dir: Path, box: str):
     """Fig. 7.16: boundary surfaces and samples in (Mach, stiffness, altitude)."""
+    from matplotlib.lines import Line2D
+
     plt = use_agg()
     fig = plt.figure(figsize=(7.5, 6))
     ax = fig.add_subplot(111, projection="3d")
     log = box == "extended"
+    n_unstable = 0
 
     def kval(k):
         return np.log10(k) if log else k
@@ -119,21 +160,32 @@ def fig_boundary_3d(out_dir: Path, box: str):
                 ax.plot([], [], color=_COLORS[v], label=f"{_NAMES[v]} boundary")
         sm = _samples(out_dir, box, v)
         if sm is not None and len(sm):
+            marker, size = _MARKERS[v]
             ax.scatter(
                 sm.mach,
                 kval(sm.stiffness_pct),
                 sm.altitude_km,
-                s=14,
+                s=size,
+                marker=marker,
                 c=np.where(sm.label == 1, "k", "w"),
                 edgecolors=_COLORS[v],
                 depthshade=False,
             )
+            ax.plot([], [], marker, mfc="w", mec=_COLORS[v], ls="", label=f"{_NAMES[v]} samples")
+            n_unstable += int((sm.label == 1).sum())
     ax.set_xlabel("Mach")
-    ax.set_ylabel("log10 stiffness (% baseline)" if log else "stiffness (% baseline)")
+    ax.set_ylabel(r"$\log_{10}$ stiffness (% of baseline)" if log else "stiffness (% of baseline)")
     ax.set_zlabel("altitude (km)")
-    ax.set_title(f"Stability boundaries, box '{box}' (filled dots: unstable samples)")
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(loc="upper left", fontsize=8)
+    handles, labels = ax.get_legend_handles_labels()
+    if n_unstable:
+        handles.append(Line2D([], [], marker="o", mfc="k", mec="0.3", ls=""))
+        labels.append("filled: unstable sample")
+    title = f"Fig. 7.16: stability boundaries in {_box_name(box)}"
+    if not n_unstable:  # above the axes: inside, the sentence would sit on the samples
+        title += "\n" + _no_unstable_sentence(out_dir, box)
+    ax.set_title(title, fontsize=10)
+    if handles:
+        ax.legend(handles, labels, loc="upper left", fontsize=8)
     return savefig(fig, out_dir / f"fig_7_16_boundary_3d_{box}.png")
 
 
@@ -142,7 +194,8 @@ def fig_side_view(out_dir: Path, box: str):
     plt = use_agg()
     fig, ax = plt.subplots(figsize=(6.5, 5))
     styles = ["-", "--", ":", "-.", (0, (5, 1))]
-    for v in _vehicles(out_dir, box):
+    vehicles = _vehicles(out_dir, box)
+    for v in vehicles:
         g = pd.read_csv(out_dir / f"boundary_grid_{box}_{v}.csv")
         machs = np.sort(g.mach.unique())
         for i, m in enumerate(machs):
@@ -153,16 +206,33 @@ def fig_side_view(out_dir: Path, box: str):
             zz = z.to_numpy()
             if zz.min() < 0 < zz.max():
                 ax.contour(h, k, zz, levels=[0.0], colors=_COLORS[v], linestyles=[styles[i % 5]])
-            ax.plot(
-                [], [], color=_COLORS[v], linestyle=styles[i % 5], label=f"{_NAMES[v]}, M {m:.1f}"
-            )
+                ax.plot(
+                    [],
+                    [],
+                    color=_COLORS[v],
+                    linestyle=styles[i % 5],
+                    label=f"{_NAMES[v]}, Mach {m:.1f}",
+                )
     if box == "extended":
         ax.set_yscale("log")
+    if not ax.get_legend_handles_labels()[0]:
+        samples = [
+            s for v in ("baseline", "finned") if (s := _samples(out_dir, box, v)) is not None
+        ]
+        if samples:  # the axes show the box that was searched
+            sm = pd.concat(samples)
+            ax.set_xlim(sm.altitude_km.min(), sm.altitude_km.max())
+            ax.set_ylim(sm.stiffness_pct.min(), sm.stiffness_pct.max())
+        unstable = any(int((s.label == 1).sum()) for s in samples)
+        _say(
+            ax,
+            "No boundary crosses this box." if unstable else _no_unstable_sentence(out_dir, box),
+        )
     ax.set_xlabel("altitude (km)")
-    ax.set_ylabel("stiffness (% baseline)")
-    ax.set_title(f"Boundary seen along the Mach axis, box '{box}' (unstable below)")
+    ax.set_ylabel("stiffness (% of baseline)")
+    ax.set_title(f"Fig. 7.17: boundaries seen along the Mach axis, {_box_name(box)}", fontsize=10)
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, title="unstable below each line", title_fontsize=7)
     return savefig(fig, out_dir / f"fig_7_17_side_view_{box}.png")
 
 
@@ -170,6 +240,7 @@ def fig_convergence(out_dir: Path, box: str):
     """EDSD change fraction r_k per iteration (``edsd_history_<box>_<vehicle>.csv``)."""
     plt = use_agg()
     fig, ax = plt.subplots(figsize=(6, 4))
+    drawn = False
     for v in ("baseline", "finned"):
         p = out_dir / f"edsd_history_{box}_{v}.csv"
         if not p.exists():
@@ -184,11 +255,25 @@ def fig_convergence(out_dir: Path, box: str):
                 color=_COLORS[v],
                 label=_NAMES[v],
             )
-    ax.axhline(4e-3, color="gray", lw=0.8, ls="--", label="eps1 = 4e-3")
-    ax.set_xlabel("simulations")
-    ax.set_ylabel("fraction of convergence points changing class")
-    ax.set_title(f"EDSD convergence, box '{box}'")
-    ax.legend(fontsize=8)
+            drawn = True
+    ax.set_xlabel("simulations (EDSD samples)")
+    ax.set_ylabel("fraction of convergence points changing class (-)")
+    ax.set_title(f"EDSD convergence (Sec. 2.4.2) in {_box_name(box)}", fontsize=10)
+    if drawn:
+        ax.axhline(
+            4e-3, color="gray", lw=0.8, ls="--", label=r"$\epsilon_1$ = 4e-3 (converged below)"
+        )
+        ax.legend(fontsize=8)
+    else:
+        ax.set_yticks([])
+        ax.set_xticks([])
+        r = _runs(out_dir, box)
+        n = ", ".join(f"{int(k)}" for k in sorted(set(r.n_evaluations))) or "the initial"
+        _say(
+            ax,
+            f"EDSD did not iterate: the {n} initial samples of each vehicle\n"
+            "are all of one class (stable), so there is no SVM boundary to refine.",
+        )
     return savefig(fig, out_dir / f"edsd_convergence_{box}.png")
 
 
