@@ -136,6 +136,7 @@ API_MODULES = {
     "aerodynamics, flexible flight.",
     "fsji_cases.jet_interaction": "The semi-empirical jet-interaction model.",
     "fsji_cases.msd": "The nonlinear mass-spring-damper benchmark of Sec. 6.3.",
+    "fsji_cases.envelope": "The dissertation's 9-parameter FSJI flight-envelope design.",
 }
 
 
