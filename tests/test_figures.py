@@ -125,3 +125,21 @@ def test_msd_axes_carry_units(outputs, watched):
     texts = " ".join(t for info in watched.values() for t in info["texts"])
     assert "(mm/N)" in texts and "t (s)" in texts and "m/N$^2$" in texts
     assert "[s]" not in texts
+
+
+def test_units_are_written_in_parentheses_everywhere():
+    """One unit style, '(s)', in every figure module: no '[s]'-style units in axis labels."""
+    import re
+    from pathlib import Path
+
+    import paper_figures
+
+    root = Path(paper_figures.__file__).parent
+    bracketed = re.compile(r"""set_[xyz]label\(r?f?["'][^"']*\[[^\]"']+\]""")
+    offenders = [
+        f"{path.name}:{i}: {line.strip()}"
+        for path in sorted(root.glob("*.py"))
+        for i, line in enumerate(path.read_text().splitlines(), 1)
+        if bracketed.search(line)
+    ]
+    assert not offenders, offenders
