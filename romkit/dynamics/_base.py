@@ -79,8 +79,10 @@ class SignalModel(BaseEstimator):
     signal. Everything a prediction needs is computed in ``fit``: ``predict``
     only validates the signal and evaluates.
 
-    Shared behaviour
-    ----------------
+    Notes
+    -----
+    Shared behaviour:
+
     * ``predict(u, u_past=None)``: ``u`` one signal ``(n_steps, n_inputs)``
       (1-D: one input), a list of them, or a 3-D array; the result has the
       same form. ``u_past`` is the input applied *before* ``u`` (same forms,
