@@ -1,0 +1,291 @@
+"""A loads reduced-order model built from any steady and unsteady loads solver (Sec. 6.1).
+
+The dissertation's FSJI ROM (Sec. 6.1-6.2) has two parts, both assembled here
+from romkit pieces so that a user can build one from their own solver:
+
+* a **steady model** (:class:`SteadyLoadsROM`): POD of the surface-pressure
+  snapshots plus Kriging of the modal amplitudes over the 9 model inputs
+  (:class:`romkit.PODSurrogate`), the forces, moments and generalized forces
+  either integrated from the predicted field (linear functionals) or modelled
+  directly by a Kriging of the load coefficients;
+* a **linear unsteady model**: step responses (Eq. 6.1) identified at sampled
+  flight conditions and Kriged over them (:class:`romkit.dynamics.KernelSurrogate`),
+  corrected toward the steady model by the nonlinear correction factor
+  (Eq. 2.4-2.6, :class:`romkit.dynamics.NonlinearCorrection`), assembled by
+  :func:`ncf_model`.
+
+:class:`PerOutputKriging` is the second multi-output strategy the steady model
+chooses between by leave-one-out: one Kriging (own theta) per output column
+instead of one shared theta for all of them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin, clone
+from sklearn.utils.validation import check_is_fitted
+
+from romkit.utils import check_array
+
+__all__ = ["PerOutputKriging", "SteadyLoadsROM", "VaryingOutputs", "ncf_model"]
+
+
+def _default_kriging():
+    from romkit import Kriging
+
+    return Kriging(poly=1)
+
+
+class PerOutputKriging(RegressorMixin, BaseEstimator):
+    """One regressor per output column (own hyperparameters), with closed-form LOO.
+
+    ``romkit.Kriging`` fitted on several outputs shares one correlation model
+    (one theta) between them; here each output gets its own. The closed-form
+    leave-one-out of each column's regressor (``loo_predict``) is stacked, so
+    :func:`romkit.validation.leave_one_out` and :class:`romkit.PODSurrogate`
+    keep their closed form.
+
+    Parameters
+    ----------
+    estimator : regressor, optional
+        Unfitted single-output regressor, cloned per column. Default
+        ``romkit.Kriging(poly=1)``.
+
+    Attributes
+    ----------
+    estimators_ : list of fitted regressors
+        One per output column.
+    n_outputs_ : int
+    """
+
+    def __init__(self, estimator=None):
+        self.estimator = estimator
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        tags.target_tags.single_output = True
+        return tags
+
+    def fit(self, X, y):
+        """Fit one clone of ``estimator`` per column of ``y``.
+
+        Parameters
+        ----------
+        X : array_like of shape (n_samples, n_features)
+        y : array_like of shape (n_samples,) or (n_samples, n_outputs)
+
+        Returns
+        -------
+        self
+        """
+        X = check_array(X, "X", ndim=2, min_rows=2)
+        Y = check_array(y, "y", ndim=(1, 2), min_rows=2)
+        if Y.shape[0] != X.shape[0]:
+            raise ValueError(
+                f"`X` and `y` must have the same number of rows; got {X.shape[0]} and {Y.shape[0]}."
+            )
+        self._single = Y.ndim == 1
+        Y = Y.reshape(X.shape[0], -1)
+        base = _default_kriging() if self.estimator is None else self.estimator
+        self.estimators_ = [clone(base).fit(X, Y[:, j]) for j in range(Y.shape[1])]
+        self.n_outputs_ = Y.shape[1]
+        self.n_features_in_ = X.shape[1]
+        return self
+
+    def _stack(self, cols):
+        out = np.column_stack([np.asarray(c, dtype=float).reshape(-1) for c in cols])
+        return out[:, 0] if self._single else out
+
+    def predict(self, X):
+        """Predictions of every column's regressor, shape (n, n_outputs)."""
+        check_is_fitted(self)
+        X = check_array(X, "X", ndim=2)
+        return self._stack([e.predict(X) for e in self.estimators_])
+
+    def loo_predict(self):
+        """Closed-form leave-one-out predictions, shape (n_samples, n_outputs)."""
+        check_is_fitted(self)
+        return self._stack([e.loo_predict() for e in self.estimators_])
+
+
+class VaryingOutputs(RegressorMixin, BaseEstimator):
+    """Regress only the output columns that vary; predict the constant ones as constants.
+
+    ``romkit.Kriging`` refuses a constant output column (zero process
+    variance). Kernels of many loads contain such columns (a load that does not
+    respond to an input, e.g. the side force to a pitch step of a body of
+    revolution, or the first lag of a causal response), so this wrapper fits
+    ``regressor`` on the varying columns only.
+
+    Parameters
+    ----------
+    regressor : regressor, optional
+        Unfitted multi-output regressor (default ``romkit.Kriging(poly=1)``).
+    rtol : float, default 1e-12
+        A column is constant when its peak-to-peak range is at most ``rtol``
+        times the largest absolute value in ``y`` (or exactly constant).
+
+    Attributes
+    ----------
+    regressor_ : fitted regressor or None
+        None when every column is constant.
+    varying_ : ndarray of bool, shape (n_outputs,)
+    constant_ : ndarray, shape (n_outputs,)
+        Column means (the prediction of the constant columns).
+    """
+
+    def __init__(self, regressor=None, rtol=1e-12):
+        self.regressor = regressor
+        self.rtol = rtol
+
+    def fit(self, X, y):
+        """Fit ``regressor`` on the varying columns of ``y`` (n_samples, n_outputs)."""
+        X = check_array(X, "X", ndim=2, min_rows=2)
+        Y = check_array(y, "y", ndim=2, min_rows=2)
+        self.constant_ = Y.mean(axis=0)
+        ptp = np.ptp(Y, axis=0)
+        self.varying_ = ptp > self.rtol * max(float(np.abs(Y).max()), 0.0)
+        base = _default_kriging() if self.regressor is None else self.regressor
+        self.regressor_ = clone(base).fit(X, Y[:, self.varying_]) if self.varying_.any() else None
+        self.n_features_in_ = X.shape[1]
+        return self
+
+    def _fill(self, n, part):
+        out = np.tile(self.constant_, (n, 1))
+        if part is not None:
+            out[:, self.varying_] = np.asarray(part, dtype=float).reshape(n, -1)
+        return out
+
+    def predict(self, X):
+        """Predictions, shape (n, n_outputs)."""
+        check_is_fitted(self)
+        X = check_array(X, "X", ndim=2)
+        part = None if self.regressor_ is None else self.regressor_.predict(X)
+        return self._fill(X.shape[0], part)
+
+    def loo_predict(self):
+        """Closed-form leave-one-out predictions (constant columns are exact)."""
+        check_is_fitted(self)
+        if self.regressor_ is None:
+            raise ValueError("Every output column is constant: there is nothing to cross-validate.")
+        part = self.regressor_.loo_predict()
+        return self._fill(part.shape[0], part)
+
+
+class SteadyLoadsROM(BaseEstimator):
+    """Steady loads model: a POD + Kriging field surrogate and direct models of the loads.
+
+    Parameters
+    ----------
+    field_model : romkit.PODSurrogate
+        Unfitted field surrogate of the surface pressure (cloned in ``fit``);
+        its ``functionals`` turn a field into the loads.
+    load_models : dict of str to regressor, optional
+        Unfitted regressors of the loads themselves, by name.
+    choice : sequence of str, optional
+        Per load, ``"integrated"`` (from the predicted field) or a key of
+        ``load_models``. Default: all integrated.
+
+    Attributes
+    ----------
+    field_model_ : fitted PODSurrogate
+    load_models_ : dict of fitted regressors (only those named in ``choice``)
+    choice_ : tuple of str
+    n_loads_ : int
+    """
+
+    def __init__(self, field_model, load_models=None, choice=None):
+        self.field_model = field_model
+        self.load_models = load_models
+        self.choice = choice
+
+    def fit(self, X, fields, loads=None):
+        """Fit the field surrogate, and the direct load models on ``loads``.
+
+        Parameters
+        ----------
+        X : array_like of shape (n_samples, n_inputs)
+        fields : array_like of shape (n_samples, n_points)
+        loads : array_like of shape (n_samples, n_loads), optional
+            Needed when ``choice`` names a direct model.
+
+        Returns
+        -------
+        self
+        """
+        X = check_array(X, "X", ndim=2, min_rows=2)
+        if self.field_model.functionals is None:
+            raise ValueError("`field_model` must have `functionals` (one row per load).")
+        n_loads = np.atleast_2d(self.field_model.functionals).shape[0]
+        choice = ("integrated",) * n_loads if self.choice is None else tuple(self.choice)
+        models = dict(self.load_models or {})
+        bad = [c for c in choice if c != "integrated" and c not in models]
+        if len(choice) != n_loads or bad:
+            raise ValueError(
+                f"`choice` must give one of 'integrated' or {sorted(models)} per load "
+                f"({n_loads}); got {self.choice!r}."
+            )
+        self.field_model_ = clone(self.field_model).fit(X, fields)
+        self.load_models_ = {}
+        used = sorted(set(choice) - {"integrated"})
+        if used:
+            if loads is None:
+                raise ValueError("`loads` must be given to fit the direct load models.")
+            Q = check_array(loads, "loads", ndim=2)
+            if Q.shape != (X.shape[0], n_loads):
+                raise ValueError(
+                    f"`loads` must have shape ({X.shape[0]}, {n_loads}); got {Q.shape}."
+                )
+            # each model is fitted on all loads (as it was cross-validated) and
+            # supplies the loads that chose it
+            for name in used:
+                cols = [j for j, c in enumerate(choice) if c == name]
+                self.load_models_[name] = (cols, clone(models[name]).fit(X, Q))
+        self.choice_ = choice
+        self.n_loads_ = n_loads
+        return self
+
+    def predict_fields(self, X):
+        """Predicted surface-pressure fields, shape (n, n_points)."""
+        check_is_fitted(self)
+        return self.field_model_.predict(X)
+
+    def predict_loads(self, X):
+        """Predicted loads, shape (n, n_loads): integrated or direct per ``choice``."""
+        check_is_fitted(self)
+        out = np.array(self.field_model_.predict_integrated(X), dtype=float)
+        for cols, model in self.load_models_.values():
+            out[:, cols] = np.asarray(model.predict(X), dtype=float).reshape(out.shape)[:, cols]
+        return out
+
+
+def ncf_model(kernel_surrogate, condition, steady, y0, input_ref, delta=None):
+    """Build the unsteady NCF model at one flight condition (Sec. 6.2.3, Eq. 6.1 + Eq. 2.4-2.6).
+
+    Parameters
+    ----------
+    kernel_surrogate : romkit.dynamics.KernelSurrogate
+        Fitted surrogate of the step responses over flight conditions.
+    condition : array_like of shape (n_parameters,)
+        Flight condition at which the step responses are predicted.
+    steady : callable
+        ``u (n_steps, n_inputs) -> y_ss (n_steps, n_outputs)``: the steady
+        (nonlinear) model evaluated along the input history.
+    y0 : array_like of shape (n_outputs,)
+        Steady loads at the reference input.
+    input_ref : array_like of shape (n_inputs,)
+        Reference input about which the step responses were identified.
+    delta : float, optional
+        Denominator floor of the correction factor (see
+        :class:`romkit.dynamics.NonlinearCorrection`).
+
+    Returns
+    -------
+    tuple of (StepResponseModel, NonlinearCorrection)
+        The linear convolution model (Eq. 6.1) and the corrected one.
+    """
+    from romkit.dynamics import NonlinearCorrection
+
+    linear = kernel_surrogate.model_at(condition, y0=y0, input_ref=input_ref)
+    return linear, NonlinearCorrection(linear, steady, delta=delta).fit()

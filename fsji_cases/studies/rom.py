@@ -1,0 +1,930 @@
+"""The FSJI reduced-order model across the flight envelope (dissertation Sec. 6.1-6.2).
+
+Trained on an engineering-level stand-in for FUN3D
+-----------------------------------------------------
+The dissertation trains its ROM on FUN3D RANS solutions. Here the
+"high-fidelity" level is the engineering-level loads model of
+:mod:`fsji_cases.vehicle` (shock-expansion panels + piston theory + the
+semi-empirical jet interaction; see :func:`steady_truth`), so every number this
+study writes is a property of the method on that stand-in, not a CFD number.
+The ``source`` column of each table says so.
+
+Steps (one section per dissertation step)
+-----------------------------------------
+1. Steady model (Sec. 6.1, 6.2.1): Latin hypercube of the Table 6.1
+   parameters mapped to the Table 6.2 inputs with the Fig. 6.1 clustering
+   (:func:`fsji_cases.envelope.fsji_clustered_sample`); the truth's pressure
+   coefficient field ``Cp = (p - p_inf)/q`` and its load coefficients
+   (C_X ... C_MZ, generalized force) at each sample. Candidates, all scored by
+   closed-form leave-one-out (:func:`romkit.validation.leave_one_out`):
+
+   * field: :class:`romkit.PODSurrogate` with ``r`` POD modes and either one
+     Kriging for all modal amplitudes (shared theta) or one per mode
+     (:class:`fsji_cases.loads_rom.PerOutputKriging`); the mode count and the
+     strategy with the lowest LOO median p/q MAE are kept;
+   * loads: integrated from the selected field model, or Kriged directly
+     (shared or per output); per load the lower LOO median wins.
+
+   Table 6.4 (``table_6_4.csv``): LOO median and 95 % bootstrap CI
+   (100 x n resamples) of the p/q MAE and of the load relative errors, plus a
+   *scaled* error ``|dC| / rms(C)`` (rms over the design) that stays
+   meaningful for loads whose value at a point can be near zero (C_MX of an
+   axisymmetric body; Sec. 6.2.1). Errors for n = 100, 300, 1030.
+   ``MAE of p/q`` equals the MAE of Cp: the two differ by ``p_inf/q = 2/(gamma
+   M^2)``, a known function of the input Mach number.
+
+Tables (CSV) and figures (``paper_figures.rom``) are written to ``out_dir``;
+pieces (truth snapshots, LOO results per design size) are cached in
+``out_dir/rom_pieces`` so that a rerun resumes.
+"""
+
+from __future__ import annotations
+
+import math
+import pickle
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+DESCRIPTION = (
+    "FSJI steady + unsteady loads ROM across the flight envelope (Sec. 6.1-6.2, Tables 6.4, "
+    "6.6, 6.7); trained on an engineering-level stand-in for FUN3D"
+)
+
+SOURCE_NOTE = "engineering-level stand-in for FUN3D (not a CFD number)"
+
+#: Table 6.4 dissertation values: quantity -> (median, lower, upper)
+TABLE_6_4_DISSERTATION = {
+    "p/q": (0.051, 0.049, 0.054),
+    "C_X": (0.044, 0.039, 0.050),
+    "C_Y": (0.027, 0.022, 0.034),
+    "C_Z": (0.065, 0.057, 0.074),
+    "C_MX": (0.506, 0.408, 0.606),
+    "C_MY": (0.107, 0.088, 0.128),
+    "C_MZ": (0.055, 0.047, 0.065),
+}
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything the study's numbers depend on (the reproduction uses the dissertation's)."""
+
+    sizes: tuple[int, ...] = (100, 300, 1030)
+    modes: tuple[int, ...] = (4, 8, 16, 32)
+    strategies: tuple[str, ...] = ("shared", "per_output")
+    n_x: int = 60
+    n_phi: int = 24
+    poly: int = 1
+    n_starts: int = 2
+    seed: int = 0
+    n_conditions: int = 24
+    dt: float = 1e-4
+    kernel_steps: int = 200
+    k_bars: tuple[float, ...] = (0.01, 0.1, 1.0)
+    periods: float = 2.0
+    maneuver_time: float = 1.0
+
+
+def settings(quick: bool = False) -> Settings:
+    """Return the full (dissertation) or quick settings."""
+    if quick:
+        return Settings(
+            sizes=(60, 100),
+            modes=(4, 8, 16),
+            n_x=40,
+            n_phi=16,
+            n_starts=1,
+            n_conditions=8,
+            kernel_steps=100,
+            k_bars=(0.1, 1.0),
+            periods=1.0,
+            maneuver_time=0.25,
+        )
+    return Settings()
+
+
+# --------------------------------------------------------------------------
+# the truth (high-fidelity level): engineering-level stand-in for FUN3D
+# --------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SteadyTruth:
+    """A steady loads solver seen by the ROM.
+
+    Attributes
+    ----------
+    load_names : tuple of str
+        Names of the loads (coefficient columns).
+    functionals : ndarray of shape (n_loads, n_panels)
+        ``loads ~= functionals @ Cp`` on the undeformed geometry.
+    x, phi : ndarray of shape (n_panels,)
+        Panel station (m) and azimuth (rad), for maps.
+    label : str
+    """
+
+    load_names: tuple
+    functionals: np.ndarray
+    x: np.ndarray
+    phi: np.ndarray
+    label: str
+
+
+_TRUTH_CACHE: dict = {}
+
+#: jet names of the truth in Table 6.2 order (attitude, divert 1, divert 2)
+JETS = ("attitude", "divert", "divert_2")
+#: Table 6.2 jet throttles are in MPa
+_MPA = 1e6
+
+
+def _truth_model(n_x: int, n_phi: int):
+    """Return the finless vehicle, its first bending mode and the 3-D loads model (cached)."""
+    key = (n_x, n_phi)
+    if key not in _TRUTH_CACHE:
+        from fsji_cases.vehicle.aero3d import AeroModel3D
+        from fsji_cases.vehicle.geometry import Vehicle
+        from fsji_cases.vehicle.structure import BeamStructure
+
+        veh = Vehicle.baseline()
+        modes = BeamStructure(veh, config=1, f1_hz=25.0).modes(1)
+        _TRUTH_CACHE[key] = (veh, modes, AeroModel3D(veh, modes, n_x=n_x, n_phi=n_phi))
+    return _TRUTH_CACHE[key]
+
+
+def steady_truth(s: Settings) -> SteadyTruth:
+    """Describe the steady truth (panel geometry, load functionals) for settings ``s``.
+
+    The loads are the truth's six coefficients (dissertation body frame: x nose,
+    y starboard, z down) and the first-bending generalized forces in both
+    planes as coefficients, ``Q / (q S_ref)``. ``functionals`` integrate a
+    ``Cp`` field on the *undeformed* surface; the truth integrates on the
+    deformed one, so a load integrated from even an exact field differs from the
+    truth's by the normal rotation (measured as the ``integrated`` columns).
+    """
+    veh, modes, aero = _truth_model(s.n_x, s.n_phi)
+    m = aero.mesh
+    a, n = m.areas, m.normals
+    r = m.centroids.copy()
+    r[:, 0] -= veh.x_cg
+    sref, lref = aero.s_ref_, aero.l_ref_
+    to_diss = np.array([-1.0, 1.0, -1.0])  # vehicle axes (x aft, z up) -> x nose, z down
+    f = -a[:, None] * n  # force per panel per unit Cp q, vehicle axes
+    mom = np.cross(r, f)
+    phi = aero.phi_panels_[:, 0]
+    L = np.vstack(
+        [
+            (f * to_diss).T / sref,
+            (mom * to_diss).T / (sref * lref),
+            f[:, 2] * phi / sref,
+            f[:, 1] * phi / sref,
+        ]
+    )
+    names = ("C_X", "C_Y", "C_Z", "C_MX", "C_MY", "C_MZ", "Q_1", "Q_1_lat")
+    return SteadyTruth(names, L, m.x.copy(), m.phi.copy(), SOURCE_NOTE)
+
+
+def _truth_loads(ld, sref) -> np.ndarray:
+    c = ld.coefficients
+    gen = np.asarray(ld.generalized_forces) / (ld.dynamic_pressure * sref)
+    return np.array([c["C_X"], c["C_Y"], c["C_Z"], c["C_MX"], c["C_MY"], c["C_MZ"], *gen[:2]])
+
+
+def _steady_task(task):
+    """Truth Cp fields and loads at a block of Table 6.2 inputs (picklable).
+
+    Returns ``(cp, loads, failures)``: the rows of ``cp`` and ``loads`` are the
+    inputs at which the truth returned a solution; ``failures`` maps the index
+    of every other input to the truth's error message. The engineering-level
+    truth has a validity range, as a CFD campaign has unconverged runs: the
+    jet-interaction wake of a jet on the leeward side at total incidence near
+    90 deg asks for a Prandtl-Meyer expansion past the vacuum limit, and the
+    model raises a ValueError there. Those samples are left out of the
+    training set and counted in ``truth_failures.csv``.
+    """
+    n_x, n_phi, Z = task
+    veh, modes, aero = _truth_model(n_x, n_phi)
+    cps, loads, failures = [], [], {}
+    for i, row in enumerate(np.atleast_2d(Z)):
+        alt, mach, aoa, aos, tip_lon, tip_lat, *jets = row
+        try:
+            ld = aero.loads(
+                alt * 1e3,
+                mach,
+                math.radians(aoa),
+                math.radians(aos),
+                eta=modes.eta_for_tip_deflection(tip_lon / 100.0, veh.length),
+                eta_lat=modes.eta_for_tip_deflection(tip_lat / 100.0, veh.length),
+                jets=dict(zip(JETS, np.asarray(jets) * _MPA, strict=True)),
+            )
+        except ValueError as exc:  # outside the truth's validity range (see docstring)
+            failures[i] = str(exc)
+            continue
+        cps.append(ld.cp)
+        loads.append(_truth_loads(ld, aero.s_ref_))
+    return np.asarray(cps), np.asarray(loads), failures
+
+
+# --------------------------------------------------------------------------
+# Sec. 6.1 / 6.2.1: steady model
+# --------------------------------------------------------------------------
+#: Table 6.5, the cross-validation point of Fig. 6.2, in Table 6.2 units
+#: (jet throttles given in % of the maximum, 10 MPa)
+TABLE_6_5 = np.array([19.5, 3.87, -8.88, -21.8, -1.12, 0.593, 2.19, -2.40, 3.20])
+
+
+def design(n: int, seed: int):
+    """Latin hypercube of Table 6.1 mapped to the Table 6.2 inputs (Fig. 6.1 clustering)."""
+    from fsji_cases.envelope import fsji_clustered_sample
+
+    return fsji_clustered_sample(n, optimization="maximin", random_state=seed + n)
+
+
+def _kriging(s: Settings):
+    from romkit import Kriging
+
+    return Kriging(poly=s.poly, n_starts=s.n_starts)
+
+
+def _regressor(strategy: str, s: Settings):
+    from fsji_cases.loads_rom import PerOutputKriging
+
+    if strategy == "shared":
+        return _kriging(s)
+    if strategy == "per_output":
+        return PerOutputKriging(_kriging(s))
+    raise ValueError(f"`strategy` must be 'shared' or 'per_output'; got {strategy!r}.")
+
+
+def _pq_mae(cp_true, cp_pred):
+    """Mean absolute error of p/q over the panels, one value per sample (Table 6.4)."""
+    return np.mean(np.abs(cp_pred - cp_true), axis=1)
+
+
+def field_candidates(X, cp, s: Settings) -> tuple[pd.DataFrame, dict]:
+    """Closed-form LOO of the POD + Kriging field model for every mode count and strategy.
+
+    Returns a table (strategy, modes, LOO median p/q MAE) and the LOO fields of
+    every candidate, keyed ``(strategy, modes)``.
+    """
+    from romkit import PODBasis, PODSurrogate
+
+    n = X.shape[0]
+    modes = tuple(r for r in s.modes if r < n)
+    rows, fields = [], {}
+    for strategy in s.strategies:
+        if strategy == "per_output":
+            # one regressor per mode: a mode's LOO amplitude does not depend on the others,
+            # so one fit with the most modes gives the LOO fields of every smaller count
+            r_max = max(modes)
+            sur = PODSurrogate(
+                basis=PODBasis(n_components=r_max), regressor=_regressor(strategy, s)
+            ).fit(X, cp)
+            a_loo = sur.regressor_.loo_predict()
+            for r in modes:
+                A = np.zeros((n, sur.basis_.n_components_))
+                k = min(r, sur.n_modes_regressed_)
+                A[:, :k] = a_loo[:, :k]
+                fields[(strategy, r)] = sur.basis_.inverse_transform(A)
+        else:
+            for r in modes:
+                sur = PODSurrogate(
+                    basis=PODBasis(n_components=r), regressor=_regressor(strategy, s)
+                ).fit(X, cp)
+                fields[(strategy, r)] = sur.loo_predict()
+        for r in modes:
+            e = _pq_mae(cp, fields[(strategy, r)])
+            rows.append({"strategy": strategy, "modes": r, "median_pq_mae": float(np.median(e))})
+    return pd.DataFrame(rows), fields
+
+
+def load_candidates(X, loads, s: Settings) -> dict:
+    """Closed-form LOO of the direct Kriging of the loads, per strategy."""
+    from romkit.validation import leave_one_out
+
+    return {
+        strategy: leave_one_out(_regressor(strategy, s), X, loads).predictions
+        for strategy in s.strategies
+    }
+
+
+def load_errors(q_true, q_pred, names, scale) -> pd.DataFrame:
+    """Relative (``|dC|/|C|``) and scaled (``|dC|/rms(C)``) errors per sample and load.
+
+    A load whose truth is zero to round-off everywhere (C_MX of a body of
+    revolution: every pressure force passes through the axis) has no relative
+    error; its relative-error column is left out and only the scaled error is
+    reported.
+    """
+    out = {}
+    for j, name in enumerate(names):
+        d = np.abs(q_pred[:, j] - q_true[:, j])
+        ref = np.abs(q_true[:, j])
+        if scale[j] > 0 and np.all(ref > 1e-9 * scale[j]):
+            out[f"rel_{name}"] = d / ref
+        out[f"scaled_{name}"] = d / (scale[j] if scale[j] > 0 else 1.0)
+    return pd.DataFrame(out)
+
+
+def steady_piece(task) -> dict:
+    """Truth snapshots, model selection and LOO errors for one design size (picklable)."""
+    n, s = task["n"], task["settings"]
+    truth = steady_truth(s)
+    cs = design(n, s.seed)
+    cp, loads, failures = _steady_task((s.n_x, s.n_phi, cs.inputs))
+    ok = np.array([i not in failures for i in range(n)])
+    X = cs.inputs[ok]
+    fail = pd.DataFrame(
+        [
+            {"n": n, "sample": i, "message": m, **dict(zip(_names(), cs.inputs[i]))}
+            for i, m in failures.items()
+        ],
+        columns=["n", "sample", "message", *_names()],
+    )
+    names = truth.load_names
+    scale = np.sqrt(np.mean(loads**2, axis=0))
+    # coefficients whose truth is round-off relative to the other coefficients
+    scale[scale < 1e-12 * scale.max()] = 0.0
+
+    table, fields = field_candidates(X, cp, s)
+    best = table.loc[table.median_pq_mae.idxmin()]
+    key = (best.strategy, int(best.modes))
+    cp_loo = fields[key]
+    q_int = cp_loo @ truth.functionals.T
+    direct = load_candidates(X, loads, s)
+
+    # per load: integrated from the field, or the better of the direct strategies
+    choice, q_best = [], np.empty_like(loads)
+    scores = {"integrated": q_int, **{f"direct_{k}": v for k, v in direct.items()}}
+    for j, name in enumerate(names):
+        if scale[j] == 0.0:  # identically zero truth: nothing to choose, integrate
+            med, pick = dict.fromkeys(scores, 0.0), "integrated"
+        else:
+            med = {
+                k: float(np.median(np.abs(v[:, j] - loads[:, j]) / scale[j]))
+                for k, v in scores.items()
+            }
+            pick = min(med, key=med.get)
+        choice.append(
+            {"n": n, "load": name, "choice": pick, **{f"scaled_{k}": m for k, m in med.items()}}
+        )
+        q_best[:, j] = scores[pick][:, j]
+
+    model_bytes = b""
+    if task.get("final"):
+        model_bytes = pickle.dumps(
+            final_model(X, cp, loads, key, [c["choice"] for c in choice], truth, s)
+        )
+    err = pd.DataFrame({"n": n, "sample": np.flatnonzero(ok), "pq_mae": _pq_mae(cp, cp_loo)})
+    err = pd.concat([err, load_errors(loads, q_best, names, scale)], axis=1)
+    err_int = load_errors(loads, q_int, names, scale).add_suffix("_integrated")
+    err = pd.concat([err, err_int], axis=1)
+    for k, (name, *_rest) in enumerate(_input_columns()):
+        err[name] = X[:, k]
+    table.insert(0, "n", n)
+    table["selected"] = [(r.strategy, int(r.modes)) == key for r in table.itertuples()]
+
+    # Fig. 6.2: the LOO sample nearest to the Table 6.5 condition (inputs scaled to ranges)
+    span = np.array([hi - lo for _, lo, hi, _ in _input_columns()])
+    i = int(np.argmin(np.linalg.norm((X - TABLE_6_5) / span, axis=1)))
+    fig62 = pd.DataFrame(
+        {
+            "n": n,
+            "sample": int(np.flatnonzero(ok)[i]),
+            "x": truth.x,
+            "phi": truth.phi,
+            "cp_truth": cp[i],
+            "cp_model": cp_loo[i],
+        }
+    )
+    return {
+        "errors": err,
+        "field_selection": table,
+        "load_selection": pd.DataFrame(choice),
+        "fig_6_2": fig62,
+        "inputs": pd.DataFrame(X, columns=_names()).assign(n=n),
+        "failures": fail,
+        "model": model_bytes,
+    }
+
+
+def final_model(X, cp, loads, key, choice, truth: SteadyTruth, s: Settings):
+    """Fit the steady ROM with the LOO-selected field model and per-load choice on all data."""
+    from fsji_cases.loads_rom import SteadyLoadsROM
+    from romkit import PODBasis, PODSurrogate
+
+    strategy, r = key
+    field = PODSurrogate(
+        basis=PODBasis(n_components=r),
+        regressor=_regressor(strategy, s),
+        functionals=truth.functionals,
+    )
+    models = {f"direct_{k}": _regressor(k, s) for k in s.strategies}
+    return SteadyLoadsROM(field, models, choice).fit(X, cp, loads)
+
+
+def _input_columns():
+    from fsji_cases.envelope import FSJI_INPUTS
+
+    return FSJI_INPUTS
+
+
+def _names():
+    return [c[0] for c in _input_columns()]
+
+
+_STEADY_PARTS = ("errors", "field_selection", "load_selection", "fig_6_2", "inputs", "failures")
+
+
+def _model_path(pieces: Path) -> Path:
+    return pieces / "steady_model.npz"
+
+
+def _steady_paths(pieces: Path, n: int) -> dict[str, Path]:
+    return {k: pieces / f"steady_{k}_n{n}.csv" for k in _STEADY_PARTS}
+
+
+def table_6_4(errors: pd.DataFrame, load_names) -> pd.DataFrame:
+    """Median and 95 % bootstrap CI (100 x n resamples) per quantity and design size.
+
+    One row per (n, quantity, metric); ``metric`` is ``relative`` (the
+    dissertation's ``|dC|/|C|``; MAE for p/q), ``scaled`` (``|dC|/rms(C)``) or
+    ``relative_integrated`` / ``scaled_integrated`` (loads integrated from the
+    predicted field, whatever the selection). Dissertation values beside ours.
+    """
+    from romkit.validation import bootstrap_median_ci
+
+    rows = []
+    for n, sub in errors.groupby("n", sort=True):
+        cols = {("p/q", "relative"): sub["pq_mae"]}
+        for name in load_names:
+            for metric, col in (
+                ("relative", f"rel_{name}"),
+                ("scaled", f"scaled_{name}"),
+                ("relative_integrated", f"rel_{name}_integrated"),
+                ("scaled_integrated", f"scaled_{name}_integrated"),
+            ):
+                if col in sub and sub[col].notna().all():
+                    cols[(name, metric)] = sub[col]
+        ci = bootstrap_median_ci({f"{q}|{m}": v for (q, m), v in cols.items()}, random_state=int(n))
+        for r in ci.itertuples():
+            q, m = r.metric.split("|")
+            d = TABLE_6_4_DISSERTATION.get(q) if m == "relative" else None
+            rows.append(
+                {
+                    "n": int(n),
+                    "quantity": q,
+                    "metric": m,
+                    "median": r.median,
+                    "lower": r.lower,
+                    "upper": r.upper,
+                    "dissertation_median": d[0] if d else np.nan,
+                    "dissertation_lower": d[1] if d else np.nan,
+                    "dissertation_upper": d[2] if d else np.nan,
+                }
+            )
+    out = pd.DataFrame(rows)
+    out["source"] = SOURCE_NOTE
+    return out
+
+
+def run_steady(out_dir: Path, s: Settings, executor=None) -> dict[str, pd.DataFrame]:
+    """Sec. 6.1 / 6.2.1 for every design size of ``s``; returns the steady tables."""
+    from fsji_cases.studies._resume import piece_dir
+    from romkit.utils import atomic_save_npz, atomic_to_csv, executor_map
+
+    pieces = piece_dir(Path(out_dir) / "rom_pieces" / "steady", asdict(s))
+    done, todo = {}, []
+    for n in s.sizes:
+        paths = _steady_paths(pieces, n)
+        final = n == max(s.sizes)
+        have = all(p.exists() for p in paths.values())
+        if have and (not final or _model_path(pieces).exists()):
+            done[n] = {k: pd.read_csv(p) for k, p in paths.items()}
+        else:
+            todo.append({"n": n, "settings": s, "final": final})
+
+    def save(i, result):
+        for k, p in _steady_paths(pieces, todo[i]["n"]).items():
+            atomic_to_csv(result[k], p)
+        if result["model"]:  # pickled bytes in an .npz, so piece_dir cleans it with the rest
+            atomic_save_npz(_model_path(pieces), model=np.frombuffer(result["model"], np.uint8))
+
+    results = executor_map(steady_piece, todo, executor, on_result=save)
+    for task, res in zip(todo, results):
+        done[task["n"]] = res
+    order = sorted(done)
+    cat = {k: pd.concat([done[n][k] for n in order], ignore_index=True) for k in _STEADY_PARTS}
+    names = steady_truth(s).load_names
+    tables = {
+        "steady_loo_errors": cat["errors"],
+        "steady_field_selection": cat["field_selection"],
+        "steady_load_selection": cat["load_selection"],
+        "table_6_4": table_6_4(cat["errors"], names),
+        "fig_6_1_inputs": cat["inputs"][cat["inputs"].n == order[-1]],
+        "fig_6_2_pressure": cat["fig_6_2"][cat["fig_6_2"].n == order[-1]],
+        "truth_failures": cat["failures"],
+    }
+    for name, df in tables.items():
+        atomic_to_csv(df, Path(out_dir) / f"{name}.csv")
+    model = pickle.loads(np.load(_model_path(pieces))["model"].tobytes())
+    return tables, model
+
+
+def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.DataFrame]:
+    """Run the ROM study; write the CSV tables and figures into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        Output folder (created); pieces are cached in ``out_dir/rom_pieces``.
+    quick : bool, default False
+        Smaller designs and grids (same code path).
+    executor : concurrent.futures.Executor, optional
+        Runs the design sizes (and the step-response simulations) in parallel.
+
+    Returns
+    -------
+    dict of str to pandas.DataFrame
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    s = settings(quick)
+    tables, steady_model = run_steady(out_dir, s, executor)
+    step_tables, ks = run_steps(out_dir, s, executor)
+    tables.update(step_tables)
+    tables.update(run_verification(out_dir, s, ks, steady_model, executor))
+
+    from paper_figures.rom import draw
+
+    draw(out_dir)
+    return tables
+
+
+# --------------------------------------------------------------------------
+# Sec. 6.1 Eq. 6.1 / 6.2.2: linear unsteady model (step responses over flight conditions)
+# --------------------------------------------------------------------------
+#: Table 6.3 step inputs: name, 1 % of the maximum amplitude, unit
+STEP_INPUTS = (
+    ("alpha", 1.2, "deg"),  # 1 % of 120 deg
+    ("eta_1", 0.05, "% L_ref tip"),  # 1 % of 5 % L_ref
+    ("jet", 0.1, "MPa"),  # 1 % of 10 MPa (Table 6.9: off -> 0.1 MPa)
+)
+#: Table 6.8 / 6.9 verification condition (altitude km, Mach)
+MEAN_CONDITION = (21.3, 3.0)
+#: Table 5.3 amplitudes used for the reduced-frequency sweeps (alpha deg, tip %, jet MPa)
+SWEEP_AMPLITUDES = (5.0, 0.5, 0.5)
+
+
+def condition_design(n: int, seed: int) -> np.ndarray:
+    """Latin hypercube of (altitude km, Mach) over Table 6.3 (12-30 km, Mach 2-4)."""
+    from romkit.sampling import latin_hypercube
+
+    return latin_hypercube(n, [[12.0, 30.0], [2.0, 4.0]], optimization="maximin", random_state=seed)
+
+
+def step_responses(simulate, u_ref, step_sizes, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Identify the unit step responses of ``simulate`` about ``u_ref`` (Eq. 6.1 kernels ``H_i^j``).
+
+    The step is applied at sample 1 of a record that starts at the reference
+    (sample 0), so a simulator that starts from the steady state of its first
+    input still sees the transient; the kernel is the change from the
+    reference run, divided by the step size, from sample 1 on.
+
+    Returns
+    -------
+    H : ndarray of shape (n_steps, n_outputs, n_inputs)
+    y_ref : ndarray of shape (n_steps, n_outputs)
+        The reference run (samples 1 ... n_steps).
+    """
+    u_ref = np.asarray(u_ref, dtype=float)
+    base = np.tile(u_ref, (n_steps + 1, 1))
+    y_ref = np.asarray(simulate(base), dtype=float)
+    H = np.empty((n_steps, y_ref.shape[1], u_ref.size))
+    for i, s in enumerate(step_sizes):
+        u = base.copy()
+        u[1:, i] += s
+        H[:, :, i] = (np.asarray(simulate(u), dtype=float)[1:] - y_ref[1:]) / s
+    return H, y_ref[1:]
+
+
+def _unsteady_truth(condition, u, dt, s: Settings) -> np.ndarray:
+    """Truth loads along ``u`` (n, 3: alpha deg, first-bending tip % L, attitude jet MPa).
+
+    At the flight ``condition`` (altitude km, Mach); pitch rate and modal rate
+    from the input history by finite differences.
+    """
+    veh, modes, aero = _truth_model(s.n_x, s.n_phi)
+    alt, mach = condition
+    u = np.asarray(u, dtype=float)
+    alpha = np.radians(u[:, 0])
+    eta = np.stack([modes.eta_for_tip_deflection(t / 100.0, veh.length) for t in u[:, 1]])
+    q = np.gradient(alpha, dt) if len(u) > 1 else np.zeros(1)
+    eta_dot = np.gradient(eta, dt, axis=0) if len(u) > 1 else np.zeros_like(eta)
+    out = np.empty((len(u), 8))
+    for k in range(len(u)):
+        ld = aero.loads(
+            alt * 1e3,
+            mach,
+            alpha[k],
+            0.0,
+            eta=eta[k],
+            eta_dot=eta_dot[k],
+            rates=(0.0, q[k], 0.0),
+            jets={"attitude": u[k, 2] * _MPA},
+        )
+        out[k] = _truth_loads(ld, aero.s_ref_)
+    return out
+
+
+def _step_task(task) -> np.ndarray:
+    condition, s, n_steps, dt = task["condition"], task["settings"], task["n_steps"], task["dt"]
+    H, _ = step_responses(
+        lambda u: _unsteady_truth(condition, u, dt, s),
+        np.zeros(3),
+        [st for _, st, _ in STEP_INPUTS],
+        n_steps,
+    )
+    return H
+
+
+def _kernel_scale(H: np.ndarray) -> np.ndarray:
+    """RMS of each (output, input) kernel channel over conditions and lags; 0 if round-off."""
+    sc = np.sqrt(np.mean(H**2, axis=(0, 1)))  # (n_out, n_in)
+    for i in range(sc.shape[1]):
+        col = sc[:, i]
+        col[col < 1e-9 * max(col.max(), 1e-300)] = 0.0
+    return sc
+
+
+def kernel_loo_errors(H_true, H_pred) -> np.ndarray:
+    """L2 relative error per condition and step input over lags and the active outputs.
+
+    Each output channel is divided by its RMS over the conditions first (so that
+    all loads count), channels whose kernel is zero to round-off are left out:
+    ``e[c, i] = ||(Hp - H)[c, :, o, i] / s_oi|| / ||H[c, :, o, i] / s_oi||``.
+    """
+    sc = _kernel_scale(H_true)
+    out = np.empty((H_true.shape[0], H_true.shape[3]))
+    for i in range(H_true.shape[3]):
+        act = sc[:, i] > 0
+        a = H_true[:, :, act, i] / sc[act, i]
+        b = H_pred[:, :, act, i] / sc[act, i]
+        out[:, i] = np.linalg.norm((b - a).reshape(len(a), -1), axis=1) / np.linalg.norm(
+            a.reshape(len(a), -1), axis=1
+        )
+    return out
+
+
+def run_steps(out_dir: Path, s: Settings, executor=None):
+    """Step responses at the sampled flight conditions, their Kriging and Table 6.6."""
+    from fsji_cases.studies._resume import piece_dir
+    from romkit.dynamics import KernelSurrogate
+    from romkit.utils import atomic_save_npz, atomic_to_csv, executor_map
+    from romkit.validation import bootstrap_median_ci, leave_one_out
+
+    pieces = piece_dir(Path(out_dir) / "rom_pieces" / "steps", asdict(s))
+    C = condition_design(s.n_conditions, s.seed + 17)
+    path = pieces / "step_responses.npz"
+    if path.exists():
+        H = np.load(path)["H"]
+    else:
+        tasks = [{"condition": c, "settings": s, "n_steps": s.kernel_steps, "dt": s.dt} for c in C]
+        H = np.stack(executor_map(_step_task, tasks, executor))
+        atomic_save_npz(path, H=H, conditions=C)
+    from fsji_cases.loads_rom import VaryingOutputs
+
+    reg = VaryingOutputs(_kriging(s))
+    ks = KernelSurrogate(regressor=reg, kind="step", dt=s.dt).fit(C, H)
+    loo = leave_one_out(ks._make_regressor(), C, H.reshape(len(C), -1))
+    Hp = loo.predictions.reshape(H.shape)
+    err = kernel_loo_errors(H, Hp)
+    names = [n for n, _, _ in STEP_INPUTS]
+    errors = pd.DataFrame(err, columns=names)
+    errors.insert(0, "mach", C[:, 1])
+    errors.insert(0, "altitude_km", C[:, 0])
+    ci = bootstrap_median_ci(errors[names], random_state=s.seed)
+    ci["dissertation_median"] = [0.039, 0.022, 0.679]
+    ci["dissertation_lower"] = [0.018, 0.015, 0.434]
+    ci["dissertation_upper"] = [0.064, 0.086, 0.938]
+    ci["loo_method"] = loo.method
+    ci["source"] = SOURCE_NOTE
+
+    # Fig. 6.3: one primary output per input; the LOO sample is the median-error condition
+    load_names = steady_truth(s).load_names
+    primary = {"alpha": "C_Z", "eta_1": "Q_1", "jet": "C_MY"}
+    rows = []
+    t = np.arange(1, s.kernel_steps + 1) * s.dt
+    for i, name in enumerate(names):
+        o = load_names.index(primary[name])
+        c_loo = int(np.argsort(err[:, i])[len(C) // 2])
+        for c in range(len(C)):
+            rows.append(
+                pd.DataFrame(
+                    {
+                        "input": name,
+                        "unit": dict((n_, u_) for n_, _, u_ in STEP_INPUTS)[name],
+                        "output": primary[name],
+                        "condition": c,
+                        "loo_condition": c_loo,
+                        "t": t,
+                        "truth": H[c, :, o, i],
+                        "loo": Hp[c, :, o, i],
+                    }
+                )
+            )
+    fig = pd.concat(rows, ignore_index=True)
+    tables = {"table_6_6": ci, "step_loo_errors": errors, "fig_6_3_steps": fig}
+    for name, df in tables.items():
+        atomic_to_csv(df, Path(out_dir) / f"{name}.csv")
+    return tables, ks
+
+
+# --------------------------------------------------------------------------
+# Sec. 6.2.3: unsteady model verification (Table 6.7, Figs. 6.4-6.9)
+# --------------------------------------------------------------------------
+#: Table 6.7 dissertation values, percent: input -> (k = 0.01, 0.1, 1.0)
+TABLE_6_7_DISSERTATION = {
+    "alpha": (32.0, 35.0, 44.0),
+    "eta_1": (10.0, 13.0, 38.0),
+    "jet": (18.0, 21.0, 22.0),
+}
+#: outputs compared in the verification (the dissertation's figures show lift and moment)
+VERIFY_OUTPUTS = ("C_Z", "C_MY")
+
+
+def _free_stream_speed(condition) -> float:
+    from fsji_cases.vehicle.atmosphere import atmosphere
+
+    alt, mach = condition
+    atm = atmosphere(alt * 1e3)
+    return float(mach * np.sqrt(1.4 * 287.05 * float(atm.temperature)))
+
+
+def verification_inputs(s: Settings, condition=MEAN_CONDITION) -> list[tuple[str, np.ndarray]]:
+    """Input histories (alpha deg, tip % L, jet MPa) of the verification cases.
+
+    * reduced-frequency sweeps (Sec. 5.4 / 6.2.3, Eq. 5.1 ``k = omega L / (2 U)``):
+      sinusoidal pitch and first-bending motion and an on/off attitude-jet pulse
+      train, Table 5.3 amplitudes, ``s.periods`` periods at each ``k``;
+    * Fig. 6.9 (a)-(d): pitch oscillation of 7.2 deg and first-bending
+      deformation of 5 % tip, frequency rising quadratically from 1 to 10 Hz
+      over ``s.maneuver_time`` seconds.
+    """
+    from fsji_cases.vehicle.geometry import Vehicle
+
+    L = Vehicle.baseline().length
+    U = _free_stream_speed(condition)
+    cases = []
+    for k in s.k_bars:
+        omega = 2.0 * U * k / L
+        n = int(round(s.periods * 2.0 * np.pi / omega / s.dt)) + 1
+        t = np.arange(n) * s.dt
+        wave = np.sin(omega * t)
+        for i, (name, _, _) in enumerate(STEP_INPUTS):
+            u = np.zeros((n, 3))
+            if name == "jet":  # pulse train: on during the first half of each period
+                u[:, i] = SWEEP_AMPLITUDES[i] * (wave >= 0.0)
+                u[0, i] = 0.0
+            else:
+                u[:, i] = SWEEP_AMPLITUDES[i] * wave
+            cases.append((f"{name} k={k:g}", u))
+    T = s.maneuver_time
+    t = np.arange(int(round(T / s.dt)) + 1) * s.dt
+    phase = 2.0 * np.pi * (t + 3.0 * t**3 / T**2)  # f(t) = 1 + 9 (t/T)^2 Hz
+    for i, (label, amp) in enumerate(
+        (("Fig. 6.9 pitch chirp", 7.2), ("Fig. 6.9 bending chirp", 5.0))
+    ):
+        u = np.zeros((t.size, 3))
+        u[:, i] = amp * np.sin(phase)
+        cases.append((label, u))
+    return cases
+
+
+def _steady_inputs(u, condition) -> np.ndarray:
+    """Table 6.2 inputs along a (alpha, tip, jet) history at a fixed flight condition."""
+    Z = np.zeros((len(u), 9))
+    Z[:, 0], Z[:, 1] = condition
+    Z[:, 2], Z[:, 4], Z[:, 6] = u[:, 0], u[:, 1], u[:, 2]
+    return Z
+
+
+def _verify_task(task) -> pd.DataFrame:
+    """Truth, steady-only ROM and NCF ROM along one verification input (picklable)."""
+    from fsji_cases.loads_rom import ncf_model
+
+    s, label, u, ks, steady = task["settings"], task["label"], task["u"], task["ks"], task["steady"]
+    cond = MEAN_CONDITION
+    names = steady_truth(s).load_names
+    y_true = _unsteady_truth(cond, u, s.dt, s)
+
+    # Sec. 6.2.3 builds the model from the step responses *and the steady-state
+    # solution* at the condition: the steady ROM is anchored to the truth's steady
+    # loads at the reference input (an additive shift), y0 is that solution
+    u_ref = np.zeros(3)
+    y0 = _unsteady_truth(cond, u_ref[None], s.dt, s)[0]
+    shift = y0 - steady.predict_loads(_steady_inputs(u_ref[None], cond))[0]
+
+    def steady_fn(v):
+        return steady.predict_loads(_steady_inputs(np.asarray(v), cond)) + shift
+
+    linear, ncf = ncf_model(ks, cond, steady_fn, y0, u_ref)
+    y_ss, y_ncf, y_lin = steady_fn(u), ncf.predict(u), linear.predict(u)
+    rows = []
+    t = np.arange(len(u)) * s.dt
+    for name in VERIFY_OUTPUTS:
+        j = names.index(name)
+        rows.append(
+            pd.DataFrame(
+                {
+                    "case": label,
+                    "output": name,
+                    "t": t,
+                    "alpha_deg": u[:, 0],
+                    "tip_pct": u[:, 1],
+                    "jet_MPa": u[:, 2],
+                    "truth": y_true[:, j],
+                    "steady": y_ss[:, j],
+                    "linear": y_lin[:, j],
+                    "unsteady": y_ncf[:, j],
+                }
+            )
+        )
+    return pd.concat(rows, ignore_index=True)
+
+
+def verification_errors(signals: pd.DataFrame) -> pd.DataFrame:
+    """RE (Sec. 5.1, percent L2 relative error) of each model per case, outputs stacked.
+
+    Each output is divided by the largest ``|truth|`` of its case first (the
+    dissertation's figures normalize by the quasi-steady maximum), so lift and
+    moment weigh alike.
+    """
+    rows = []
+    for case, g in signals.groupby("case", sort=False):
+        parts = {m: [] for m in ("steady", "linear", "unsteady")}
+        ref = []
+        for _, h in g.groupby("output", sort=False):
+            sc = float(np.abs(h.truth).max()) or 1.0
+            ref.append(h.truth.to_numpy() / sc)
+            for m in parts:
+                parts[m].append(h[m].to_numpy() / sc)
+        r = np.concatenate(ref)
+        row = {"case": case}
+        for m, v in parts.items():
+            row[f"re_{m}_pct"] = 100.0 * float(
+                np.linalg.norm(np.concatenate(v) - r) / np.linalg.norm(r)
+            )
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def table_6_7(errors: pd.DataFrame) -> pd.DataFrame:
+    """Table 6.7 layout: NCF (and steady-only) RE per input and reduced frequency."""
+    rows = []
+    for name, _, _ in STEP_INPUTS:
+        for j, k in enumerate((0.01, 0.1, 1.0)):
+            sub = errors[errors.case == f"{name} k={k:g}"]
+            if sub.empty:
+                continue
+            rows.append(
+                {
+                    "input": name,
+                    "k_bar": k,
+                    "re_unsteady_pct": float(sub.re_unsteady_pct.iloc[0]),
+                    "re_steady_pct": float(sub.re_steady_pct.iloc[0]),
+                    "re_linear_pct": float(sub.re_linear_pct.iloc[0]),
+                    "dissertation_pct": TABLE_6_7_DISSERTATION[name][j],
+                    "source": SOURCE_NOTE,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def run_verification(out_dir: Path, s: Settings, ks, steady, executor=None):
+    """Sec. 6.2.3: the NCF model and the steady-only model against the truth."""
+    from fsji_cases.studies._resume import piece_dir
+    from romkit.utils import atomic_to_csv, executor_map
+
+    pieces = piece_dir(Path(out_dir) / "rom_pieces" / "verification", asdict(s))
+    cases = verification_inputs(s)
+    paths = [pieces / f"case_{i}.csv" for i in range(len(cases))]
+    todo = [i for i, p in enumerate(paths) if not p.exists()]
+    tasks = [
+        {"settings": s, "label": cases[i][0], "u": cases[i][1], "ks": ks, "steady": steady}
+        for i in todo
+    ]
+    executor_map(
+        _verify_task, tasks, executor, on_result=lambda j, df: atomic_to_csv(df, paths[todo[j]])
+    )
+    signals = pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
+    errors = verification_errors(signals)
+    errors["source"] = SOURCE_NOTE
+    tables = {
+        "verification_signals": signals,
+        "verification_errors": errors,
+        "table_6_7": table_6_7(errors),
+    }
+    for name, df in tables.items():
+        atomic_to_csv(df, Path(out_dir) / f"{name}.csv")
+    return tables

@@ -1,0 +1,189 @@
+"""Figures of the FSJI ROM study (Figs. 6.1, 6.2, 6.3, 6.9 analogues), from its CSV tables.
+
+Every figure says that the truth is the engineering-level stand-in for FUN3D.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from paper_figures._style import savefig, use_agg
+
+__all__ = [
+    "draw",
+    "draw_error_vs_n",
+    "draw_fig_6_1",
+    "draw_fig_6_2",
+    "draw_fig_6_3",
+    "draw_verification",
+]
+
+STAND_IN = "truth: engineering-level stand-in for FUN3D"
+
+_LABELS = {
+    "altitude": "altitude (km)",
+    "mach": "Mach",
+    "angle_of_attack": "angle of attack (deg)",
+    "angle_of_sideslip": "angle of sideslip (deg)",
+    "longitudinal_tip_displacement": r"longitudinal tip $\eta$ (% $L_{ref}$)",
+    "lateral_tip_displacement": r"lateral tip $\eta$ (% $L_{ref}$)",
+    "attitude_jet_throttle": "attitude jet (MPa)",
+    "divert_jet_1_throttle": "divert jet 1 (MPa)",
+    "divert_jet_2_throttle": "divert jet 2 (MPa)",
+}
+
+
+def draw_fig_6_1(out_dir: Path) -> Path:
+    """Fig. 6.1: the clustered design (pairs of Table 6.2 inputs)."""
+    plt = use_agg()
+    df = pd.read_csv(Path(out_dir) / "fig_6_1_inputs.csv")
+    pairs = [
+        ("altitude", "mach"),
+        ("angle_of_attack", "angle_of_sideslip"),
+        ("longitudinal_tip_displacement", "lateral_tip_displacement"),
+        ("attitude_jet_throttle", "divert_jet_1_throttle"),
+        ("attitude_jet_throttle", "divert_jet_2_throttle"),
+        ("divert_jet_1_throttle", "divert_jet_2_throttle"),
+    ]
+    fig, axes = plt.subplots(2, 3, figsize=(11, 6.5))
+    for ax, (a, b) in zip(axes.ravel(), pairs):
+        ax.plot(df[a], df[b], ".", ms=2.5, alpha=0.6)
+        ax.set_xlabel(_LABELS[a])
+        ax.set_ylabel(_LABELS[b])
+    fig.suptitle(
+        f"Fig. 6.1 analogue: {len(df)} LHS samples of Table 6.1 mapped to the Table 6.2 inputs "
+        "(clustered near the origin)"
+    )
+    fig.tight_layout()
+    return savefig(fig, Path(out_dir) / "fig_6_1_inputs.png")
+
+
+def draw_fig_6_2(out_dir: Path) -> Path:
+    """Fig. 6.2: truth vs LOO model pressure on the unrolled surface at one sample."""
+    plt = use_agg()
+    df = pd.read_csv(Path(out_dir) / "fig_6_2_pressure.csv")
+    x, phi = df["x"].to_numpy(), np.degrees(df["phi"].to_numpy())
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharey=True)
+    lo = min(df.cp_truth.min(), df.cp_model.min())
+    hi = max(df.cp_truth.max(), df.cp_model.max())
+    for ax, col, title in (
+        (axes[0], "cp_truth", "truth"),
+        (axes[1], "cp_model", "ROM (leave-one-out)"),
+    ):
+        im = ax.tripcolor(x, phi, df[col], vmin=lo, vmax=hi, shading="gouraud", cmap="viridis")
+        ax.set_title(title)
+        ax.set_xlabel("body station x (m)")
+    fig.colorbar(im, ax=axes[:2], label=r"$(p - p_\infty)/q_\infty$")
+    d = df.cp_model - df.cp_truth
+    m = float(np.abs(d).max()) or 1.0
+    im2 = axes[2].tripcolor(x, phi, d, vmin=-m, vmax=m, shading="gouraud", cmap="RdBu_r")
+    axes[2].set_title("ROM - truth")
+    axes[2].set_xlabel("body station x (m)")
+    fig.colorbar(im2, ax=axes[2], label=r"$\Delta p/q_\infty$")
+    axes[0].set_ylabel("azimuth (deg, 0 = windward ray)")
+    fig.suptitle(
+        f"Fig. 6.2 analogue: LOO sample {int(df['sample'].iloc[0])} nearest to the Table 6.5 "
+        f"condition, n = {int(df['n'].iloc[0])} ({STAND_IN})",
+        y=1.03,
+    )
+    return savefig(fig, Path(out_dir) / "fig_6_2_pressure.png")
+
+
+def draw_error_vs_n(out_dir: Path) -> Path:
+    """LOO median (95 % CI) of the p/q MAE and scaled load errors against the design size."""
+    plt = use_agg()
+    t = pd.read_csv(Path(out_dir) / "table_6_4.csv")
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    curves = [("p/q", "relative", "p/q MAE")]
+    curves += [
+        (q, "scaled", rf"$|\Delta C_{{{q[2:]}}}|$ / rms" if q.startswith("C_") else f"|d{q}| / rms")
+        for q in sorted(set(t.quantity) - {"p/q"})
+    ]
+    for q, m, label in curves:
+        sub = t[(t.quantity == q) & (t.metric == m)].sort_values("n")
+        if sub.empty or not np.all(sub["median"] > 0):
+            continue
+        ax.errorbar(
+            sub.n,
+            sub["median"],
+            yerr=[sub["median"] - sub.lower, sub.upper - sub["median"]],
+            marker="o",
+            capsize=3,
+            label=label,
+        )
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("number of training samples n")
+    ax.set_ylabel("LOO median error (95 % CI)")
+    ax.set_title(f"Steady ROM error vs design size ({STAND_IN})", fontsize=10)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    return savefig(fig, Path(out_dir) / "steady_error_vs_n.png")
+
+
+def draw_fig_6_3(out_dir: Path) -> Path | None:
+    """Fig. 6.3: step responses at the sampled conditions and one LOO prediction per input."""
+    path = Path(out_dir) / "fig_6_3_steps.csv"
+    if not path.exists():
+        return None
+    plt = use_agg()
+    df = pd.read_csv(path)
+    inputs = list(dict.fromkeys(df["input"]))
+    fig, axes = plt.subplots(len(inputs), 2, figsize=(11, 2.8 * len(inputs)), squeeze=False)
+    for k, name in enumerate(inputs):
+        sub = df[df["input"] == name]
+        out = sub["output"].iloc[0]
+        for _, g in sub.groupby("condition"):
+            axes[k, 0].plot(g.t * 1e3, g.truth, lw=0.8, color="0.4")
+        loo = sub[sub.condition == sub.loo_condition]
+        axes[k, 1].plot(loo.t * 1e3, loo.truth, label="truth")
+        axes[k, 1].plot(loo.t * 1e3, loo.loo, "--", label="Kriged (leave-one-out)")
+        unit = sub["unit"].iloc[0] if "unit" in sub else "unit input"
+        axes[k, 0].set_ylabel(f"{out} per {unit}")
+        axes[k, 1].legend(fontsize=8)
+        for ax in axes[k]:
+            ax.set_xlabel("time (ms)")
+        axes[k, 0].set_title(f"step in {name}: all sampled flight conditions", fontsize=9)
+        axes[k, 1].set_title(f"step in {name}: LOO sample", fontsize=9)
+    fig.suptitle(f"Fig. 6.3 analogue ({STAND_IN})", y=1.0)
+    fig.tight_layout()
+    return savefig(fig, Path(out_dir) / "fig_6_3_steps.png")
+
+
+def draw_verification(out_dir: Path) -> Path | None:
+    """Figs. 6.4-6.9 analogue: truth, steady-only ROM and NCF ROM for each input signal."""
+    path = Path(out_dir) / "verification_signals.csv"
+    if not path.exists():
+        return None
+    plt = use_agg()
+    df = pd.read_csv(path)
+    cases = list(dict.fromkeys(df["case"]))
+    outputs = list(dict.fromkeys(df["output"]))
+    fig, axes = plt.subplots(
+        len(cases), len(outputs), figsize=(12, 2.3 * len(cases)), squeeze=False
+    )
+    for r, case in enumerate(cases):
+        for c, out in enumerate(outputs):
+            ax = axes[r, c]
+            g = df[(df["case"] == case) & (df["output"] == out)]
+            ax.plot(g.t, g.truth, "k", lw=1.4, label="truth")
+            ax.plot(g.t, g.steady, "C0--", lw=1, label="steady-state ROM")
+            ax.plot(g.t, g.unsteady, "C3", lw=1, label="unsteady ROM (NCF)")
+            ax.set_ylabel(out.replace("C_", "$C_{") + "}$" if out.startswith("C_") else out)
+            ax.set_title(case, fontsize=9)
+            ax.set_xlabel("time (s)")
+    axes[0, 0].legend(fontsize=8, ncol=3)
+    fig.suptitle(f"Unsteady ROM verification at 21.3 km, Mach 3 ({STAND_IN})", y=1.0)
+    fig.tight_layout()
+    return savefig(fig, Path(out_dir) / "verification.png")
+
+
+def draw(out_dir) -> list[Path]:
+    """Draw every figure whose table exists in ``out_dir``."""
+    out_dir = Path(out_dir)
+    paths = [draw_fig_6_1(out_dir), draw_fig_6_2(out_dir), draw_error_vs_n(out_dir)]
+    paths += [p for p in (draw_fig_6_3(out_dir), draw_verification(out_dir)) if p is not None]
+    return paths
