@@ -14,11 +14,9 @@ live in :mod:`fsji_cases.envelope`.
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
-from romkit.utils import check_array
+from romkit.utils import Interval, check_array, check_random_state, check_scalar
 
 __all__ = [
     "cartesian_to_polar",
@@ -51,9 +49,7 @@ def _check_bounds(bounds) -> np.ndarray:
 
 
 def _check_n(n, name="n") -> int:
-    if not isinstance(n, numbers.Integral) or isinstance(n, bool) or n < 1:
-        raise ValueError(f"`{name}` must be a positive integer; got {n!r}.")
-    return int(n)
+    return check_scalar(n, name, Interval(int, 1, None))
 
 
 def scale_to_bounds(U, bounds) -> np.ndarray:
@@ -141,7 +137,7 @@ def latin_hypercube(
 
     n = _check_n(n)
     b = _check_bounds(bounds)
-    rng = np.random.default_rng(random_state)
+    rng = check_random_state(random_state)
     d = b.shape[0]
     if optimization is None:
         U = qmc.LatinHypercube(d=d, rng=rng).random(n)
@@ -190,7 +186,7 @@ def halton(n, bounds, *, scramble: bool = True, random_state=0) -> np.ndarray:
 
     n = _check_n(n)
     b = _check_bounds(bounds)
-    U = qmc.Halton(d=b.shape[0], scramble=bool(scramble), rng=np.random.default_rng(random_state))
+    U = qmc.Halton(d=b.shape[0], scramble=bool(scramble), rng=check_random_state(random_state))
     return scale_to_bounds(U.random(n), b)
 
 
