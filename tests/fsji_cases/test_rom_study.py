@@ -1,0 +1,160 @@
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fsji_cases import loads_rom
+from fsji_cases.studies import rom
+from romkit import Kriging, PODBasis, PODSurrogate
+
+
+def _data(n=30, seed=0):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1, 1, size=(n, 2))
+    Y = np.column_stack([np.sin(2 * X[:, 0]), X[:, 1] ** 2, np.cos(X[:, 0] * X[:, 1])])
+    return X, Y
+
+
+def test_per_output_kriging_equals_independent_fits():
+    X, Y = _data()
+    per = loads_rom.PerOutputKriging(Kriging(poly=1)).fit(X, Y)
+    for j in range(Y.shape[1]):
+        single = Kriging(poly=1).fit(X, Y[:, j])
+        np.testing.assert_allclose(per.predict(X[:5])[:, j], single.predict(X[:5]), rtol=1e-10)
+        np.testing.assert_allclose(per.loo_predict()[:, j], single.loo_predict(), rtol=1e-10)
+    # a shared theta is not the same model
+    shared = Kriging(poly=1).fit(X, Y)
+    assert not np.allclose(shared.loo_predict(), per.loo_predict())
+
+
+def test_varying_outputs_keeps_constant_columns_and_matches_kriging():
+    X, Y = _data()
+    Yc = np.column_stack([Y[:, 0], np.full(len(Y), 3.5), Y[:, 1]])
+    with pytest.raises(ValueError, match="constant"):
+        Kriging().fit(X, Yc)
+    m = loads_rom.VaryingOutputs(Kriging(poly=1)).fit(X, Yc)
+    np.testing.assert_array_equal(m.varying_, [True, False, True])
+    ref = Kriging(poly=1).fit(X, Yc[:, [0, 2]])
+    Xt = X[:4] + 0.01
+    np.testing.assert_allclose(m.predict(Xt)[:, [0, 2]], ref.predict(Xt), rtol=1e-10)
+    np.testing.assert_array_equal(m.predict(Xt)[:, 1], 3.5)
+    np.testing.assert_allclose(m.loo_predict()[:, [0, 2]], ref.loo_predict(), rtol=1e-10)
+
+
+def test_steady_loads_rom_integrated_and_direct_choice():
+    X, Y = _data(40)
+    L = np.array([[1.0, 0.0, 2.0], [0.0, 1.0, -1.0]])
+    loads = Y @ L.T + np.column_stack([np.zeros(len(X)), 0.3 * X[:, 0]])
+    field = PODSurrogate(basis=PODBasis(n_components=3), regressor=Kriging(poly=1), functionals=L)
+    models = {"direct": Kriging(poly=1)}
+    m = loads_rom.SteadyLoadsROM(field, models, ["integrated", "direct"]).fit(X, Y, loads)
+    Xt = X[:3] + 0.02
+    fields = m.predict_fields(Xt)
+    q = m.predict_loads(Xt)
+    np.testing.assert_allclose(q[:, 0], (fields @ L.T)[:, 0])
+    np.testing.assert_allclose(q[:, 1], Kriging(poly=1).fit(X, loads).predict(Xt)[:, 1])
+    with pytest.raises(ValueError, match="`choice`"):
+        loads_rom.SteadyLoadsROM(field, models, ["integrated", "other"]).fit(X, Y, loads)
+    with pytest.raises(ValueError, match="`loads`"):
+        loads_rom.SteadyLoadsROM(field, models, ["direct", "direct"]).fit(X, Y)
+
+
+def test_step_responses_of_a_first_order_lag():
+    # y' = (u - y) / tau from rest at u[0]: the unit step response is 1 - exp(-t/tau)
+    dt, tau = 0.01, 0.05
+    a = math.exp(-dt / tau)
+
+    def simulate(u):
+        y = np.empty((len(u), 2))
+        state = u[0, 0]
+        for k in range(len(u)):
+            state = a * state + (1 - a) * u[k, 0]
+            y[k] = (state, 2.0 * u[k, 1])
+        return y
+
+    H, y_ref = rom.step_responses(simulate, np.array([1.0, 0.0]), [0.1, 0.5], 50)
+    n = np.arange(1, 51)
+    np.testing.assert_allclose(H[:, 0, 0], 1 - a**n, atol=1e-12)
+    np.testing.assert_allclose(H[:, 1, 1], 2.0, atol=1e-12)
+    np.testing.assert_allclose(H[:, 1, 0], 0.0, atol=1e-12)
+    np.testing.assert_allclose(y_ref[:, 0], 1.0)
+
+
+def test_truth_functionals_integrate_the_truth_loads_on_the_undeformed_body():
+    s = rom.Settings(n_x=20, n_phi=12)
+    truth = rom.steady_truth(s)
+    Z = np.array(
+        [
+            [21.3, 3.0, 12.0, -7.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [15.0, 2.5, -30.0, 20.0, 0.0, 0.0, 3.0, -1.0, 2.0],
+        ]
+    )
+    cp, loads, failures = rom._steady_task((s.n_x, s.n_phi, Z))
+    assert not failures
+    np.testing.assert_allclose(cp @ truth.functionals.T, loads, rtol=1e-9, atol=1e-12)
+    # with bending the truth integrates on the deformed surface: no longer exact
+    Zd = Z.copy()
+    Zd[:, 4] = 4.0
+    cpd, loads_d, _ = rom._steady_task((s.n_x, s.n_phi, Zd))
+    assert not np.allclose(cpd @ truth.functionals.T, loads_d, rtol=1e-6)
+
+
+def test_load_errors_leave_out_identically_zero_truth():
+    q_true = np.array([[1.0, 0.0], [2.0, 0.0], [-1.0, 0.0]])
+    q_pred = q_true + np.array([[0.1, 1e-20], [0.0, 0.0], [0.2, 0.0]])
+    scale = np.array([np.sqrt(2.0), 0.0])
+    e = rom.load_errors(q_true, q_pred, ["A", "B"], scale)
+    assert list(e.columns) == ["rel_A", "scaled_A", "scaled_B"]
+    np.testing.assert_allclose(e.rel_A, [0.1, 0.0, 0.2])
+    np.testing.assert_allclose(e.scaled_A, np.array([0.1, 0.0, 0.2]) / np.sqrt(2.0))
+
+
+def test_verification_errors_and_table_6_7():
+    t = np.linspace(0, 1, 50)
+    rows = []
+    for out, amp in (("C_Z", 1.0), ("C_MY", 100.0)):
+        truth = amp * np.sin(2 * np.pi * t)
+        rows.append(
+            pd.DataFrame(
+                {
+                    "case": "alpha k=0.1",
+                    "output": out,
+                    "t": t,
+                    "truth": truth,
+                    "steady": 1.1 * truth,
+                    "linear": truth,
+                    "unsteady": 0.9 * truth,
+                }
+            )
+        )
+    err = rom.verification_errors(pd.concat(rows))
+    # outputs normalized by their own maxima: the moment's scale does not dominate
+    assert err.re_steady_pct.iloc[0] == pytest.approx(10.0)
+    assert err.re_unsteady_pct.iloc[0] == pytest.approx(10.0)
+    assert err.re_linear_pct.iloc[0] == pytest.approx(0.0)
+    t67 = rom.table_6_7(err)
+    assert t67.loc[0, "dissertation_pct"] == 35.0 and t67.loc[0, "k_bar"] == 0.1
+
+
+def test_steady_study_end_to_end_small(tmp_path):
+    s = rom.Settings(sizes=(24,), modes=(3, 6), n_x=16, n_phi=8, n_starts=1)
+    tables, model = rom.run_steady(tmp_path, s)
+    t4 = tables["table_6_4"]
+    assert {"p/q", "C_X", "C_Z", "C_MY"} <= set(t4.quantity)
+    pq = t4[(t4.quantity == "p/q") & (t4.metric == "relative")].iloc[0]
+    assert pq.lower <= pq["median"] <= pq.upper and pq.dissertation_median == 0.051
+    sel = tables["steady_field_selection"]
+    assert sel.selected.sum() == 1
+    best = sel.loc[sel.median_pq_mae.idxmin()]
+    assert bool(best.selected)
+    # the fitted model interpolates its training data (Kriging, all inputs kept)
+    X = rom.design(24, s.seed).inputs
+    cp, loads, failures = rom._steady_task((s.n_x, s.n_phi, X))
+    ok = [i for i in range(24) if i not in failures]
+    np.testing.assert_allclose(
+        model.predict_loads(X[ok])[:, 2], loads[:, 2], atol=1e-6 * np.abs(loads[:, 2]).max()
+    )
+    # a rerun reads the pieces
+    tables2, _ = rom.run_steady(tmp_path, s)
+    pd.testing.assert_frame_equal(tables2["table_6_4"], t4)
