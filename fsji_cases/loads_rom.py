@@ -193,6 +193,10 @@ class SteadyLoadsROM(BaseEstimator):
     load_models_ : dict of fitted regressors (only those named in ``choice``)
     choice_ : tuple of str
     n_loads_ : int
+    mode_loads_ : ndarray of shape (n_components, n_loads)
+        Loads of each POD mode (unit scaled amplitude).
+    mean_loads_ : ndarray of shape (n_loads,)
+        Loads of the basis mean field.
     """
 
     def __init__(self, field_model, load_models=None, choice=None):
@@ -200,7 +204,7 @@ class SteadyLoadsROM(BaseEstimator):
         self.load_models = load_models
         self.choice = choice
 
-    def fit(self, X, fields, loads=None):
+    def fit(self, X, fields, loads=None, fitted_field=None):
         """Fit the field surrogate, and the direct load models on ``loads``.
 
         Parameters
@@ -209,6 +213,10 @@ class SteadyLoadsROM(BaseEstimator):
         fields : array_like of shape (n_samples, n_points)
         loads : array_like of shape (n_samples, n_loads), optional
             Needed when ``choice`` names a direct model.
+        fitted_field : fitted PODSurrogate, optional
+            ``field_model`` already fitted on ``(X, fields)`` (e.g. during model
+            selection); used as is instead of a refit (its ``functionals`` are
+            replaced by ``field_model``'s).
 
         Returns
         -------
@@ -226,7 +234,17 @@ class SteadyLoadsROM(BaseEstimator):
                 f"`choice` must give one of 'integrated' or {sorted(models)} per load "
                 f"({n_loads}); got {self.choice!r}."
             )
-        self.field_model_ = clone(self.field_model).fit(X, fields)
+        if fitted_field is None:
+            self.field_model_ = clone(self.field_model).fit(X, fields)
+        else:
+            check_is_fitted(fitted_field)
+            if fitted_field.n_points_ != np.shape(fields)[1]:
+                raise ValueError(
+                    f"`fitted_field` was fitted on {fitted_field.n_points_} points; "
+                    f"`fields` has {np.shape(fields)[1]}."
+                )
+            self.field_model_ = fitted_field
+            self.field_model_.functionals = self.field_model.functionals
         self.load_models_ = {}
         used = sorted(set(choice) - {"integrated"})
         if used:
@@ -244,6 +262,11 @@ class SteadyLoadsROM(BaseEstimator):
                 self.load_models_[name] = (cols, clone(models[name]).fit(X, Q))
         self.choice_ = choice
         self.n_loads_ = n_loads
+        # loads of a field are linear in its modal amplitudes: q = mean @ L^T + a @ (U^T L^T)
+        basis = self.field_model_.basis_
+        L = np.atleast_2d(np.asarray(self.field_model.functionals, dtype=float))
+        self.mode_loads_ = basis.components_ @ L.T
+        self.mean_loads_ = basis.mean_ @ L.T
         return self
 
     def predict_fields(self, X):
@@ -254,7 +277,9 @@ class SteadyLoadsROM(BaseEstimator):
     def predict_loads(self, X):
         """Predicted loads, shape (n, n_loads): integrated or direct per ``choice``."""
         check_is_fitted(self)
-        out = np.array(self.field_model_.predict_integrated(X), dtype=float)
+        # the integrated loads from the amplitudes (no field is formed): equal to
+        # field_model_.predict_integrated(X), at a cost independent of the panel count
+        out = self.mean_loads_ + self.field_model_.predict_amplitudes(X) @ self.mode_loads_
         for cols, model in self.load_models_.values():
             out[:, cols] = np.asarray(model.predict(X), dtype=float).reshape(out.shape)[:, cols]
         return out

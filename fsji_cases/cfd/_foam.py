@@ -75,9 +75,7 @@ def foam_environment() -> dict[str, str]:
             ).stdout
         except (subprocess.SubprocessError, OSError):
             continue
-        env = dict(
-            item.split("=", 1) for item in out.decode().split("\0") if "=" in item
-        )
+        env = dict(item.split("=", 1) for item in out.decode().split("\0") if "=" in item)
         if shutil.which("rhoCentralFoam", path=env.get("PATH", "")):
             return env
     raise FoamNotFoundError(INSTALL_HINT)

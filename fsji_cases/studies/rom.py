@@ -271,31 +271,60 @@ def field_candidates(X, cp, s: Settings) -> tuple[pd.DataFrame, dict]:
 
     n = X.shape[0]
     modes = tuple(r for r in s.modes if r < n)
-    rows, fields = [], {}
+    rows, fields, fitted = [], {}, {}
     for strategy in s.strategies:
         if strategy == "per_output":
-            # one regressor per mode: a mode's LOO amplitude does not depend on the others,
-            # so one fit with the most modes gives the LOO fields of every smaller count
-            r_max = max(modes)
+            # one regressor per mode: a mode's fit and LOO amplitude do not depend on the
+            # others, so one fit with the most modes gives every smaller count
             sur = PODSurrogate(
-                basis=PODBasis(n_components=r_max), regressor=_regressor(strategy, s)
+                basis=PODBasis(n_components=max(modes)), regressor=_regressor(strategy, s)
             ).fit(X, cp)
-            a_loo = sur.regressor_.loo_predict()
             for r in modes:
-                A = np.zeros((n, sur.basis_.n_components_))
-                k = min(r, sur.n_modes_regressed_)
-                A[:, :k] = a_loo[:, :k]
-                fields[(strategy, r)] = sur.basis_.inverse_transform(A)
+                fitted[(strategy, r)] = truncate_per_output(sur, r)
         else:
             for r in modes:
-                sur = PODSurrogate(
+                fitted[(strategy, r)] = PODSurrogate(
                     basis=PODBasis(n_components=r), regressor=_regressor(strategy, s)
                 ).fit(X, cp)
-                fields[(strategy, r)] = sur.loo_predict()
+        for r in modes:
+            fields[(strategy, r)] = fitted[(strategy, r)].loo_predict()
         for r in modes:
             e = _pq_mae(cp, fields[(strategy, r)])
             rows.append({"strategy": strategy, "modes": r, "median_pq_mae": float(np.median(e))})
-    return pd.DataFrame(rows), fields
+    return pd.DataFrame(rows), fields, fitted
+
+
+def truncate_per_output(sur, r: int):
+    """Cut a fitted POD surrogate with one regressor per mode to its first ``r`` modes.
+
+    With :class:`~fsji_cases.loads_rom.PerOutputKriging` the regressor of mode
+    ``j`` is fitted on amplitude ``j`` alone, and the first ``r`` POD modes of
+    an SVD do not depend on how many are kept, so the cut model is the model
+    fitted with ``r`` modes (tested against a refit), without refitting.
+    """
+    import copy
+
+    out = copy.deepcopy(sur)
+    b = out.basis_
+    r = min(int(r), b.n_components_)
+    b.components_ = b.components_[:r]
+    b.singular_values_ = b.singular_values_[:r]
+    b.n_components_ = r
+    k = min(r, out.n_modes_regressed_)
+    out.n_modes_regressed_ = k
+    out.regressor_.estimators_ = out.regressor_.estimators_[:k]
+    out.regressor_.n_outputs_ = k
+    out.basis = _basis_like(out.basis, r)
+    return out
+
+
+def _basis_like(basis, r):
+    """Return an unfitted PODBasis like ``basis`` with ``n_components = r`` (for ``clone``)."""
+    from romkit import PODBasis
+
+    params = {} if basis is None else basis.get_params()
+    params.update(n_components=r, energy=None)
+    return PODBasis(**params)
 
 
 def load_candidates(X, loads, s: Settings) -> dict:
@@ -346,7 +375,7 @@ def steady_piece(task) -> dict:
     # coefficients whose truth is round-off relative to the other coefficients
     scale[scale < 1e-12 * scale.max()] = 0.0
 
-    table, fields = field_candidates(X, cp, s)
+    table, fields, fitted = field_candidates(X, cp, s)
     best = table.loc[table.median_pq_mae.idxmin()]
     key = (best.strategy, int(best.modes))
     cp_loo = fields[key]
@@ -373,7 +402,7 @@ def steady_piece(task) -> dict:
     model_bytes = b""
     if task.get("final"):
         model_bytes = pickle.dumps(
-            final_model(X, cp, loads, key, [c["choice"] for c in choice], truth, s)
+            final_model(X, cp, loads, key, [c["choice"] for c in choice], truth, s, fitted[key])
         )
     err = pd.DataFrame({"n": n, "sample": np.flatnonzero(ok), "pq_mae": _pq_mae(cp, cp_loo)})
     err = pd.concat([err, load_errors(loads, q_best, names, scale)], axis=1)
@@ -408,8 +437,12 @@ def steady_piece(task) -> dict:
     }
 
 
-def final_model(X, cp, loads, key, choice, truth: SteadyTruth, s: Settings):
-    """Fit the steady ROM with the LOO-selected field model and per-load choice on all data."""
+def final_model(X, cp, loads, key, choice, truth: SteadyTruth, s: Settings, fitted=None):
+    """Fit the steady ROM with the LOO-selected field model and per-load choice on all data.
+
+    ``fitted``: the selected field surrogate already fitted on ``(X, cp)``
+    (reused instead of refitting it).
+    """
     from fsji_cases.loads_rom import SteadyLoadsROM
     from romkit import PODBasis, PODSurrogate
 
@@ -420,7 +453,7 @@ def final_model(X, cp, loads, key, choice, truth: SteadyTruth, s: Settings):
         functionals=truth.functionals,
     )
     models = {f"direct_{k}": _regressor(k, s) for k in s.strategies}
-    return SteadyLoadsROM(field, models, choice).fit(X, cp, loads)
+    return SteadyLoadsROM(field, models, choice).fit(X, cp, loads, fitted_field=fitted)
 
 
 def _input_columns():
@@ -608,33 +641,55 @@ def step_responses(simulate, u_ref, step_sizes, n_steps: int) -> tuple[np.ndarra
     return H, y_ref[1:]
 
 
+_UNSTEADY_CACHE: dict = {}
+
+
+def _unsteady_model(n_x: int, n_phi: int):
+    """Return the truth's unsteady loads simulator (memory + transient JI), cached per grid."""
+    key = (n_x, n_phi)
+    if key not in _UNSTEADY_CACHE:
+        from fsji_cases.vehicle.unsteady import UnsteadyLoads
+
+        _UNSTEADY_CACHE[key] = UnsteadyLoads(_truth_model(n_x, n_phi)[2])
+    return _UNSTEADY_CACHE[key]
+
+
 def _unsteady_truth(condition, u, dt, s: Settings) -> np.ndarray:
     """Truth loads along ``u`` (n, 3: alpha deg, first-bending tip % L, attitude jet MPa).
 
-    At the flight ``condition`` (altitude km, Mach); pitch rate and modal rate
-    from the input history by finite differences.
+    At the flight ``condition`` (altitude km, Mach), through
+    :class:`fsji_cases.vehicle.unsteady.UnsteadyLoads` (local indicial
+    aerodynamics and transient jet interaction; the history starts from the
+    steady state of its first sample). The pitch rate and the modal rate are the
+    finite-difference derivatives of the prescribed motion (forced motion).
     """
     veh, modes, aero = _truth_model(s.n_x, s.n_phi)
     alt, mach = condition
     u = np.asarray(u, dtype=float)
+    n = len(u)
     alpha = np.radians(u[:, 0])
-    eta = np.stack([modes.eta_for_tip_deflection(t / 100.0, veh.length) for t in u[:, 1]])
-    q = np.gradient(alpha, dt) if len(u) > 1 else np.zeros(1)
-    eta_dot = np.gradient(eta, dt, axis=0) if len(u) > 1 else np.zeros_like(eta)
-    out = np.empty((len(u), 8))
-    for k in range(len(u)):
-        ld = aero.loads(
-            alt * 1e3,
-            mach,
-            alpha[k],
-            0.0,
-            eta=eta[k],
-            eta_dot=eta_dot[k],
-            rates=(0.0, q[k], 0.0),
-            jets={"attitude": u[k, 2] * _MPA},
-        )
-        out[k] = _truth_loads(ld, aero.s_ref_)
-    return out
+    eta = u[:, 1] / 100.0 * veh.length / float(modes.shapes[0, 0])
+    deriv = (lambda v: np.gradient(v, dt)) if n > 1 else np.zeros_like
+    cols = {
+        "altitude": np.full(n, alt * 1e3),
+        "mach": np.full(n, float(mach)),
+        "alpha": alpha,
+        "q": deriv(alpha),
+        "eta_0": eta,
+        "eta_dot_0": deriv(eta),
+        "attitude": u[:, 2] * _MPA,
+    }
+    y = _unsteady_model(s.n_x, s.n_phi).simulate(cols, dt=dt)
+    atm_q = 0.5 * 1.4 * _pressure(alt) * mach**2 * aero.s_ref_
+    out = y.loc[:, ["C_X", "C_Y", "C_Z", "C_MX", "C_MY", "C_MZ"]].to_numpy()
+    gen = y.loc[:, ["Q_long_0", "Q_lat_0"]].to_numpy() / atm_q
+    return np.column_stack([out, gen])
+
+
+def _pressure(alt_km: float) -> float:
+    from fsji_cases.vehicle.atmosphere import atmosphere
+
+    return float(atmosphere(alt_km * 1e3).pressure)
 
 
 def _step_task(task) -> np.ndarray:

@@ -158,3 +158,19 @@ def test_steady_study_end_to_end_small(tmp_path):
     # a rerun reads the pieces
     tables2, _ = rom.run_steady(tmp_path, s)
     pd.testing.assert_frame_equal(tables2["table_6_4"], t4)
+
+
+def test_truncated_per_output_surrogate_equals_a_refit():
+    X, Y = _data(40)
+    Y = np.column_stack([Y, Y[:, :2] ** 2, np.sin(3 * X[:, 1])])
+    big = PODSurrogate(
+        basis=PODBasis(n_components=5), regressor=loads_rom.PerOutputKriging(Kriging(poly=1))
+    ).fit(X, Y)
+    cut = rom.truncate_per_output(big, 3)
+    ref = PODSurrogate(
+        basis=PODBasis(n_components=3), regressor=loads_rom.PerOutputKriging(Kriging(poly=1))
+    ).fit(X, Y)
+    Xt = X[:6] + 0.03
+    np.testing.assert_allclose(cut.predict(Xt), ref.predict(Xt), rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(cut.loo_predict(), ref.loo_predict(), rtol=1e-8, atol=1e-10)
+    assert big.basis_.n_components_ == 5  # the original is untouched
