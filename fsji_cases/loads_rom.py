@@ -27,7 +27,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from romkit.utils import check_array
 
-__all__ = ["PerOutputKriging", "SteadyLoadsROM", "VaryingOutputs", "ncf_model"]
+__all__ = ["PerOutputKriging", "SteadyLoadsROM", "VaryingOutputs", "ncf_model", "step_responses"]
 
 
 def _default_kriging():
@@ -314,3 +314,28 @@ def ncf_model(kernel_surrogate, condition, steady, y0, input_ref, delta=None):
 
     linear = kernel_surrogate.model_at(condition, y0=y0, input_ref=input_ref)
     return linear, NonlinearCorrection(linear, steady, delta=delta).fit()
+
+
+def step_responses(simulate, u_ref, step_sizes, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Identify the unit step responses of ``simulate`` about ``u_ref`` (Eq. 6.1 kernels ``H_i^j``).
+
+    The step is applied at sample 1 of a record that starts at the reference
+    (sample 0), so a simulator that starts from the steady state of its first
+    input still sees the transient; the kernel is the change from the
+    reference run, divided by the step size, from sample 1 on.
+
+    Returns
+    -------
+    H : ndarray of shape (n_steps, n_outputs, n_inputs)
+    y_ref : ndarray of shape (n_steps, n_outputs)
+        The reference run (samples 1 ... n_steps).
+    """
+    u_ref = np.asarray(u_ref, dtype=float)
+    base = np.tile(u_ref, (n_steps + 1, 1))
+    y_ref = np.asarray(simulate(base), dtype=float)
+    H = np.empty((n_steps, y_ref.shape[1], u_ref.size))
+    for i, s in enumerate(step_sizes):
+        u = base.copy()
+        u[1:, i] += s
+        H[:, :, i] = (np.asarray(simulate(u), dtype=float)[1:] - y_ref[1:]) / s
+    return H, y_ref[1:]

@@ -616,31 +616,6 @@ def condition_design(n: int, seed: int) -> np.ndarray:
     return latin_hypercube(n, [[12.0, 30.0], [2.0, 4.0]], optimization="maximin", random_state=seed)
 
 
-def step_responses(simulate, u_ref, step_sizes, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """Identify the unit step responses of ``simulate`` about ``u_ref`` (Eq. 6.1 kernels ``H_i^j``).
-
-    The step is applied at sample 1 of a record that starts at the reference
-    (sample 0), so a simulator that starts from the steady state of its first
-    input still sees the transient; the kernel is the change from the
-    reference run, divided by the step size, from sample 1 on.
-
-    Returns
-    -------
-    H : ndarray of shape (n_steps, n_outputs, n_inputs)
-    y_ref : ndarray of shape (n_steps, n_outputs)
-        The reference run (samples 1 ... n_steps).
-    """
-    u_ref = np.asarray(u_ref, dtype=float)
-    base = np.tile(u_ref, (n_steps + 1, 1))
-    y_ref = np.asarray(simulate(base), dtype=float)
-    H = np.empty((n_steps, y_ref.shape[1], u_ref.size))
-    for i, s in enumerate(step_sizes):
-        u = base.copy()
-        u[1:, i] += s
-        H[:, :, i] = (np.asarray(simulate(u), dtype=float)[1:] - y_ref[1:]) / s
-    return H, y_ref[1:]
-
-
 _UNSTEADY_CACHE: dict = {}
 
 
@@ -693,6 +668,8 @@ def _pressure(alt_km: float) -> float:
 
 
 def _step_task(task) -> np.ndarray:
+    from fsji_cases.loads_rom import step_responses
+
     condition, s, n_steps, dt = task["condition"], task["settings"], task["n_steps"], task["dt"]
     H, _ = step_responses(
         lambda u: _unsteady_truth(condition, u, dt, s),

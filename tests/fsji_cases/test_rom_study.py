@@ -73,7 +73,7 @@ def test_step_responses_of_a_first_order_lag():
             y[k] = (state, 2.0 * u[k, 1])
         return y
 
-    H, y_ref = rom.step_responses(simulate, np.array([1.0, 0.0]), [0.1, 0.5], 50)
+    H, y_ref = loads_rom.step_responses(simulate, np.array([1.0, 0.0]), [0.1, 0.5], 50)
     n = np.arange(1, 51)
     np.testing.assert_allclose(H[:, 0, 0], 1 - a**n, atol=1e-12)
     np.testing.assert_allclose(H[:, 1, 1], 2.0, atol=1e-12)
