@@ -25,6 +25,11 @@ def _build_parser() -> argparse.ArgumentParser:
         help=f"studies to run (default: all available: {', '.join(available_studies())})",
     )
     rep.add_argument("--quick", action="store_true", help="same code path on less data (minutes)")
+    rep.add_argument(
+        "--rerun",
+        action="store_true",
+        help="cfd study: run the OpenFOAM cases instead of drawing the shipped results",
+    )
     rep.add_argument("--out", default="results", type=Path, help="output folder (default: results)")
     rep.add_argument(
         "--workers", type=int, default=None, help="local worker processes (default: serial)"
@@ -50,6 +55,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name:12s} {load_study(name).DESCRIPTION}")
         return 0
 
+    from fsji_cases.cfd._foam import FoamNotFoundError
     from romkit.utils import make_executor
 
     names = args.studies or available_studies()
@@ -67,7 +73,12 @@ def main(argv: list[str] | None = None) -> int:
             out_dir.mkdir(parents=True, exist_ok=True)
             t0 = time.perf_counter()
             print(f"[fsji] {name}: {module.DESCRIPTION}", flush=True)
-            tables = module.run(out_dir, quick=args.quick, executor=executor)
+            extra = {"rerun": True} if args.rerun and name == "cfd" else {}
+            try:
+                tables = module.run(out_dir, quick=args.quick, executor=executor, **extra)
+            except FoamNotFoundError as exc:
+                print(f"[fsji] {name}: {exc}", file=sys.stderr, flush=True)
+                return 2
             dt = time.perf_counter() - t0
             print(
                 f"[fsji] {name}: {len(tables)} table(s) written to {out_dir} in {dt:.1f} s",

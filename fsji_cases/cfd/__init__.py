@@ -1,4 +1,73 @@
-"""CFD reference level: rhoCentralFoam (OpenFOAM) cases through foamlib."""
+"""CFD reference level: rhoCentralFoam (OpenFOAM) cases generated, run and read through foamlib.
 
-from fsji_cases.cfd._cases import CaseResult, JetSlot, WallCase, read_surface, run_case, run_cases, write_case
-from fsji_cases.cfd._foam import FoamNotFoundError, foam_available, foam_environment
+Optional: the driver needs ``pip install 'fsji-romkit[cfd]'`` (foamlib) and an OpenFOAM
+installation (``apt-get install openfoam``); the compact results of the shipped
+database (``fsji_cases/cfd/data``) are read with pandas alone, so ``fsji reproduce
+cfd`` works everywhere. Every solution is a 2-D planar or axisymmetric Euler (or
+laminar) solution on this project's grids, never the dissertation's 3-D RANS.
+
+- :class:`WallCase`, :func:`write_case`, :func:`run_case`, :func:`run_cases`,
+  :func:`read_surface`: the driver (``_cases``);
+- :func:`planar_profile_case`, :func:`vehicle_axisymmetric_case`,
+  :func:`shock_expansion_2d`, :func:`panel_kernel_ratio`: validation cases and the
+  engineering references (``_validation``);
+- :func:`slot_jet_case`, :func:`model_profile`: the flat-plate slot jet (``_slotjet``);
+- :func:`database_cases`, :func:`run_database`, :func:`build_tables`,
+  :func:`load_shipped`, :func:`observed_order`: the shipped database (``_database``).
+"""
+
+from fsji_cases.cfd._cases import (
+    CaseResult,
+    JetSlot,
+    WallCase,
+    read_surface,
+    run_case,
+    run_cases,
+    write_case,
+)
+from fsji_cases.cfd._database import (
+    build_tables,
+    database_cases,
+    load_shipped,
+    observed_order,
+    panel_axial_coefficient,
+    run_database,
+    save_tables,
+)
+from fsji_cases.cfd._foam import INSTALL_HINT, FoamNotFoundError, foam_available, foam_environment
+from fsji_cases.cfd._slotjet import model_profile, slot_jet_case
+from fsji_cases.cfd._validation import (
+    ogive_outline,
+    panel_kernel_ratio,
+    planar_profile_case,
+    shock_expansion_2d,
+    vehicle_axisymmetric_case,
+)
+
+__all__ = [
+    "INSTALL_HINT",
+    "CaseResult",
+    "FoamNotFoundError",
+    "JetSlot",
+    "WallCase",
+    "build_tables",
+    "database_cases",
+    "foam_available",
+    "foam_environment",
+    "load_shipped",
+    "model_profile",
+    "observed_order",
+    "ogive_outline",
+    "panel_axial_coefficient",
+    "panel_kernel_ratio",
+    "planar_profile_case",
+    "read_surface",
+    "run_case",
+    "run_cases",
+    "run_database",
+    "save_tables",
+    "shock_expansion_2d",
+    "slot_jet_case",
+    "vehicle_axisymmetric_case",
+    "write_case",
+]

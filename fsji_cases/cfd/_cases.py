@@ -347,9 +347,7 @@ def _vertices(case: WallCase):
         "inlet": [face((0, bv), (0, tv))],
         "outlet": [face((last, bv), (last, tv))],
         "top": [face((k, tv), (k + 1, tv)) for k in range(n_st - 1)],
-        "wall": [
-            face((k, bv), (k + 1, bv)) for k in range(n_st - 1) if k != case.jet_block
-        ],
+        "wall": [face((k, bv), (k + 1, bv)) for k in range(n_st - 1) if k != case.jet_block],
         "back": [[bv(k, 0), tv(k, 0), tv(k + 1, 0), bv(k + 1, 0)] for k in range(n_st - 1)],
         "front": [[bv(k, 1), bv(k + 1, 1), tv(k + 1, 1), tv(k, 1)] for k in range(n_st - 1)],
     }

@@ -75,16 +75,14 @@ def foam_environment() -> dict[str, str]:
             ).stdout
         except (subprocess.SubprocessError, OSError):
             continue
-        env = dict(
-            item.split("=", 1) for item in out.decode().split("\0") if "=" in item
-        )
+        env = dict(item.split("=", 1) for item in out.decode().split("\0") if "=" in item)
         if shutil.which("rhoCentralFoam", path=env.get("PATH", "")):
             return env
     raise FoamNotFoundError(INSTALL_HINT)
 
 
 def foam_available() -> bool:
-    """True when both OpenFOAM (rhoCentralFoam, blockMesh) and foamlib are usable."""
+    """Return True when both OpenFOAM (rhoCentralFoam, blockMesh) and foamlib are usable."""
     try:
         import foamlib  # noqa: F401
     except ImportError:
@@ -156,5 +154,5 @@ def execution_time(log: str) -> float:
 
 
 def n_time_steps(log: str) -> int:
-    """Number of ``Time = `` lines (solver time steps) in an OpenFOAM solver log."""
+    """Count the ``Time = `` lines (solver time steps) in an OpenFOAM solver log."""
     return len(re.findall(r"^Time = ", log, flags=re.MULTILINE))

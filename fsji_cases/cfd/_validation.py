@@ -6,7 +6,7 @@ communicate ahead of the trailing edge when the leading-edge shock is attached);
 the windward surface is the profile turned by ``+alpha`` (local inclination
 ``atan f' + alpha``), the leeward one by ``-alpha`` (``atan f' - alpha``).
 
-References:
+The references:
 
 - :func:`shock_expansion_2d` -- the planar shock-expansion method: an oblique shock
   (or a Prandtl-Meyer expansion) at the leading edge, then simple-wave
@@ -165,7 +165,7 @@ def planar_profile_case(
     name: str | None = None,
     **kwargs,
 ) -> WallCase:
-    """A planar profile surface at incidence (the body turned, the stream along x).
+    """Build a planar profile surface case at incidence (the body turned, the stream along x).
 
     Parameters
     ----------
@@ -272,7 +272,7 @@ def vehicle_axisymmetric_case(
     name: str | None = None,
     **kwargs,
 ) -> WallCase:
-    """The vehicle's body of revolution at zero incidence on a 5-degree wedge mesh.
+    """Build the vehicle's body of revolution at zero incidence on a 5-degree wedge mesh.
 
     The nose tip is cut at ``x_tip`` (a blunt face of radius ``r(x_tip)`` that the
     mesh leaves out, 0.3 mm by default: the axis stays out of the mesh); blocks

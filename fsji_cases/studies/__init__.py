@@ -25,6 +25,7 @@ STUDIES: dict[str, str] = {
     "flight": "fsji_cases.studies.flight",
     "ji": "fsji_cases.studies.ji",
     "stability": "fsji_cases.studies.stability",
+    "cfd": "fsji_cases.studies.cfd",
 }
 
 

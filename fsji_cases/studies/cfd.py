@@ -1,0 +1,149 @@
+"""CFD reference level (issue 18): rhoCentralFoam cases against the engineering models.
+
+``fsji reproduce cfd`` draws its tables and figures from the compact results that
+ship inside the package (``fsji_cases/cfd/data``), so it runs on any machine
+without OpenFOAM; ``fsji reproduce cfd --rerun`` reruns the cases with
+OpenFOAM (through foamlib) into ``out_dir/cfd_cases`` (resumable: a finished
+case is not rerun) and rebuilds the tables from them.
+
+Every CFD number here is a 2-D planar or axisymmetric **Euler** solution
+(rhoCentralFoam, Kurganov central-upwind scheme) on this project's grids; none
+is the dissertation's 3-D FUN3D RANS.
+
+Tables written into ``out_dir``:
+
+- ``cfd_cases.csv``: one row per case (grid, steps, CPU seconds, steadiness
+  check, OpenFOAM version, full settings);
+- ``cfd_planar_surface.csv``: wall p/p_inf of the planar profiles with the 2-D
+  shock-expansion (``p_se``) and panel tangent-wedge (``p_tw``) values;
+- ``cfd_planar_errors.csv``: per surface, RMS and max error of each model
+  against CFD (faces beyond 5 % chord: the first cells smear the leading-edge shock);
+- ``cfd_grid_convergence.csv``: three grids, observed order, Richardson estimate;
+- ``cfd_axisym_surface.csv``, ``cfd_axisym_errors.csv``, ``cfd_axisym_loads.csv``:
+  the baseline vehicle at alpha = 0 against the panel model's tangent-wedge
+  ("shock-expansion") and tangent-cone options: surface pressure per body part,
+  axial-force coefficient (forebody and whole body without base).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from romkit.utils import atomic_to_csv
+
+DESCRIPTION = (
+    "Issue 18: rhoCentralFoam (2-D / axisymmetric Euler, shipped results; --rerun needs "
+    "OpenFOAM) vs shock-expansion, tangent wedge and tangent cone; grid convergence"
+)
+
+#: Faces closer than this fraction of the chord to the leading edge are left out
+#: of the planar error norms (the scheme smears the leading-edge shock over them).
+LE_EXCLUDE = 0.05
+
+
+def _rms(a) -> float:
+    a = np.asarray(a, dtype=float)
+    return float(np.sqrt(np.mean(a * a))) if a.size else float("nan")
+
+
+def planar_errors(surface: pd.DataFrame) -> pd.DataFrame:
+    """RMS / max error of shock-expansion and tangent wedge against CFD, per surface."""
+    rows = []
+    for name, d in surface.groupby("case", sort=False):
+        chord = d["x"].max()
+        keep = d[d["x"] > LE_EXCLUDE * chord]
+        row = {
+            "case": name,
+            "group": d["group"].iloc[0],
+            "profile": d["profile"].iloc[0],
+            "alpha_deg": d["alpha_deg"].iloc[0],
+            "side": d["side"].iloc[0],
+            "n_x": int(d["n_x"].iloc[0]),
+            "theta_le_deg": float(d["theta_deg"].iloc[0]),
+            "p_cfd_mean": float(keep["p_ratio"].mean()),
+        }
+        for col, label in (("p_se", "shock_expansion"), ("p_tw", "tangent_wedge")):
+            err = keep[col] - keep["p_ratio"]
+            row[f"rms_{label}"] = _rms(err)
+            row[f"max_{label}"] = float(np.max(np.abs(err)))
+            row[f"rel_rms_{label}"] = _rms(err / keep["p_ratio"])
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def axisym_errors(surface: pd.DataFrame) -> pd.DataFrame:
+    """RMS relative error of the panel kernels against CFD on nose, cylinder and flare."""
+    from fsji_cases.vehicle import Vehicle
+
+    v = Vehicle.baseline()
+    parts = {
+        "nose": (0.02 * v.nose_length, v.nose_length),
+        "cylinder": (v.nose_length, v.flare_start),
+        "flare": (v.flare_start, v.length),
+    }
+    rows = []
+    for mach, d in surface.groupby("mach"):
+        for part, (a, b) in parts.items():
+            s = d[(d["x"] > a) & (d["x"] <= b)]
+            row = {"mach": mach, "part": part, "n_faces": len(s), "p_cfd_mean": s["p_ratio"].mean()}
+            for col, label in (("p_tw", "tangent_wedge"), ("p_tc", "tangent_cone")):
+                row[f"rel_rms_{label}"] = _rms((s[col] - s["p_ratio"]) / s["p_ratio"])
+                row[f"mean_{label}"] = s[col].mean()
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _tables(quick: bool, executor, rerun: bool, out_dir: Path) -> dict[str, pd.DataFrame]:
+    from fsji_cases.cfd import _database as db
+
+    if not rerun:
+        return db.load_shipped()
+    from fsji_cases.cfd._foam import INSTALL_HINT, FoamNotFoundError, foam_available
+
+    if not foam_available():  # foamlib missing or no OpenFOAM installation
+        raise FoamNotFoundError(INSTALL_HINT)
+    results = db.run_database(out_dir / "cfd_cases", executor, quick=quick)
+    tables = db.build_tables(results)
+    db.save_tables(tables, out_dir / "cfd_data")
+    return tables
+
+
+def run(out_dir: Path, *, quick: bool = False, executor=None, rerun: bool = False):
+    """Write the CFD comparison tables and figures into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : Path
+    quick : bool, default False
+        With ``rerun``: coarser grids. Without: no effect (the shipped data are drawn).
+    executor : concurrent.futures.Executor, optional
+        Runs the cases (``rerun`` only).
+    rerun : bool, default False
+        Run the OpenFOAM cases instead of reading the shipped results.
+
+    Raises
+    ------
+    FoamNotFoundError
+        With ``rerun`` when OpenFOAM is not installed (the message says how to install it).
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    raw = _tables(quick, executor, rerun, out_dir)
+    tables = {
+        "cfd_cases": raw["cases"],
+        "cfd_planar_surface": raw["planar_surface"],
+        "cfd_planar_errors": planar_errors(raw["planar_surface"]),
+        "cfd_grid_convergence": raw["grid_convergence"],
+        "cfd_axisym_surface": raw["axisym_surface"],
+        "cfd_axisym_errors": axisym_errors(raw["axisym_surface"]),
+        "cfd_axisym_loads": raw["axisym_loads"],
+    }
+    for name, df in tables.items():
+        atomic_to_csv(df, out_dir / f"{name}.csv", index=False)
+    from paper_figures import cfd as figs
+
+    figs.draw(out_dir)
+    return tables

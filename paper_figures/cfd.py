@@ -1,0 +1,122 @@
+"""Figures of the CFD study, drawn from the CSV tables of ``fsji_cases.studies.cfd``.
+
+Every CFD curve is a 2-D planar or axisymmetric Euler solution (rhoCentralFoam)
+on this project's grids, not the dissertation's 3-D RANS; the titles say so.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from paper_figures._style import savefig, use_agg
+
+_LABEL = "rhoCentralFoam, {kind} Euler, this project's grid (not 3-D RANS)"
+
+
+def _planar(out_dir: Path, surf: pd.DataFrame, profile: str, title: str, path: str):
+    plt = use_agg()
+    d = surf[(surf["group"] == "planar") & (surf["profile"] == profile)]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    for ax, side in zip(axes, ("windward", "leeward"), strict=True):
+        sub = d[d["side"] == side]
+        for i, (alpha, s) in enumerate(sub.groupby("alpha_deg")):
+            col = f"C{i}"
+            ax.plot(s["x"], s["p_ratio"], "-", color=col, lw=1.6, label=f"CFD, alpha {alpha:g} deg")
+            ax.plot(s["x"], s["p_se"], "--", color=col, lw=1.0, label="2-D shock-expansion")
+            if profile == "ogive":
+                ax.plot(s["x"], s["p_tw"], ":", color=col, lw=1.0, label="tangent wedge (panel)")
+        ax.set_xlabel("x along the turned profile (m)")
+        ax.set_ylabel("wall p / p_inf")
+        ax.set_title(f"{side} surface, Mach 3")
+        ax.set_yscale("log")
+        ax.legend(fontsize=6.5, ncol=1 if profile == "wedge" else 2)
+    fig.suptitle(f"{title}\n" + _LABEL.format(kind="2-D planar"), fontsize=9)
+    return savefig(fig, out_dir / path)
+
+
+def _grid(out_dir: Path, g: pd.DataFrame):
+    plt = use_agg()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
+    h = 1.0 / g["n_x"].to_numpy()
+    for ax, q in zip(axes, ("C_axial", "C_normal"), strict=True):
+        ax.plot(h, g[q], "ko-", label="CFD, three grids")
+        rich = g[f"{q}_richardson"].iloc[0]
+        p = g[f"{q}_observed_order"].iloc[0]
+        if np.isfinite(rich):
+            ax.plot([0.0], [rich], "r*", ms=10, label=f"Richardson (observed order {p:.2f})")
+        ax.axhline(
+            g[f"{q}_shock_expansion"].iloc[0],
+            color="tab:blue",
+            ls="--",
+            label="2-D shock-expansion",
+        )
+        ax.set_xlim(left=-0.0005)
+        ax.set_xlabel("1 / n_x (cells along the wall)")
+        ax.set_ylabel(f"{q} (per unit span, q_inf x chord)")
+        ax.legend(fontsize=7)
+    fig.suptitle(
+        "Grid convergence: planar vehicle outline (ogive + cylinder), windward, "
+        "alpha 0, Mach 3\n" + _LABEL.format(kind="2-D planar"),
+        fontsize=9,
+    )
+    return savefig(fig, out_dir / "fig_cfd_grid_convergence.png")
+
+
+def _axisym(out_dir: Path, surf: pd.DataFrame, loads: pd.DataFrame):
+    plt = use_agg()
+    machs = sorted(surf["mach"].unique())
+    fig, axes = plt.subplots(
+        1, len(machs), figsize=(4.2 * len(machs), 4), constrained_layout=True, squeeze=False
+    )
+    for ax, m in zip(axes[0], machs, strict=True):
+        s = surf[surf["mach"] == m]
+        ax.plot(s["x"], s["p_ratio"], "k-", lw=1.6, label="CFD")
+        ax.plot(s["x"], s["p_tw"], "--", color="tab:red", lw=1.0, label="tangent wedge (panel SE)")
+        ax.plot(s["x"], s["p_tc"], ":", color="tab:blue", lw=1.2, label="tangent cone (panel)")
+        row = loads[loads["mach"] == m].iloc[0]
+        ax.text(
+            0.35,
+            0.93,
+            f"C_A: CFD {row.CA_cfd:.4f}, wedge {row.CA_tangent_wedge:.4f}, "
+            f"cone {row.CA_tangent_cone:.4f}",
+            transform=ax.transAxes,
+            fontsize=6.5,
+        )
+        ax.set_xscale("symlog", linthresh=0.4)
+        ax.set_xlabel("body station x (m), log above 0.4 m")
+        ax.set_ylabel("wall p / p_inf")
+        ax.set_title(f"Mach {m:g}, alpha 0")
+        ax.legend(fontsize=7, loc="center right")
+    fig.suptitle(
+        "Baseline vehicle (ogive-cylinder-flare), alpha 0\n" + _LABEL.format(kind="axisymmetric"),
+        fontsize=9,
+    )
+    return savefig(fig, out_dir / "fig_cfd_axisymmetric_vehicle.png")
+
+
+def draw(out_dir: str | Path) -> list[Path]:
+    """Draw every CFD figure from the tables in ``out_dir``; returns the PNG paths."""
+    out_dir = Path(out_dir)
+    surf = pd.read_csv(out_dir / "cfd_planar_surface.csv")
+    paths = [
+        _planar(
+            out_dir, surf, "wedge", "Planar 10-deg wedge at incidence", "fig_cfd_planar_wedge.png"
+        ),
+        _planar(
+            out_dir,
+            surf,
+            "ogive",
+            "Planar vehicle outline (tangent ogive + cylinder) at incidence",
+            "fig_cfd_planar_ogive.png",
+        ),
+        _grid(out_dir, pd.read_csv(out_dir / "cfd_grid_convergence.csv")),
+        _axisym(
+            out_dir,
+            pd.read_csv(out_dir / "cfd_axisym_surface.csv"),
+            pd.read_csv(out_dir / "cfd_axisym_loads.csv"),
+        ),
+    ]
+    return paths

@@ -1,0 +1,197 @@
+"""CFD level (issue 18): driver, references, shipped database, the `cfd` study.
+
+The shipped tables are read with pandas alone; the one tiny solver case runs only
+when OpenFOAM and foamlib are installed (skipped with the reason otherwise).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fsji_cases.cfd import (
+    WallCase,
+    load_shipped,
+    observed_order,
+    panel_axial_coefficient,
+    planar_profile_case,
+    shock_expansion_2d,
+    vehicle_axisymmetric_case,
+)
+from fsji_cases.cfd._foam import foam_available
+from fsji_cases.vehicle import _gasdynamics as gd
+
+HAVE_FOAM = foam_available()
+NEED_FOAM = pytest.mark.skipif(
+    not HAVE_FOAM,
+    reason="OpenFOAM (rhoCentralFoam, blockMesh) and foamlib not installed: "
+    "apt-get install openfoam; pip install 'fsji-romkit[cfd]'",
+)
+
+
+# ------------------------------------------------------------------ references
+def test_shock_expansion_wedge_is_the_oblique_shock():
+    th = np.radians(np.full(5, 12.0))
+    p = shock_expansion_2d(3.0, th)
+    np.testing.assert_allclose(p, gd.oblique_shock_pressure_ratio(3.0, th[0]), rtol=1e-12)
+
+
+def test_shock_expansion_turns_from_the_post_shock_state():
+    from fsji_cases.cfd._validation import oblique_shock_mach
+
+    th = np.radians([15.0, 5.0, -5.0])
+    p = shock_expansion_2d(2.5, th)
+    p2 = gd.oblique_shock_pressure_ratio(2.5, th[0])
+    m2 = oblique_shock_mach(2.5, th[0])
+    want = p2 * gd.expansion_pressure_ratio(m2, th[0] - th, 1.4)[0]
+    np.testing.assert_allclose(p, want, rtol=1e-12)
+    # M2 from the normal-shock relations (Anderson Table: M 2.5, theta 15 deg -> M2 ~ 1.87)
+    assert abs(float(m2) - 1.87) < 0.01
+
+
+def test_shock_expansion_leading_edge_expansion_and_detachment():
+    p = shock_expansion_2d(3.0, np.radians([-10.0, -10.0]))
+    np.testing.assert_allclose(p, gd.expansion_pressure_ratio(3.0, np.radians(10.0))[0])
+    assert np.all(np.isnan(shock_expansion_2d(2.0, np.radians([40.0, 30.0]))))
+
+
+def test_observed_order_and_richardson_recover_a_known_series():
+    f = [1.0 + 0.3 * h**2 for h in (0.25, 0.5, 1.0)]  # finest first
+    est = observed_order(*f)
+    assert est["observed_order"] == pytest.approx(2.0, abs=1e-12)
+    assert est["richardson"] == pytest.approx(1.0, abs=1e-12)
+    assert math.isnan(observed_order(1.0, 1.1, 1.0)["observed_order"])  # oscillatory
+
+
+# ------------------------------------------------------------------ case definitions
+def test_wallcase_rejects_bad_input():
+    x, y = (0.0, 0.5, 1.0), (0.0, 0.1, 0.2)
+    with pytest.raises(ValueError, match="breaks"):
+        WallCase("a", x, y, 3.0, 1e4, 220.0, breaks=(0.3,))
+    with pytest.raises(ValueError, match="radius"):
+        WallCase("a", x, y, 3.0, 1e4, 220.0, axisymmetric=True)
+    with pytest.raises(ValueError, match="mach"):
+        WallCase("a", x, y, 0.9, 1e4, 220.0)
+    with pytest.raises(ValueError, match="increasing"):
+        WallCase("a", (0.0, 1.0, 0.5), y, 3.0, 1e4, 220.0)
+    with pytest.raises(ValueError, match="together"):
+        from fsji_cases.cfd import JetSlot
+
+        WallCase("a", x, y, 3.0, 1e4, 220.0, jet=JetSlot(1e5, 300.0))
+
+
+def test_planar_case_turns_the_profile_by_alpha():
+    ww = planar_profile_case("wedge", 10.0, "windward", 3.0, n_x=20, n_y=10)
+    lw = planar_profile_case("wedge", 10.0, "leeward", 3.0, n_x=20, n_y=10)
+    slope = lambda c: math.degrees(math.atan2(c.y[-1] - c.y[0], c.x[-1] - c.x[0]))  # noqa: E731
+    assert slope(ww) == pytest.approx(20.0)
+    assert slope(lw) == pytest.approx(0.0, abs=1e-12)
+    assert ww.key() != lw.key()
+    ax = vehicle_axisymmetric_case(3.0, n_x=30, n_y=10)
+    assert ax.axisymmetric and min(ax.y) > 0 and ax.n_cells == sum(ax.block_cells()) * 10
+
+
+def test_write_case_blockmesh_layout(tmp_path):
+    pytest.importorskip("foamlib", reason="foamlib (the cfd extra) not installed")
+    from foamlib import FoamFile
+
+    from fsji_cases.cfd import slot_jet_case, write_case
+
+    case = slot_jet_case(3.0, 5.0, 1e-3, n_x=40, n_y=10)
+    d = write_case(case, tmp_path / "c")
+    bmd = FoamFile(d / "system" / "blockMeshDict")
+    names = [b[0] for b in bmd["boundary"]]
+    assert set(names) == {"inlet", "outlet", "top", "wall", "jet", "front", "back"}
+    assert len(bmd["vertices"]) == 2 * 2 * 4  # 4 stations x (wall, top) x 2 planes
+    p = FoamFile(d / "0" / "p")
+    g = 1.4
+    pe = 5.0 * case.p_inf * (2 / (g + 1)) ** (g / (g - 1))
+    assert float(p["boundaryField"]["jet"]["value"]) == pytest.approx(pe)
+
+
+# ------------------------------------------------------------------ shipped data
+@pytest.fixture(scope="module")
+def shipped():
+    return load_shipped()
+
+
+def test_shipped_cases_record_solver_and_settings(shipped):
+    cases = shipped["cases"]
+    assert set(cases["solver"]) == {"rhoCentralFoam"}
+    assert cases["openfoam_version"].str.startswith("v").all()
+    assert (cases["n_cells"] > 0).all() and (cases["cpu_seconds"] > 0).all()
+    assert cases["settings"].str.contains('"mach"').all()
+
+
+def test_shipped_planar_wedge_matches_the_exact_oblique_shock(shipped):
+    s = shipped["planar_surface"]
+    w = s[(s["profile"] == "wedge") & (s["group"] == "planar")]
+    for _, d in w.groupby("case"):
+        core = d[d["x"] > 0.1]
+        theta = np.radians(core["theta_deg"].iloc[0])
+        exact = (
+            gd.oblique_shock_pressure_ratio(3.0, theta)
+            if theta > 0
+            else gd.expansion_pressure_ratio(3.0, -theta)[0]
+        )
+        assert core["p_ratio"].mean() == pytest.approx(float(exact), rel=0.02)
+
+
+def test_shipped_axial_force_is_the_panel_integral_of_the_shipped_surface(shipped):
+    from fsji_cases.vehicle import AeroModel, Vehicle
+
+    model = AeroModel(Vehicle.baseline())
+    for _, row in shipped["axisym_loads"].iterrows():
+        s = shipped["axisym_surface"]
+        s = s[s["mach"] == row["mach"]]
+        ca = panel_axial_coefficient(model, s["x"], s["p_ratio"], row["mach"])
+        assert ca == pytest.approx(row["CA_cfd"], rel=1e-4)
+        assert row["CA_tangent_wedge"] == pytest.approx(
+            model.loads(row["mach"], 4513.0, 217.9, 0.0).CA, rel=1e-6
+        )
+
+
+def test_shipped_grid_study_has_three_grids(shipped):
+    g = shipped["grid_convergence"]
+    assert len(g) == 3 and g["n_cells"].is_monotonic_decreasing
+
+
+# ------------------------------------------------------------------ study and CLI
+def test_cfd_study_draws_from_the_shipped_data(tmp_path):
+    from fsji_cases.studies import cfd
+
+    tables = cfd.run(tmp_path)
+    assert {"cfd_planar_errors", "cfd_axisym_loads", "cfd_grid_convergence"} <= set(tables)
+    err = tables["cfd_planar_errors"]
+    assert (err["rms_shock_expansion"] >= 0).all()
+    for name in ("fig_cfd_planar_wedge", "fig_cfd_axisymmetric_vehicle"):
+        assert (tmp_path / f"{name}.png").stat().st_size > 10_000
+
+
+def test_cli_rerun_without_openfoam_says_how_to_install(tmp_path, monkeypatch, capsys):
+    import fsji_cases.cfd._foam as foam
+    from fsji_cases.cli import main
+
+    monkeypatch.setattr(foam, "foam_available", lambda: False)
+    rc = main(["reproduce", "cfd", "--rerun", "--out", str(tmp_path)])
+    assert rc == 2
+    assert "apt-get install openfoam" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ one tiny solver run
+@NEED_FOAM
+def test_tiny_wedge_case_runs_and_is_not_rerun(tmp_path):
+    from fsji_cases.cfd import run_case
+
+    case = planar_profile_case("wedge", 0.0, "windward", 3.0, n_x=24, n_y=12, flow_throughs=2.0)
+    assert case.n_cells == 288
+    res = run_case(case, tmp_path)
+    core = res.wall[res.wall["x"] > 0.3]
+    exact = float(gd.oblique_shock_pressure_ratio(3.0, math.radians(10.0)))
+    assert core["p_ratio"].mean() == pytest.approx(exact, rel=0.03)
+    assert res.meta["n_steps"] > 0 and res.meta["openfoam_version"].startswith("v")
+    again = run_case(case, tmp_path)  # finished: read back, not rerun
+    assert again.meta == res.meta
+    assert not (tmp_path / case.name).exists()  # fields removed, compact result kept
