@@ -82,7 +82,7 @@ def foam_environment() -> dict[str, str]:
 
 
 def foam_available() -> bool:
-    """True when both OpenFOAM (rhoCentralFoam, blockMesh) and foamlib are usable."""
+    """Return True when both OpenFOAM (rhoCentralFoam, blockMesh) and foamlib are usable."""
     try:
         import foamlib  # noqa: F401
     except ImportError:
@@ -154,5 +154,5 @@ def execution_time(log: str) -> float:
 
 
 def n_time_steps(log: str) -> int:
-    """Number of ``Time = `` lines (solver time steps) in an OpenFOAM solver log."""
+    """Count the ``Time = `` lines (solver time steps) in an OpenFOAM solver log."""
     return len(re.findall(r"^Time = ", log, flags=re.MULTILINE))
