@@ -16,6 +16,7 @@ import pandas as pd
 from paper_figures._style import savefig, use_agg
 
 __all__ = [
+    "draw",
     "draw_all",
     "draw_ch5_steps",
     "draw_ch8_amplification",
@@ -210,16 +211,16 @@ def draw_frequency(freq: pd.DataFrame, path: Path):
     savefig(fig, path)
 
 
-def draw_all(out_dir) -> list[Path]:
-    """Draw every figure of the study from the CSV files in ``out_dir``."""
+def draw(out_dir) -> list[Path]:
+    """Draw every figure of the study from the CSV files in ``out_dir`` (the protocol)."""
     out_dir = Path(out_dir)
     steps = pd.read_csv(out_dir / "step_responses.csv")
     paths = [
-        out_dir / "fig_5_2_5_8_steps.png",
-        out_dir / "fig_8_3_8_9_steps.png",
-        out_dir / "fig_8_6_8_9_amplification.png",
-        out_dir / "fig_5_9_5_16_sweeps.png",
-        out_dir / "fig_5_17_5_21_frequency.png",
+        out_dir / "fig_5_2_step_linearity.png",
+        out_dir / "fig_8_3_step_responses.png",
+        out_dir / "fig_8_6_amplification.png",
+        out_dir / "fig_5_9_sweeps.png",
+        out_dir / "fig_5_17_frequency.png",
     ]
     draw_ch5_steps(steps, paths[0])
     draw_ch8_steps(steps, paths[1])
@@ -227,3 +228,6 @@ def draw_all(out_dir) -> list[Path]:
     draw_sweeps(pd.read_csv(out_dir / "sweeps.csv"), paths[3])
     draw_frequency(pd.read_csv(out_dir / "frequency.csv"), paths[4])
     return paths
+
+
+draw_all = draw

@@ -8,17 +8,17 @@ and figure written here says so.
 
 ``fsji reproduce sensitivity [--quick]`` writes
 
-- ``steps/<case>.csv`` (pieces) and ``step_responses.csv``: lift and pitch-moment
+- ``step_responses.csv``: lift and pitch-moment
   histories of every step case (columns ``time``, ``t_star = t a_inf / L``, surface
   coefficients ``CL``, ``Cm``, ideal-thrust coefficients ``CL_thrust``, ``Cm_thrust``
   and their sums ``CL_total``, ``Cm_total``);
-- ``table_5_4.csv`` (Table 5.3 steps, 1 and 2 x amplitude, finless baseline): relative
+- ``table_5_4_linearity.csv`` (Table 5.3 steps, 1 and 2 x amplitude, finless baseline): relative
   error (Sec. 5.1 RE) of the linear approximation 2 x single-step response against
   the double-step response, beside the dissertation's;
-- ``table_5_5.csv``: the coupled steps (fluid-structure, fluid-jet, structure-jet,
+- ``table_5_5_coupled_linearity.csv``: the coupled steps (fluid-structure, fluid-jet, structure-jet,
   fluid-structure-jet): superposition of the single responses against the
   simultaneous step;
-- ``table_8_2.csv`` (Table 8.2 steps, finless and finned): steady, minimum and
+- ``table_8_2_amplification.csv`` (Table 8.2 steps, finless and finned): steady, minimum and
   maximum JI amplification factors of lift and pitch moment over time
   ``K(t) = (C_thrust + C_JI(t)) / C_thrust`` with ``C_JI`` the surface load of the
   jet case minus that of the same case without jet (Eq. 1.1 over time);
@@ -29,9 +29,13 @@ and figure written here says so.
 - ``frequency.csv`` / ``frequency_summary.csv`` (Sec. 5.4, finless): pitch, bending
   and jet-pulse histories at reduced frequencies 0.01, 0.1, 1 (Eq. 5.1) with the
   memory model and the quasi-steady model;
-- figures ``fig_5_2_5_8_steps.png``, ``fig_8_3_8_9_steps.png``,
-  ``fig_8_6_8_9_amplification.png``, ``fig_5_9_5_16_sweeps.png``,
-  ``fig_5_17_5_21_frequency.png`` drawn by :mod:`paper_figures.sensitivity`.
+- figures ``fig_5_2_step_linearity.png`` (Figs. 5.2-5.8), ``fig_8_3_step_responses.png``
+  (Figs. 8.3-8.9), ``fig_8_6_amplification.png`` (Figs. 8.6-8.9),
+  ``fig_5_9_sweeps.png`` (Figs. 5.9-5.16), ``fig_5_17_frequency.png`` (Figs.
+  5.17-5.21), drawn afterwards by :func:`paper_figures.sensitivity.draw`.
+
+Pieces (one CSV per simulated case) are cached in a
+:class:`~fsji_cases.studies._resume.PieceStore` under ``cache/``.
 
 Settings (the dissertation's, passed explicitly): Mach 3, 70 kft (21.336 km), zero
 incidence, undeformed, jets off (Sec. 5.1 Table 5.2, Sec. 8.2); S_ref = 0.39 m^2,
@@ -51,7 +55,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from fsji_cases.studies._resume import piece_dir
+from fsji_cases.studies._progress import progress_bar
+from fsji_cases.studies._resume import PieceStore
 from romkit.utils import atomic_to_csv, executor_map
 
 DESCRIPTION = (
@@ -61,6 +66,24 @@ DESCRIPTION = (
 
 #: Label put on every table and figure of this study.
 SOURCE = "engineering-level unsteady model (stand-in for the dissertation's FUN3D RANS)"
+RUN_TIME = ("~30 s", "~3 min")
+CAPTIONS = {
+    "fig_5_2_*": "Table 5.3 double steps and coupled steps vs their linear approximation "
+    "(Figs. 5.2-5.8 analogs, finless)",
+    "fig_8_3_*": "Table 8.2 step responses, finless vs finned (Figs. 8.3-8.9 analogs)",
+    "fig_8_6_*": "JI amplification factors of lift and moment over time (Figs. 8.6-8.9)",
+    "fig_5_9_*": "Table 5.6 sweeps of the alpha and jet step responses (Figs. 5.9-5.16)",
+    "fig_5_17_*": "pitch, bending and jet pulses at k = 0.01, 0.1, 1 (Figs. 5.17-5.21)",
+    "table_5_4_*": "relative error of 2 x single step vs double step, ours vs Table 5.4",
+    "table_5_5_*": "relative error of superposed vs coupled steps, ours vs Table 5.5",
+    "table_8_2_*": "steady / min / max JI amplification per case, ours vs Sec. 8.2 text",
+    "step_responses.csv": "lift and moment histories of every Table 5.3 / 8.2 step case",
+    "amplification.csv": "K(t) of lift and moment for the Table 8.2 jet cases",
+    "sweeps.csv": "step-response histories of the Table 5.6 sweeps",
+    "sweep_summary.csv": "steady and transient variation of each Table 5.6 sweep",
+    "frequency.csv": "histories of the frequency sweeps, memory and quasi-steady",
+    "frequency_summary.csv": "deviation from quasi-steady, peak ratio, jet rise time per k",
+}
 
 #: Reference condition (Table 5.2, Sec. 8.2): Mach 3, 70 kft.
 MACH = 3.0
@@ -163,10 +186,11 @@ _MODELS: dict = {}
 def _model(vehicle: str, st: SensitivitySettings):
     key = (vehicle, st.n_x, st.n_phi, st.f1_hz)
     if key not in _MODELS:
-        from fsji_cases.vehicle import BeamStructure, Vehicle
+        from fsji_cases.studies._vehicles import make_vehicle
+        from fsji_cases.vehicle import BeamStructure
         from fsji_cases.vehicle.aero3d import AeroModel3D
 
-        veh = Vehicle.baseline() if vehicle == "baseline" else Vehicle.finned()
+        veh = make_vehicle(vehicle)
         modes = BeamStructure(veh, config=1, f1_hz=st.f1_hz).modes(1)
         _MODELS[key] = AeroModel3D(veh, modes, n_x=st.n_x, n_phi=st.n_phi)
     return _MODELS[key]
@@ -270,23 +294,26 @@ def simulate_case(spec: dict, st: SensitivitySettings) -> pd.DataFrame:
 
 
 def _task(item):
-    spec, st, folder = item
-    path = Path(folder) / f"{spec['id']}.csv"
-    if path.exists():
-        return spec["id"]
-    df = simulate_case(spec, st)
-    atomic_to_csv(df, path)
+    spec, st, store = item
+    store.save(f"steps/{spec['id']}.csv", simulate_case(spec, st), float_format="%.10g")
     return spec["id"]
 
 
-def _run_cases(specs, st, folder, executor, desc):
-    from tqdm.auto import tqdm
-
-    todo = [(s, st, str(folder)) for s in specs if not (folder / f"{s['id']}.csv").exists()]
+def _run_cases(specs, st, store, executor, desc):
+    res = {}
+    todo = []
+    for s in specs:
+        df = store.load(f"steps/{s['id']}.csv")
+        if df is None:
+            todo.append((s, st, store))
+        else:
+            res[s["id"]] = df
     if todo:
-        with tqdm(total=len(todo), desc=desc, leave=False) as bar:
+        with progress_bar(len(todo), desc, unit="case") as bar:
             executor_map(_task, todo, executor, progress=bar.update)
-    return {s["id"]: pd.read_csv(folder / f"{s['id']}.csv") for s in specs}
+        for s, _, _ in todo:
+            res[s["id"]] = store.load(f"steps/{s['id']}.csv", count=False)
+    return {s["id"]: res[s["id"]] for s in specs}
 
 
 # -------------------------------------------------------------------------------------
@@ -570,29 +597,27 @@ def frequency_summary(specs, res) -> pd.DataFrame:
 # the study
 # -------------------------------------------------------------------------------------
 def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.DataFrame]:
-    """Run the study; see the module docstring for the files written."""
+    """Run the study; see the module docstring for the files written (figures: ``draw``)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     st = settings(quick)
+    store = PieceStore(out_dir, st)
     tables: dict[str, pd.DataFrame] = {}
-    steps = piece_dir(out_dir / "steps", st)
 
-    ch5 = _ch5_cases()
-    ch8 = _ch8_cases()
-    res = _run_cases(ch5 + ch8, st, steps, executor, "sensitivity: steps")
-    long = pd.concat([df.assign(case=cid) for cid, df in res.items()], ignore_index=True)
-    tables["step_responses"] = long
-    tables["table_5_4"] = table_5_4(res)
-    tables["table_5_5"] = table_5_5(res)
-    tables["table_8_2"] = table_8_2(res)
-    amp = pd.concat(
+    res = _run_cases(_ch5_cases() + _ch8_cases(), st, store, executor, "sensitivity: steps")
+    tables["step_responses"] = pd.concat(
+        [df.assign(case=cid) for cid, df in res.items()], ignore_index=True
+    )
+    tables["table_5_4_linearity"] = table_5_4(res)
+    tables["table_5_5_coupled_linearity"] = table_5_5(res)
+    tables["table_8_2_amplification"] = table_8_2(res)
+    tables["amplification"] = pd.concat(
         [amplification_history(res, v, c) for v in ("baseline", "finned") for c in _JET_OFF],
         ignore_index=True,
     )
-    tables["amplification"] = amp
 
     sweeps = _sweep_cases(st)
-    sres = _run_cases(sweeps, st, steps, executor, "sensitivity: Table 5.6 sweeps")
+    sres = _run_cases(sweeps, st, store, executor, "sensitivity: Table 5.6 sweeps")
     tables["sweeps"] = pd.concat(
         [
             sres[s["id"]].assign(
@@ -605,7 +630,7 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
     tables["sweep_summary"] = sweep_summary(sweeps, sres)
 
     freq = _frequency_cases()
-    fres = _run_cases(freq, st, steps, executor, "sensitivity: frequency sweeps")
+    fres = _run_cases(freq, st, store, executor, "sensitivity: frequency sweeps")
     tables["frequency"] = pd.concat(
         [
             fres[s["id"]].assign(case=s["id"], input=s["what"], k=s["k"], memory=s["memory"])
@@ -617,8 +642,4 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
 
     for name, df in tables.items():
         atomic_to_csv(df, out_dir / f"{name}.csv")
-
-    from paper_figures import sensitivity as figs
-
-    figs.draw_all(out_dir)
     return tables

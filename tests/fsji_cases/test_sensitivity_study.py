@@ -113,24 +113,25 @@ def test_run_writes_tables_and_figures_and_resumes(tmp_path, monkeypatch):
     monkeypatch.setattr(
         sensitivity, "_frequency_cases", lambda: [s for s in orig() if s["k"] == 1.0]
     )
-    tables = sensitivity.run(tmp_path, quick=True)
-    for name in ("table_5_4", "table_5_5", "table_8_2", "sweep_summary", "frequency_summary"):
+    from fsji_cases.studies import reproduce
+
+    report = reproduce("sensitivity", tmp_path, quick=True)
+    tables = report.tables
+    names = ("table_5_4_linearity", "table_5_5_coupled_linearity", "table_8_2_amplification")
+    for name in (*names, "sweep_summary", "frequency_summary"):
         assert (tmp_path / f"{name}.csv").exists()
         assert len(tables[name]) > 0
-    for png in (
-        "fig_5_2_5_8_steps.png",
-        "fig_8_3_8_9_steps.png",
-        "fig_8_6_8_9_amplification.png",
-        "fig_5_9_5_16_sweeps.png",
-        "fig_5_17_5_21_frequency.png",
-    ):
-        assert (tmp_path / png).stat().st_size > 1000
-    t54 = tables["table_5_4"].set_index("step_input")
+    assert len(report.figures) == 5
+    for png in report.figures:
+        assert png.name.startswith("fig_") and png.stat().st_size > 1000
+    t54 = tables["table_5_4_linearity"].set_index("step_input")
     # a structural step is nearly linear on this model too
     assert t54.loc["Structural Deformation", "lift_RE_pct"] < 2.0
     # resume: the pieces are reused (same tables)
-    pieces = sorted((tmp_path / "steps").glob("*.csv"))
+    pieces = sorted((tmp_path / "cache").rglob("steps/*.csv"))
+    assert len(pieces) == 24 + 4 * 2 + 6
     mtimes = [p.stat().st_mtime_ns for p in pieces]
     again = sensitivity.run(tmp_path, quick=True)
     assert [p.stat().st_mtime_ns for p in pieces] == mtimes
-    pd.testing.assert_frame_equal(again["table_5_5"], tables["table_5_5"])
+    key = "table_5_5_coupled_linearity"
+    pd.testing.assert_frame_equal(again[key], tables[key])
