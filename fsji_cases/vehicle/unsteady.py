@@ -160,7 +160,7 @@ class _Batch:
     inv: np.ndarray  # (N,) row -> unique state
     sin_d_u: np.ndarray  # (U, P)
     geom_u: np.ndarray  # (U,) unique state -> geometry
-    weights: list  # per geometry: (P, 6 + 2k) integration matrix
+    weights: np.ndarray  # (G, P, 6 + 2k) integration matrices
     direction: np.ndarray  # (N, 3)
     p_inf: np.ndarray  # (N,)
     T_inf: np.ndarray
@@ -321,44 +321,56 @@ class UnsteadyLoads:
         inv = inv.reshape(-1)
         g_uniq, g_inv = np.unique(uniq[:, 4:], axis=0, return_inverse=True)
         g_inv = g_inv.reshape(-1)
-        normals, weights = [], []
-        area = m._area
-        for g in range(g_uniq.shape[0]):
-            e_l = g_uniq[g, :k] if k else None
-            e_t = g_uniq[g, k:] if k else None
-            nn, rr = self._geometry(e_l, e_t)
-            cols_w = [nn, np.cross(rr, nn)]
-            if k:
-                cols_w += [nn[:, 2:3] * m.phi_panels_, nn[:, 1:2] * m.phi_panels_]
-            weights.append(-area[:, None] * np.concatenate(cols_w, axis=1))
-            normals.append(nn)
-        v = np.array(
-            [flow_direction(alpha[i], beta[i], m.angles) for i in first]
+        nx, ny, nz, w = self._geometries(g_uniq[:, :k], g_uniq[:, k:])
+        v = np.array([flow_direction(alpha[i], beta[i], m.angles) for i in first])
+        sin_d_u = -(
+            (v[:, 0:1] * nx[g_inv] + v[:, 1:2] * ny[g_inv]) + v[:, 2:3] * nz[g_inv]
         )  # per unique state
-        nrm = np.stack(normals)[g_inv]  # (U, P, 3)
-        sin_d_u = -((v[:, 0:1] * nrm[..., 0] + v[:, 1:2] * nrm[..., 1]) + v[:, 2:3] * nrm[..., 2])
+        weights = w
         return _Batch(inv, sin_d_u, g_inv, weights, v[inv], p_inf, T_inf, a_inf, mach)
 
-    def _geometry(self, eta, eta_lat):
-        """Deformed normals and c.g.-relative positions (as AeroModel3D.panel_state)."""
+    def _geometries(self, eta, eta_lat):
+        """Deformed normals and load-integration weights of G modal states (vectorized).
+
+        The kinematics of :meth:`AeroModel3D.panel_state` (longitudinal rotation by
+        w'(x) in the x-z plane, then lateral by v'(x) in the x-y plane). Returns
+        ``nx, ny, nz`` (G, P) and ``W`` (G, P, 6 + 2k) with ``[F, M, Q_long, Q_lat] =
+        (p - p_inf) @ W``.
+        """
         m = self.model
-        n = m._n0.copy()
-        r = m._r0.copy()
-        if eta is not None and np.any(eta != 0.0):
-            s = m.dphi_panels_ @ eta
+        g = eta.shape[0]
+        n0, r0 = m._n0, m._r0
+        nx = np.broadcast_to(n0[:, 0], (g, n0.shape[0]))
+        ny = np.broadcast_to(n0[:, 1], nx.shape)
+        nz = np.broadcast_to(n0[:, 2], nx.shape)
+        rx = np.broadcast_to(r0[:, 0], nx.shape)
+        ry = np.broadcast_to(r0[:, 1], nx.shape)
+        rz = np.broadcast_to(r0[:, 2], nx.shape)
+        k = m.n_modes_
+        if k and np.any(eta != 0.0):
+            s = eta @ m.dphi_panels_.T
             c, sn = np.cos(s), np.sin(s)
-            nx, nz = n[:, 0] * c - n[:, 2] * sn, n[:, 2] * c + n[:, 0] * sn
-            n[:, 0], n[:, 2] = nx, nz
-            r[:, 0] = r[:, 0] - r[:, 2] * s
-            r[:, 2] = r[:, 2] + m.phi_panels_ @ eta
-        if eta_lat is not None and np.any(eta_lat != 0.0):
-            s = m.dphi_panels_ @ eta_lat
+            nx, nz = nx * c - nz * sn, nz * c + nx * sn
+            rx = rx - rz * s
+            rz = rz + eta @ m.phi_panels_.T
+        if k and np.any(eta_lat != 0.0):
+            s = eta_lat @ m.dphi_panels_.T
             c, sn = np.cos(s), np.sin(s)
-            nx, ny = n[:, 0] * c - n[:, 1] * sn, n[:, 1] * c + n[:, 0] * sn
-            n[:, 0], n[:, 1] = nx, ny
-            r[:, 0] = r[:, 0] - r[:, 1] * s
-            r[:, 1] = r[:, 1] + m.phi_panels_ @ eta_lat
-        return n, r
+            nx, ny = nx * c - ny * sn, ny * c + nx * sn
+            rx = rx - ry * s
+            ry = ry + eta_lat @ m.phi_panels_.T
+        cols = [nx, ny, nz, ry * nz - rz * ny, rz * nx - rx * nz, rx * ny - ry * nx]
+        w = np.stack(np.broadcast_arrays(*cols), axis=-1)
+        if k:
+            phi = m.phi_panels_[None, :, :]
+            w = np.concatenate([w, nz[..., None] * phi, ny[..., None] * phi], axis=-1)
+        w = -m._area[None, :, None] * w
+        return (
+            np.broadcast_to(nx, w.shape[:2]),
+            np.broadcast_to(ny, w.shape[:2]),
+            np.broadcast_to(nz, w.shape[:2]),
+            w,
+        )
 
     def _lookup(self, sin_d, mach, p_inf, a_inf, gamma):
         """Steady kernels for rows of ``sin_d`` with per-row free streams."""
@@ -595,9 +607,15 @@ class UnsteadyLoads:
         dp = p - b.p_inf[:, None]
         geo = b.geom_u[b.inv]
         res = np.empty((p.shape[0], 6 + 2 * k))
-        for g, wmat in enumerate(b.weights):
-            rows = np.flatnonzero(geo == g)
-            res[rows] = dp[rows] @ wmat
+        wts = b.weights
+        if wts.shape[0] <= 16:
+            for g in range(wts.shape[0]):
+                rows = np.flatnonzero(geo == g)
+                res[rows] = dp[rows] @ wts[g]
+        else:  # many geometries (smooth bending history): row-wise, in chunks
+            for i in range(0, p.shape[0], 256):
+                sl = slice(i, i + 256)
+                res[sl] = np.einsum("np,npk->nk", dp[sl], wts[geo[sl]])
         force, moment = res[:, :3], res[:, 3:6]
         qd = 0.5 * gamma * b.p_inf * b.mach**2
         qs = qd * m.s_ref_
