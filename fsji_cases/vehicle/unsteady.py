@@ -65,6 +65,10 @@ required). The output is a DataFrame of ``time``, the coefficients of
 :meth:`UnsteadyLoads.simulator` wraps it as the ``simulate(u) -> y`` callable of
 ``romkit.dynamics`` ``from_simulator`` constructors. The history is assumed to
 start from the steady state of its first sample.
+
+With ``memory=False, jet_transient=None`` the rows are independent: ``simulate``
+is then a vectorized evaluator of many steady conditions of
+:meth:`AeroModel3D.loads` (any ``dt``), equal to it to round-off.
 """
 
 from __future__ import annotations

@@ -287,3 +287,32 @@ def test_simulate_api_and_romkit_simulator(model):
         sim.simulate({"altitude": H, "mach": np.full(3, 0.9)}, dt=dt)
     with pytest.raises(ValueError, match="u"):
         f(np.zeros((5, 3)))
+
+
+def test_memoryless_simulate_is_a_batch_of_steady_loads(model, modes, veh):
+    rng = np.random.default_rng(0)
+    n = 6
+    u = {
+        "altitude": rng.uniform(12e3, 30e3, n),
+        "mach": rng.uniform(2.0, 4.0, n),
+        "alpha": rng.uniform(-1.0, 1.0, n),
+        "beta": rng.uniform(-0.5, 0.5, n),
+        "tip_long": rng.uniform(-0.05, 0.05, n),
+        "tip_lat": rng.uniform(-0.05, 0.05, n),
+        "divert": rng.uniform(-5e6, 5e6, n),
+    }
+    y = UnsteadyLoads(model, memory=False, jet_transient=None).simulate(u, dt=1.0)
+    unit = modes.eta_for_tip_deflection(1.0, veh.length)
+    for i in range(n):
+        ld = model.loads(
+            u["altitude"][i],
+            u["mach"][i],
+            u["alpha"][i],
+            u["beta"][i],
+            eta=unit * u["tip_long"][i],
+            eta_lat=unit * u["tip_lat"][i],
+            jets={"divert": u["divert"][i]},
+        )
+        for c in ("C_X", "C_Y", "C_Z", "C_MX", "C_MY", "C_MZ"):
+            assert y[c].iloc[i] == pytest.approx(ld.coefficients[c], rel=1e-9, abs=1e-12)
+        assert y["Q_lat_0"].iloc[i] == pytest.approx(ld.generalized_forces[1], rel=1e-9)
