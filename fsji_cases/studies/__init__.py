@@ -135,13 +135,14 @@ def reproduce(name: str, out_dir, *, quick: bool = False, executor=None) -> Stud
     Holds the output folder's lock (:func:`~fsji_cases.studies._resume.study_lock`)
     for the duration, so a second run into the same folder stops with a message.
     """
-    from fsji_cases.studies._resume import reused_count, study_lock
+    from fsji_cases.studies._resume import reused_count, start_run, study_lock
 
     module = load_study(name)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with study_lock(out_dir):
+        start_run()
         before = reused_count()
         tables = module.run(out_dir, quick=quick, executor=executor)
         figures = list(figure_module(name).draw(out_dir))

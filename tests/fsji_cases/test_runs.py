@@ -21,6 +21,7 @@ from fsji_cases.studies._resume import (
     PieceStore,
     PieceWarning,
     reused_count,
+    start_run,
     study_lock,
 )
 
@@ -54,6 +55,9 @@ def test_store_round_trip_and_reuse_count(tmp_path):
     store.save("sub/s.json", {"v": [1, 2]})
     store.save("a.npz", {"x": np.arange(4.0)})
     before = reused_count()
+    pd.testing.assert_frame_equal(store.load("t.csv"), df)
+    assert reused_count() == before  # written by this run: not a reuse
+    start_run()  # a new run
     pd.testing.assert_frame_equal(store.load("t.csv"), df)
     assert store.load("sub/s.json") == {"v": [1, 2]}
     np.testing.assert_array_equal(store.load("a.npz")["x"], np.arange(4.0))
