@@ -60,6 +60,11 @@ def _build_parser() -> argparse.ArgumentParser:
         help=f"studies to run (default: all available: {', '.join(available_studies())})",
     )
     rep.add_argument("--quick", action="store_true", help="same code path on less data (minutes)")
+    rep.add_argument(
+        "--rerun",
+        action="store_true",
+        help="cfd study: run the OpenFOAM cases instead of drawing the shipped results",
+    )
     rep.add_argument("--out", default="results", type=Path, help="output folder (default: results)")
     rep.add_argument(
         "--workers", type=int, default=None, help="local worker processes (default: serial)"
@@ -122,6 +127,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _reproduce(names: list[str], args) -> int:
+    from fsji_cases.cfd._foam import FoamNotFoundError
     from fsji_cases.studies import reproduce
     from fsji_cases.studies._index import write_index
     from fsji_cases.studies._resume import OutputInUseError
@@ -133,7 +139,13 @@ def _reproduce(names: list[str], args) -> int:
         for name in names:
             print(f"[fsji] {name}: {load_study(name).DESCRIPTION}", flush=True)
             try:
-                report = reproduce(name, args.out / name, quick=args.quick, executor=executor)
+                options = {"rerun": True} if args.rerun and name == "cfd" else {}
+                report = reproduce(
+                    name, args.out / name, quick=args.quick, executor=executor, **options
+                )
+            except FoamNotFoundError as exc:
+                _error(f"{name}: {exc}")
+                return 2
             except OutputInUseError as exc:
                 _error(str(exc))
                 return 3

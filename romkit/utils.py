@@ -1,5 +1,10 @@
 """Shared utilities: input checks, executors and atomic file writes.
 
+Scalar parameters are checked against declarative constraints
+(:class:`Interval`, :class:`Options`, :func:`validate_params`,
+:func:`check_scalar`, :func:`check_random_state`; see
+``romkit._param_validation`` for the rules and the message style).
+
 These are used across romkit and by packages built on it (fsji_cases). They
 are public so that downstream code does not need private imports.
 """
@@ -16,7 +21,17 @@ from typing import Any
 
 import numpy as np
 
+from romkit._param_validation import (
+    Interval,
+    Options,
+    check_random_state,
+    check_scalar,
+    validate_params,
+)
+
 __all__ = [
+    "Interval",
+    "Options",
     "SerialExecutor",
     "atomic_write_bytes",
     "atomic_write_text",
@@ -24,10 +39,14 @@ __all__ = [
     "atomic_to_csv",
     "atomic_save_npz",
     "check_array",
+    "check_bounds",
     "check_positive",
+    "check_random_state",
+    "check_scalar",
     "executor_map",
     "make_executor",
     "terminate_executor",
+    "validate_params",
 ]
 
 
@@ -89,22 +108,89 @@ def check_array(
     return arr
 
 
-def check_positive(value: Any, name: str, *, strict: bool = True) -> float:
+def check_positive(
+    value: Any, name: str, *, strict: bool = True, owner: str | None = None
+) -> float:
     """Return ``float(value)`` after checking it is finite and positive.
+
+    A shortcut for ``check_scalar(value, name, Interval(float, 0, None,
+    closed="neither" if strict else "left"))``.
+
+    Parameters
+    ----------
+    value : float
+    name : str
+        Argument name used in error messages.
+    strict : bool, default True
+        ``> 0`` when True, ``>= 0`` when False.
+    owner : str, optional
+        Function or class named in the message.
+
+    Returns
+    -------
+    float
 
     Raises
     ------
     ValueError
-        If the value is not a finite number ``> 0`` (``>= 0`` when ``strict`` is False).
+        If the value is not a finite real number ``> 0`` (``>= 0`` when
+        ``strict`` is False); strings are not converted.
     """
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"`{name}` must be a number; got {value!r}.") from None
-    if not np.isfinite(v) or (v <= 0 if strict else v < 0):
-        rule = "> 0" if strict else ">= 0"
-        raise ValueError(f"`{name}` must be a finite number {rule}; got {value!r}.")
-    return v
+    rule = Interval(float, 0, None, closed="neither" if strict else "left")
+    return check_scalar(value, name, rule, owner=owner)
+
+
+def check_bounds(bounds, name: str = "bounds") -> np.ndarray:
+    """Validate box bounds given as ``(d, 2)`` rows ``[lower, upper]``.
+
+    The one bounds check of romkit (sampling, :class:`romkit.stability.SVMBoundary`,
+    :class:`romkit.stability.EDSD`).
+
+    Parameters
+    ----------
+    bounds : array_like, shape (d, 2)
+    name : str, default "bounds"
+        Argument name used in error messages.
+
+    Returns
+    -------
+    ndarray, shape (d, 2)
+
+    Raises
+    ------
+    ValueError
+        If the shape is wrong, an entry is not finite, or some ``lower >= upper``.
+    """
+    b = check_array(bounds, name, ndim=2)
+    if b.shape[1] != 2 or b.shape[0] < 1:
+        raise ValueError(
+            f"`{name}` must have shape (n_dims, 2) with rows [lower, upper]; got shape {b.shape}."
+        )
+    bad = np.flatnonzero(b[:, 0] >= b[:, 1])
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(
+            f"`{name}` must have lower < upper in every row; row {i} is [{b[i, 0]!r}, {b[i, 1]!r}]."
+        )
+    return b
+
+
+def _to_unit_box(X: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``(X - lower) / (upper - lower)``, without overflow when a width exceeds float max."""
+    width = b[:, 1] - b[:, 0]
+    if np.all(np.isfinite(width)):
+        return (X - b[:, 0]) / width
+    half = 0.5 * b  # bounds near +-1.8e308: widths overflow, halved ones do not
+    return (0.5 * X - half[:, 0]) / (half[:, 1] - half[:, 0])
+
+
+def _from_unit_box(U: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``lower + U (upper - lower)``, without overflow when a width exceeds float max."""
+    width = b[:, 1] - b[:, 0]
+    if np.all(np.isfinite(width)):
+        return b[:, 0] + U * width
+    half = 0.5 * b
+    return 2.0 * (half[:, 0] + U * (half[:, 1] - half[:, 0]))
 
 
 # --------------------------------------------------------------------------

@@ -60,6 +60,8 @@ STUDIES: dict[str, str] = {
     "flight": "fsji_cases.studies.flight",
     "ji": "fsji_cases.studies.ji",
     "stability": "fsji_cases.studies.stability",
+    "rom": "fsji_cases.studies.rom",
+    "cfd": "fsji_cases.studies.cfd",
 }
 
 
@@ -129,8 +131,10 @@ class StudyReport:
         )
 
 
-def reproduce(name: str, out_dir, *, quick: bool = False, executor=None) -> StudyReport:
+def reproduce(name: str, out_dir, *, quick: bool = False, executor=None, **options) -> StudyReport:
     """Run study ``name`` into ``out_dir`` and draw its figures (the protocol above).
+
+    ``options`` are passed to the study's ``run`` (e.g. ``rerun=True`` for ``cfd``).
 
     Holds the output folder's lock (:func:`~fsji_cases.studies._resume.study_lock`)
     for the duration, so a second run into the same folder stops with a message.
@@ -144,7 +148,7 @@ def reproduce(name: str, out_dir, *, quick: bool = False, executor=None) -> Stud
     with study_lock(out_dir):
         start_run()
         before = reused_count()
-        tables = module.run(out_dir, quick=quick, executor=executor)
+        tables = module.run(out_dir, quick=quick, executor=executor, **options)
         figures = list(figure_module(name).draw(out_dir))
         reused = reused_count() - before
     return StudyReport(name, out_dir, tables, figures, reused, time.perf_counter() - t0)

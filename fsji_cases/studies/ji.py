@@ -85,7 +85,7 @@ class JISettings:
     flight_n_modes: int = 3
     flight_n_x: int = 60
     flight_n_phi: int = 24
-    flight_output_every: int = 5
+    flight_output_every: int = 1  # every step: the 40 ms pulse and the 25 Hz mode resolved
 
 
 def settings(quick: bool) -> JISettings:
@@ -107,7 +107,7 @@ def settings(quick: bool) -> JISettings:
         flight_n_modes=1,
         flight_n_x=40,
         flight_n_phi=16,
-        flight_output_every=5,
+        flight_output_every=1,
     )
 
 

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from fsji_cases.msd import MSDStudyConfig, MSDSystem, force_signals, relative_error
+from fsji_cases.msd import MSDStudyConfig, MSDSystem, force_signals, record_mae_peak_to_peak
 from fsji_cases.studies._progress import progress_bar
 from fsji_cases.studies._resume import PieceStore
 from romkit.utils import atomic_to_csv, executor_map
@@ -213,6 +213,8 @@ def _effective_dynamics(config: MSDStudyConfig, case_index: int, order: int):
         tail=config.ed_tail,
         n_freq=config.ed_n_freq if order == 2 else None,
         dt=config.sample_dt,
+        causal=False,  # the dissertation's settings (romkit's defaults are for measured data)
+        offset=None,
     )
     return est.fit(list(u_train[:, :, None]), list(y_train[:, :, None]))
 
@@ -254,7 +256,7 @@ def run_case_models(task: _Task) -> list[CaseModelResult]:
                 f"Model {model} gave non-finite predictions for case "
                 f"{config.cases[task.case_index]}."
             )
-        errors = np.array([relative_error(p, r) for p, r in zip(pred, ref)])
+        errors = np.array([record_mae_peak_to_peak(r, p) for p, r in zip(pred, ref)])
         out.append(CaseModelResult(task.case_index, model, errors, pred))
     return out
 
@@ -379,7 +381,7 @@ def system_tables(config: MSDStudyConfig) -> dict[str, pd.DataFrame]:
         force = case_signals(config, ci, "test")
         euler = s.simulate(force, dt, method="euler")
         rk4 = s.simulate(force, dt, method="rk4")
-        errs = [relative_error(e, r) for e, r in zip(euler, rk4)]
+        errs = [record_mae_peak_to_peak(r, e) for e, r in zip(euler, rk4)]
         rows.append(
             {
                 "case": ci,
@@ -421,7 +423,7 @@ def ed_processing_table(config: MSDStudyConfig, case_index: int = 0) -> pd.DataF
     rows = []
 
     def score(pred):
-        return float(np.median([relative_error(p, r) for p, r in zip(pred, ref)]))
+        return float(np.median([record_mae_peak_to_peak(r, p) for p, r in zip(pred, ref)]))
 
     cv = _time_domain_model(lin, "CV")
     rows.append(
@@ -437,7 +439,9 @@ def ed_processing_table(config: MSDStudyConfig, case_index: int = 0) -> pd.DataF
     y_tr = _reference(lin, f_tr)
     for kernel in ("step", "impulse"):
         for tail in ("mirror", "zero", "fit"):
-            est = EffectiveDynamics(order=1, kernel=kernel, tail=tail, dt=lin.sample_dt)
+            est = EffectiveDynamics(
+                order=1, kernel=kernel, tail=tail, dt=lin.sample_dt, causal=False, offset=None
+            )
             est.fit(list(f_tr[:, ::dec, None]), list(y_tr[:, :, None]))
             for how, fn in (("frequency", est.predict_frequency), ("time", est.predict)):
                 pred = np.stack([fn(u[:, None])[:, 0] for u in f_te[:, ::dec]])
@@ -453,7 +457,9 @@ def ed_processing_table(config: MSDStudyConfig, case_index: int = 0) -> pd.DataF
                 )
     quiet = np.zeros((f_tr.shape[0], int(round(4.0 / lin.dt))))
     f_long = np.hstack([f_tr, quiet])
-    est = EffectiveDynamics(order=1, kernel="impulse", tail="zero", dt=lin.sample_dt)
+    est = EffectiveDynamics(
+        order=1, kernel="impulse", tail="zero", dt=lin.sample_dt, causal=False, offset=None
+    )
     est.fit(list(f_long[:, ::dec, None]), list(_reference(lin, f_long)[:, :, None]))
     pred = np.stack([est.predict(u[:, None])[:, 0] for u in f_te[:, ::dec]])
     rows.append(

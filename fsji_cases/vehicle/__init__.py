@@ -1,14 +1,12 @@
 """The slender high-speed vehicle: geometry, atmosphere, beam modes, panel aerodynamics, flight.
 
 Public names are re-exported lazily from the submodules ``geometry``,
-``structure``, ``aero`` and ``flight`` (the flexible flight simulator); the
+``structure``, ``aero``, ``aero3d`` (3-D loads) and ``flight`` (the flexible flight simulator); the
 atmosphere (``atmosphere``, ``atmosphere_fast``, ``AtmosphereState``) is imported
 directly, as it is light and the function shadows its submodule's name.
 """
 
-from __future__ import annotations
-
-import importlib
+import importlib as _importlib
 
 # the function shadows its submodule of the same name (bound after the submodule import)
 from fsji_cases.vehicle.atmosphere import (  # noqa: F401
@@ -32,6 +30,8 @@ _NAMES = {
     "JetState": "aero",
     "static_margin": "aero",
     "static_sweep": "aero",
+    "AeroModel3D": "aero3d",
+    "Loads3D": "aero3d",
     "CombinedSchedule": "flight",
     "DACSPulse": "flight",
     "FlightCase": "flight",
@@ -47,15 +47,48 @@ _NAMES = {
     "simulate_case": "flight",
 }
 
-__all__ = sorted([*_NAMES, "AtmosphereState", "atmosphere", "atmosphere_fast"])
+__all__ = [
+    "AeroLoads",
+    "AeroModel",
+    "AeroModel3D",
+    "AtmosphereState",
+    "BeamStructure",
+    "CombinedSchedule",
+    "DACSPulse",
+    "DESIGN",
+    "FinSet",
+    "FlightCase",
+    "FlightLimitWarning",
+    "FlightLimits",
+    "FlightSimulationError",
+    "FlightSimulator",
+    "FlowState",
+    "JetPressureSchedule",
+    "JetState",
+    "Loads3D",
+    "Modes",
+    "Nozzle",
+    "PanelMesh",
+    "PointForce",
+    "RectangularPulse",
+    "TrimState",
+    "Vehicle",
+    "atmosphere",
+    "atmosphere_fast",
+    "f1_for_stiffness_percent",
+    "ideal_jet_thrust",
+    "simulate_case",
+    "static_margin",
+    "static_sweep",
+]
 
 
 def __getattr__(name):
     if name in _NAMES:
-        mod = importlib.import_module(f"fsji_cases.vehicle.{_NAMES[name]}")
+        mod = _importlib.import_module(f"fsji_cases.vehicle.{_NAMES[name]}")
         return getattr(mod, name)
     raise AttributeError(f"module 'fsji_cases.vehicle' has no attribute {name!r}")
 
 
 def __dir__():
-    return sorted(set(globals()) | set(__all__))
+    return sorted(set(__all__) | {n for n in globals() if n.startswith("__")})

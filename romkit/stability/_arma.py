@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 
 from romkit.stability._modal import ModalStability, _check_dt, _from_discrete
-from romkit.utils import check_array
+from romkit.utils import Interval, check_array, check_scalar
 
 __all__ = ["arma_stability", "companion_matrix"]
 
@@ -38,18 +38,20 @@ def companion_matrix(ar_params) -> np.ndarray:
     return a
 
 
+_OWNER = "arma_stability"
+
+
 def _check_order(order) -> tuple[int, int]:
     try:
         p, q = order
-        ok = int(p) == p and int(q) == q and p >= 1 and q >= 0
     except (TypeError, ValueError):
-        ok = False
-    if not ok:
         raise ValueError(
             "`order` must be a pair (M, N) of integers with M >= 1 autoregressive and "
             f"N >= 0 moving-average coefficients; got {order!r}."
-        )
-    return int(p), int(q)
+        ) from None
+    p = check_scalar(p, "order[0]", Interval(int, 1, None, integral_floats=True), owner=_OWNER)
+    q = check_scalar(q, "order[1]", Interval(int, 0, None, integral_floats=True), owner=_OWNER)
+    return p, q
 
 
 def arma_stability(y, dt, order=(2, 1), *, remove_mean: bool = False) -> ModalStability:
@@ -118,14 +120,19 @@ def arma_stability(y, dt, order=(2, 1), *, remove_mean: bool = False) -> ModalSt
         )
     if remove_mean:
         arr = arr - arr.mean()
-    scale = float(np.std(arr))
     level = float(np.max(np.abs(arr))) if arr.size else 0.0
+    if 1e-150 < level < 1e150:
+        scale = float(np.std(arr))
+    else:
+        # the squares in std() would underflow (|y| ~ 1e-300 looked constant) or
+        # overflow (|y| ~ 1e200 gave inf and a bogus verdict): take it of y / level
+        scale = float(np.std(arr / level)) * level if level > 0.0 else 0.0
     if scale == 0.0 or scale <= 1e-12 * max(level, 1e-300):
         raise ValueError(
-            f"`y` is constant (standard deviation {scale:.3g}); a constant response carries no "
-            "dynamics to test for stability."
+            f"`y` is constant (standard deviation {scale:.3g}, largest |y| {level:.3g}); a "
+            "constant response carries no dynamics to test for stability."
         )
-    z = arr / scale
+    z = arr / scale if 1e-150 < level < 1e150 else (arr / level) / (scale / level)
 
     from statsmodels.tsa.arima.model import ARIMA  # heavy import, lazily
 
