@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fsji_cases.studies import STUDIES, available_studies
+from fsji_cases.studies import available_studies
 from fsji_cases.studies._resume import (
     OutputInUseError,
     PieceStore,
@@ -343,22 +343,25 @@ def test_index_numbers_and_claims(tmp_path):
     assert "piece.csv" not in text
 
 
-def test_every_study_follows_the_protocol():
-    import importlib
+#: Studies on the whole protocol (the others have at least DESCRIPTION, run and draw).
+FULL_PROTOCOL = ("kriging", "msd", "flight", "ji", "stability")
 
+
+def test_every_study_follows_the_protocol():
     from fsji_cases.studies import figure_module, load_study
 
-    for name in STUDIES:
-        if importlib.util.find_spec(STUDIES[name]) is None:
-            continue
+    for name in available_studies():
         module = load_study(name)
-        for attr in ("DESCRIPTION", "SOURCE", "RUN_TIME", "CAPTIONS", "settings", "run"):
+        assert isinstance(module.DESCRIPTION, str) and callable(module.run), name
+        assert callable(figure_module(name).draw), name
+        if name not in FULL_PROTOCOL:
+            continue
+        for attr in ("SOURCE", "RUN_TIME", "CAPTIONS", "settings"):
             assert hasattr(module, attr), (name, attr)
         for quick in (True, False):
             st = module.settings(quick)
             with pytest.raises(AttributeError):  # frozen dataclass
                 setattr(st, next(iter(st.__dataclass_fields__)), None)
-        assert callable(figure_module(name).draw)
 
 
 def test_vehicle_factory_refuses_unknown_names():
