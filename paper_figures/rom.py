@@ -121,7 +121,7 @@ def draw_error_vs_n(out_dir: Path) -> Path:
     ax.set_title(f"Steady ROM error vs design size ({STAND_IN})", fontsize=10)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    return savefig(fig, Path(out_dir) / "steady_error_vs_n.png")
+    return savefig(fig, Path(out_dir) / "fig_steady_error_vs_n.png")
 
 
 def draw_fig_6_3(out_dir: Path) -> Path | None:
@@ -178,7 +178,7 @@ def draw_verification(out_dir: Path) -> Path | None:
     axes[0, 0].legend(fontsize=8, ncol=3)
     fig.suptitle(f"Unsteady ROM verification at 21.3 km, Mach 3 ({STAND_IN})", y=1.0)
     fig.tight_layout()
-    return savefig(fig, Path(out_dir) / "verification.png")
+    return savefig(fig, Path(out_dir) / "fig_6_4_9_verification.png")
 
 
 def draw(out_dir) -> list[Path]:

@@ -303,7 +303,10 @@ def terminate_executor(executor: cf.Executor) -> None:
         for proc in list(getattr(executor, "_processes", {}).values()):
             if proc.is_alive():
                 proc.terminate()
-    executor.shutdown(wait=False, cancel_futures=True)
+    try:
+        executor.shutdown(wait=False, cancel_futures=True)
+    except TypeError:  # an Executor whose shutdown() predates cancel_futures
+        executor.shutdown(wait=False)
 
 
 def executor_map(

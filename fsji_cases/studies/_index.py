@@ -20,7 +20,7 @@ from fsji_cases.studies._resume import CACHE_DIR
 
 __all__ = ["dissertation_number", "write_index"]
 
-_NUMBER = re.compile(r"^(fig|table)_(\d+)_(\d+)(?:_(\d+))?_")
+_NUMBER = re.compile(r"^(fig|table)_(\d+)_(\d+)(?:_(\d+))?(?=[_.]|$)")
 
 
 def dissertation_number(file_name: str) -> str:

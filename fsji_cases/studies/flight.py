@@ -158,10 +158,10 @@ def _cases(st: FlightSettings) -> list[dict]:
 
 
 def _run_response(item) -> dict:
-    """Run one response case, store its CSV and summary JSON pieces, return the summary."""
+    """Run one response case; return its summary and (thinned) time history."""
     from fsji_cases.vehicle.flight import DACSPulse, FlightCase, FlightLimitWarning, simulate_case
 
-    spec, st, store = item
+    spec, st = item
     case = FlightCase(
         mach=MACH,
         altitude=ALTITUDE,
@@ -186,9 +186,7 @@ def _run_response(item) -> dict:
     keep = df.iloc[:: st.output_every]
     if keep.index[-1] != df.index[-1]:
         keep = pd.concat([keep, df.iloc[[-1]]])
-    store.save(f"responses/{spec['id']}.csv", keep, float_format="%.8g")
-    store.save(f"responses/{spec['id']}.json", summary)
-    return summary
+    return {"summary": summary, "history": keep}
 
 
 _PEAK_COLUMNS = (
@@ -277,11 +275,14 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
         if summary is not None and store.valid(f"responses/{spec['id']}.csv"):
             summaries[spec["id"]] = summary
         else:
-            todo.append((spec, st, store))
+            todo.append((spec, st))
     if todo:
 
-        def keep(i, summary):
-            summaries[summary["id"]] = summary
+        def keep(i, result):
+            # saved here, in the parent, so that remote (Dask) workers need no shared disk
+            summary = result["summary"]
+            store.save(f"responses/{summary['id']}.csv", result["history"], float_format="%.8g")
+            summaries[summary["id"]] = store.save(f"responses/{summary['id']}.json", summary)
 
         with progress_bar(len(todo), "flight: responses", unit="case") as bar:
             executor_map(_run_response, todo, executor, on_result=keep, progress=bar.update)

@@ -330,6 +330,8 @@ def test_index_numbers_and_claims(tmp_path):
     assert dissertation_number("fig_7_14_15_responses.png") == "Figs. 7.14-7.15"
     assert dissertation_number("table_7_2_flight_percent.csv") == "Table 7.2"
     assert dissertation_number("fig_kriging_demo.png") == ""
+    assert dissertation_number("table_6_4.csv") == "Table 6.4"
+    assert dissertation_number("fig_6_4_9_verification.png") == "Figs. 6.4-6.9"
     d = tmp_path / "stability"
     d.mkdir()
     pd.DataFrame(
