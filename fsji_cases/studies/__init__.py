@@ -43,6 +43,24 @@ numbered one of the dissertation is ``fig_<chapter>_<number>_<what>.png`` /
 
 Vehicle models are built with :func:`fsji_cases.studies._vehicles.vehicle_model`,
 which refuses unknown vehicle names.
+
+Adopting the protocol in a study (checklist)
+--------------------------------------------
+1. ``settings(quick)`` returns a frozen dataclass; nothing else the numbers
+   depend on is read inside ``run`` (tests override it with ``monkeypatch``).
+2. ``store = PieceStore(out_dir, settings(quick))``; every long loop is
+   ``executor_map(task, todo, executor, on_result=save)`` with ``todo`` the pieces
+   for which ``store.load(name)`` returned ``None`` and ``save`` calling
+   ``store.save(name, result)`` (in the parent, so that remote workers need no
+   shared disk). Never read a cached file with ``pd.read_csv`` directly.
+3. ``run`` writes the deliverable tables with ``atomic_to_csv`` into ``out_dir``
+   under the file-name scheme above and does not draw; ``paper_figures.<mod>.draw``
+   returns the paths it wrote.
+4. ``DESCRIPTION``, ``SOURCE``, ``RUN_TIME``, ``CAPTIONS`` feed ``fsji list``,
+   ``fsji reproduce --help`` and ``<out>/index.md``; a table with a ``holds``
+   column is listed there as the study's checked claims.
+5. Extra keyword options of ``run`` (e.g. ``rerun`` of ``cfd``) pass through
+   :func:`reproduce`.
 """
 
 from __future__ import annotations

@@ -372,3 +372,18 @@ def test_vehicle_factory_refuses_unknown_names():
     assert make_vehicle("finned").fins and not make_vehicle("baseline").fins
     with pytest.raises(ValueError, match="`vehicle` must be one of baseline, finned; got 'fined'"):
         vehicle_model("fined")
+
+
+def test_progress_in_a_log_ends_each_stage_with_a_line(capsys):
+    from fsji_cases.studies._progress import progress_bar
+
+    with progress_bar(3, "demo stage", unit="fit", every=0.0) as bar:
+        for _ in range(3):
+            bar.update(1)
+    err = capsys.readouterr().err.strip().splitlines()  # stderr is not a terminal here
+    assert err[-1].startswith("[fsji] demo stage: 3/3 fits in ")
+    assert "[fsji] demo stage: 1/3 fits" in err  # intermediate lines, no carriage returns
+    assert not any("\r" in line for line in err)
+    with progress_bar(0, "nothing to do"):
+        pass
+    assert capsys.readouterr().err == ""
