@@ -71,6 +71,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+#: Subfolder of a study's output folder that holds caches (see ``_resume``), and the
+#: record of the last run in it.
+CACHE_DIR = "cache"
+LAST_RUN = "last_run.json"
+
 # study name -> module; the order is the order `fsji reproduce` (no name) runs them
 STUDIES: dict[str, str] = {
     "kriging": "fsji_cases.studies.kriging_demo",
@@ -158,15 +163,31 @@ def reproduce(name: str, out_dir, *, quick: bool = False, executor=None, **optio
     for the duration, so a second run into the same folder stops with a message.
     """
     from fsji_cases.studies._resume import reused_count, start_run, study_lock
+    from romkit.utils import atomic_write_json
 
     module = load_study(name)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with study_lock(out_dir):
+        started = time.time()
         start_run()
         before = reused_count()
         tables = module.run(out_dir, quick=quick, executor=executor, **options)
         figures = list(figure_module(name).draw(out_dir))
         reused = reused_count() - before
-    return StudyReport(name, out_dir, tables, figures, reused, time.perf_counter() - t0)
+        report = StudyReport(name, out_dir, tables, figures, reused, time.perf_counter() - t0)
+        # what the last run wrote: the results index lists only files written since
+        atomic_write_json(
+            out_dir / CACHE_DIR / LAST_RUN,
+            {
+                "study": name,
+                "quick": bool(quick),
+                "started": started,
+                "finished": time.time(),
+                "tables": len(tables),
+                "figures": len(figures),
+                "reused": reused,
+            },
+        )
+    return report

@@ -10,13 +10,14 @@ with its dissertation number (read from the file name, see the naming scheme in
 from __future__ import annotations
 
 import fnmatch
+import json
 import re
+import time
 from pathlib import Path
 
 import pandas as pd
 
-from fsji_cases.studies import STUDIES, load_study
-from fsji_cases.studies._resume import CACHE_DIR
+from fsji_cases.studies import CACHE_DIR, LAST_RUN, STUDIES, load_study
 
 __all__ = ["dissertation_number", "write_index"]
 
@@ -42,14 +43,22 @@ def _caption(captions: dict, rel: str) -> str:
     return ""
 
 
-def _deliverables(folder: Path) -> list[Path]:
-    return sorted(
+def _deliverables(folder: Path) -> tuple[list[Path], list[Path], dict]:
+    """Files of the last run, older files (stale: earlier versions or settings), run record."""
+    files = sorted(
         p
         for p in folder.rglob("*")
         if p.is_file()
         and CACHE_DIR not in p.relative_to(folder).parts
         and p.suffix in (".png", ".csv")
     )
+    try:
+        last = json.loads((folder / CACHE_DIR / LAST_RUN).read_text())
+        since = float(last["started"]) - 1.0
+    except (OSError, ValueError, KeyError, TypeError):
+        return files, [], {}
+    fresh = [p for p in files if p.stat().st_mtime >= since]
+    return fresh, [p for p in files if p.stat().st_mtime < since], last
 
 
 def _claims(folder: Path, tables: list[Path]) -> list[str]:
@@ -81,9 +90,13 @@ def _claims(folder: Path, tables: list[Path]) -> list[str]:
 def _study_section(name: str, folder: Path) -> list[str]:
     module = load_study(name)
     captions = getattr(module, "CAPTIONS", {})
-    files = _deliverables(folder)
+    files, stale, last = _deliverables(folder)
     figures = [p for p in files if p.suffix == ".png"]
     tables = [p for p in files if p.suffix == ".csv"]
+    run = ""
+    if last:
+        when = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(last["finished"]))
+        run = f" Last run: {'--quick' if last.get('quick') else 'full'}, finished {when}."
     out = [
         f"## {name}",
         "",
@@ -91,7 +104,7 @@ def _study_section(name: str, folder: Path) -> list[str]:
         "",
         f"Source of the numbers: {getattr(module, 'SOURCE', 'not stated')}.",
         "",
-        f"Figures: {len(figures)}, tables: {len(tables)}, in `{folder.name}/`.",
+        f"Figures: {len(figures)}, tables: {len(tables)}, in `{folder.name}/`.{run}",
         "",
         "| file | dissertation | what it shows |",
         "|---|---|---|",
@@ -105,6 +118,14 @@ def _study_section(name: str, folder: Path) -> list[str]:
         rel = paths[0].relative_to(folder).as_posix()
         label = f"`{key}` ({len(paths)} files)" if key.endswith("/") else f"`{key}`"
         out.append(f"| {label} | {dissertation_number(key)} | {_caption(captions, rel)} |")
+    if stale:
+        names = ", ".join(f"`{p.relative_to(folder).as_posix()}`" for p in stale[:5])
+        more = f" and {len(stale) - 5} more" if len(stale) > 5 else ""
+        out += [
+            "",
+            f"Not listed: {len(stale)} older files not written by the last run "
+            f"(an earlier version or other settings): {names}{more}.",
+        ]
     claims = _claims(folder, tables)
     if claims:
         out += ["", "### Claims checked", *claims]

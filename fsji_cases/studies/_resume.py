@@ -55,7 +55,7 @@ __all__ = [
 ]
 
 #: Name of the subfolder of a study's output folder that holds all caches.
-CACHE_DIR = "cache"
+CACHE_DIR = "cache"  # same as fsji_cases.studies.CACHE_DIR
 _CHECK_SUFFIX = ".sha256"
 _REUSED = [0]
 _SAVED_HERE: set[str] = set()  # pieces written by this process: reading them is no reuse

@@ -319,6 +319,14 @@ def test_cli_reports_reuse_figures_and_writes_the_index(tmp_path, capsys):
     assert "kriging: 4 tables, 1 figure (reused 6 cached pieces)" in again
     index = (tmp_path / "index.md").read_text()
     assert "## kriging" in index and "`fig_kriging_demo.png`" in index
+    assert "Last run: --quick" in index and "Not listed" not in index
+    # a file of an earlier version (or other settings) is not listed as a result
+    old = tmp_path / "kriging" / "kriging_demo.png"
+    old.write_bytes(b"old")
+    os.utime(old, (1e9, 1e9))
+    assert main(args) == 0
+    index = (tmp_path / "index.md").read_text()
+    assert "Not listed: 1 older files" in index and "| `kriging_demo.png`" not in index
     assert "Source of the numbers: analytic stand-in" in index
     assert "cache" not in {p.name for p in (tmp_path / "kriging").glob("*.csv")}
 
