@@ -109,7 +109,7 @@ def test_empty_box_says_so_on_the_canvas(outputs, watched):
     for name in (
         "fig_7_16_boundary_3d_table74.png",
         "fig_7_17_side_view_table74.png",
-        "edsd_convergence_table74.png",
+        "fig_edsd_convergence_table74.png",
     ):
         text = " ".join(by_name[name])
         assert "no boundary" in text.lower() or "did not iterate" in text, (name, text)

@@ -54,7 +54,7 @@ def test_cli_rejects_unknown_study(capsys):
 
     with pytest.raises(SystemExit):
         main(["reproduce", "no-such-study", "--out", "/tmp/unused"])
-    assert "Unknown study" in capsys.readouterr().err
+    assert "unknown study" in capsys.readouterr().err.lower()
 
 
 def test_cli_rejects_bad_workers(capsys, tmp_path):

@@ -20,6 +20,8 @@ EXPECTED_TOP_LEVEL = [
     "MultiFidelityPOD",
     "PODBasis",
     "PODSurrogate",
+    "SMTRegressor",
+    "datasets",
     "dynamics",
     "load",
     "sampling",
