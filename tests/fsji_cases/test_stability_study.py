@@ -166,7 +166,7 @@ def test_analysis_cuts_the_window_where_the_response_turns_nonlinear():
 
 def test_divergence_is_detected_by_error_type():
     from fsji_cases.errors import ModelRangeError
-    from fsji_cases.studies.stability import _diverged
+    from fsji_cases.studies._stability_labels import _diverged
     from fsji_cases.vehicle.flight import FlightSimulationError
 
     assert _diverged(FlightSimulationError("non-finite"))

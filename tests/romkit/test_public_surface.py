@@ -20,6 +20,8 @@ EXPECTED_TOP_LEVEL = [
     "MultiFidelityPOD",
     "PODBasis",
     "PODSurrogate",
+    "SMTRegressor",
+    "datasets",
     "dynamics",
     "load",
     "sampling",
@@ -28,7 +30,7 @@ EXPECTED_TOP_LEVEL = [
     "utils",
     "validation",
 ]
-PACKAGES = ["romkit", "romkit.dynamics", "romkit.stability"]
+PACKAGES = ["romkit", "romkit.datasets", "romkit.dynamics", "romkit.stability"]
 
 
 def test_top_level_names():
