@@ -7,6 +7,7 @@ from typing import NamedTuple
 import numpy as np
 from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted
+from threadpoolctl import threadpool_limits
 
 from romkit.utils import check_array
 
@@ -77,7 +78,8 @@ class SignalModel(BaseEstimator):
     Subclasses set ``n_inputs_`` and ``n_outputs_`` in ``fit`` and implement
     ``_predict_one(u, **options)`` for one validated ``(n_steps, n_inputs)``
     signal. Everything a prediction needs is computed in ``fit``: ``predict``
-    only validates the signal and evaluates.
+    only validates the signal and evaluates (with one BLAS thread, so that the
+    numbers do not depend on the process or executor).
 
     Shared behaviour
     ----------------
@@ -102,11 +104,12 @@ class SignalModel(BaseEstimator):
         sigs, form = as_signal_list(u, "u", self.n_inputs_)
         pasts = _past_list(u_past, len(sigs), self.n_inputs_)
         out = []
-        for s, p in zip(sigs, pasts):
-            full = s if p is None else np.vstack([p, s])
-            y = self._predict_one(full, **options)
-            y = y if p is None else y[p.shape[0] :]
-            out.append(_check_finite_output(y, full, type(self).__name__))
+        with threadpool_limits(limits=1, user_api="blas"):  # same numbers in every process
+            for s, p in zip(sigs, pasts):
+                full = s if p is None else np.vstack([p, s])
+                y = self._predict_one(full, **options)
+                y = y if p is None else y[p.shape[0] :]
+                out.append(_check_finite_output(y, full, type(self).__name__))
         return pack_output(out, form)
 
     def predict(self, u, u_past=None):

@@ -8,6 +8,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import fft as sfft
 from sklearn.utils.validation import check_is_fitted
+from threadpoolctl import threadpool_limits
 
 from ._base import SignalModel
 from ._perbin import (
@@ -127,6 +128,11 @@ class EffectiveDynamics(SignalModel):
       padded-grid product of Sec. 6.3.1 (:meth:`predict_frequency`) on records
       of the training length. :attr:`acausal_fraction_` tells how much of the
       first-order kernel the causal prediction drops.
+
+    The per-bin solves run with one BLAS thread, so a fit gives the same numbers
+    in any process (serial, worker pool, Dask), whatever the machine's thread
+    settings: the near-square systems amplify round-off, and a multi-threaded
+    BLAS sums in a thread-count dependent order.
 
     When a bin's system is not determined by the data, the fit says so with an
     :class:`IdentifiabilityWarning` that gives the numbers (unknowns,
@@ -440,7 +446,11 @@ class EffectiveDynamics(SignalModel):
         solver = PerBinSolver(
             X, Xe, terms, counts, ridge, self.order, g.n_freq, multi_pass=self.tail == "fit"
         )
-        passes = self._solve_passes(solver, y, g)
+        # one BLAS thread: the near-square per-bin systems amplify round-off, and the
+        # summation order of a multi-threaded BLAS depends on the thread count, so a fit in
+        # a serial run and in a worker process (one thread) would differ (MSD EDV: 2.9 %)
+        with threadpool_limits(limits=1, user_api="blas"):
+            passes = self._solve_passes(solver, y, g)
         self._warn_rank(solver, int(counts.max()))
         kern = reconstruct_kernels(terms, passes.coef, g.P, g.memory, g.n_out, g.n_in, self.order)
         self._store(kern, g, off, passes, dt, int(counts.max()))
@@ -530,10 +540,11 @@ class EffectiveDynamics(SignalModel):
         self.n_inputs_, self.n_outputs_, self.n_steps_ = g.n_in, g.n_out, g.n
         neg = self.lags_.size // 2
         h2 = self.kernel2_two_sided_
-        self._qfactors = {
-            False: None if h2 is None else quadratic_factors(h2),
-            True: None if h2 is None else quadratic_factors(h2[neg:, neg:]),
-        }
+        with threadpool_limits(limits=1, user_api="blas"):
+            self._qfactors = {
+                False: None if h2 is None else quadratic_factors(h2),
+                True: None if h2 is None else quadratic_factors(h2[neg:, neg:]),
+            }
 
     # --------------------------------------------------------------- predict
     def _predict_one(self, u, causal=True):

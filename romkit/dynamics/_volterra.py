@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from sklearn.utils.validation import check_is_fitted
+from threadpoolctl import threadpool_limits
 
 from romkit.utils import check_array, check_positive
 
@@ -104,7 +105,8 @@ class TimeVolterra(SignalModel):
         self.dt_ = resolve_dt(self.dt)
         self._y0 = check_y0(self.y0, self.n_outputs_)
         self._ref = check_reference(self.input_ref, self.n_inputs_)
-        self._factors = None if self.kernel2_ is None else quadratic_factors(self.kernel2_)
+        with threadpool_limits(limits=1, user_api="blas"):  # same factors in every process
+            self._factors = None if self.kernel2_ is None else quadratic_factors(self.kernel2_)
         return self
 
     def _predict_one(self, s):

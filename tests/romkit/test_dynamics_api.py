@@ -235,3 +235,22 @@ def test_models_share_the_base_and_predict_does_not_change_state():
 
     with pytest.raises(NotFittedError):
         StepResponseModel(np.ones(3)).predict(u)
+
+
+def test_fit_and_predict_do_not_depend_on_the_blas_thread_count():
+    """Regression: MSD EDV errors differed by 2.9 % between a serial run (2 BLAS threads)
+    and worker processes (1 thread): near-square per-bin systems amplify the round-off
+    of a thread-count dependent summation order."""
+    from threadpoolctl import threadpool_limits
+
+    n, n_man = 200, 205
+    U = [RNG.standard_normal((n, 1)) for _ in range(n_man)]
+    Y = [u + 0.3 * np.convolve(u[:, 0], [1.0, 0.5])[:n, None] ** 2 for u in U]
+    fits = []
+    for threads in (1, 2):
+        with threadpool_limits(limits=threads):
+            ed = EffectiveDynamics(order=2, ridge=1e-12, tail="zero", n_freq=180)
+            ed.fit(U, Y)
+            fits.append((ed.kernel2_freq_, ed.predict(U[0])))
+    np.testing.assert_array_equal(fits[0][0], fits[1][0])
+    np.testing.assert_array_equal(fits[0][1], fits[1][1])
