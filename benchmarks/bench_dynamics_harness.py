@@ -14,7 +14,8 @@ record-length dependent ones listed in ``SETTINGS``):
             the Wiener-Hammerstein system and the MSD, whose 500 Hz input is held over
             the two 1 ms Euler steps of a sample);
   ED / EDV  EffectiveDynamics(order=1 / 2) with the library defaults (tail="fit",
-            causal, output offset fitted), long records cut by segment_record;
+            causal, output offset fitted), long records cut by segment_record; on
+            the MSD maneuvers (test records of the training length) causal=False;
   TC / TC2  RegularizedVolterra(order=1 / 2), TC prior, marginal likelihood;
   NARX      SysIdentPy FROLS polynomial NARX, when installed (the peer).
 
@@ -44,13 +45,15 @@ from romkit.dynamics import (
 )
 
 # record-length dependent settings per data set: segment length / hop / warm-up for ED and
-# EDV on long records, the EDV band (Hz), the kernel memories of the TC models
+# EDV on long records, the EDV band (Hz; cycles per sample where dt = 1), the kernel
+# memories of the TC models; causal=False (the documented choice for test records of the
+# training length, i.e. maneuvers) for the MSD, the causal default on long records
 SETTINGS = {
     "silverbox": dict(length=256, hop=64, warmup=128, band_hz=48.0, ridge=1e-3, memory=200, m2=10),
-    "msd_case1": dict(length=None, band_hz=50.0, ridge=1e-6, memory=100, m2=15),
-    "msd_case2": dict(length=None, band_hz=50.0, ridge=1e-6, memory=100, m2=15),
+    "msd_case1": dict(length=None, band_hz=50.0, ridge=1e-6, memory=100, m2=15, causal=False),
+    "msd_case2": dict(length=None, band_hz=50.0, ridge=1e-6, memory=100, m2=15, causal=False),
     "wiener_hammerstein": dict(
-        length=128, hop=32, warmup=49, band_hz=None, ridge=0.0, memory=49, m2=12
+        length=128, hop=32, warmup=49, band_hz=0.15, ridge=0.0, memory=49, m2=12
     ),
 }
 
@@ -148,6 +151,7 @@ def methods(bench, quick, with_sysidentpy):
         def fit():
             U, Y, warmup = ed_records(bench, s)
             kw = dict(order=order, warmup=warmup, n_iter=n_iter, dt=bench.dt)
+            kw["causal"] = s.get("causal", True)
             if order == 2:
                 kw.update(band_hz=s["band_hz"], ridge=s["ridge"])
             with warnings.catch_warnings():

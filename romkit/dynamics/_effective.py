@@ -199,7 +199,11 @@ class EffectiveDynamics(SignalModel):
         Time step (for :attr:`frequencies_` and ``band_hz``).
     causal : bool, default True
         Default of :meth:`predict` (see above); ``predict(u, causal=...)``
-        overrides it for one call.
+        overrides it for one call. Use ``causal=False`` when the records to
+        predict are maneuvers of the training length (the padded-grid model of
+        Sec. 6.3.1): there the two-sided kernels are much more accurate (MSD of
+        Sec. 6.3, A0 = 1: EDV free-run RMSE 9e-6 two-sided vs 5e-4 causal), while
+        the causal part is the model for long records (Silverbox).
 
     Attributes
     ----------
