@@ -176,9 +176,9 @@ def smt_krg(Xc, yc, Xe, ye):
     return lambda X: sm.predict_values(X)[:, 0]
 
 
-def romkit_ck(rho):
+def romkit_ck(rho, **kw):
     def fit(Xc, yc, Xe, ye):
-        return CoKriging(rho=rho).fit(Xc, yc, Xe, ye).predict
+        return CoKriging(rho=rho, **kw).fit(Xc, yc, Xe, ye).predict
 
     return fit
 
@@ -189,9 +189,10 @@ def romkit_kriging(Xc, yc, Xe, ye):
 
 MODELS = {
     "SMT MFK": smt_mfk,
-    "romkit mle": romkit_ck("mle"),
+    "romkit mle (default)": romkit_ck("mle"),
     "romkit ls": romkit_ck("ls"),
     "romkit fast": romkit_ck("fast"),
+    "romkit fast, poly_diff=1": romkit_ck("fast", poly_diff=1),
     "Kriging of f_e (romkit)": romkit_kriging,
     "KRG of f_e (SMT)": smt_krg,
 }

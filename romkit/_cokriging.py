@@ -53,24 +53,38 @@ class CoKriging(RegressorMixin, BaseEstimator):
 
     Parameters
     ----------
-    rho : {"fast", "ls", "mle"}, default "fast"
+    rho : {"fast", "ls", "mle"}, default "mle"
         How ``rho`` is obtained (see the module docstring): ``"fast"`` is the
         dissertation's cosine (Eq. 2.35) on normalized data, ``"ls"`` closed-form
-        least squares, ``"mle"`` maximum likelihood (GLS, Le Gratiet).
+        least squares, ``"mle"`` maximum likelihood (GLS, Le Gratiet). The
+        default was ``"fast"`` (the dissertation's method) until the
+        two-fidelity suite showed that it cannot fit the small expensive
+        designs of any of its five problems with its order-3 difference trend
+        and that ``"mle"`` matches or beats SMT's MFK there; pass
+        ``rho="fast"`` for the dissertation's setting.
     poly : int, optional
         Trend order of the cheap Kriging. Default: 3 for ``"fast"`` (the
         dissertation), 0 (ordinary Kriging, as SMT's MFK) otherwise.
     poly_diff : int, optional
         Trend order of the difference Kriging. Default: 3 for ``"fast"``, 1
-        otherwise (a linear discrepancy, e.g. the Forrester problem's
-        ``-20 x + 20``, is then absorbed exactly by the trend). The expensive
-        design needs more points than trend terms (plus one for ``rho`` in
+        for ``"ls"``, 0 for ``"mle"`` (as SMT's MFK). ``"ls"`` regresses
+        ``y_e`` on the cheap prediction and this trend by ordinary least
+        squares, so the trend must absorb the discrepancy (Forrester's linear
+        ``-20 x + 20``: rho 0.94 and RMSE 2.8 with order 0, rho 2.000 and RMSE
+        0.057 with order 1). ``"mle"`` estimates rho by GLS under the
+        correlated difference process and needs no such help; on the
+        two-fidelity suite (``benchmarks/bench_mf_suite.py``) its former
+        linear default cost 2x on Park (15 expensive points, 4 inputs: 5 trend
+        terms plus rho) and up to 2x on Branin. The expensive design needs
+        more points than trend terms (plus one for ``rho`` in
         ``"ls"``/``"mle"``).
     corr : {"gauss", "matern52", "exp"}, default "gauss"
         Correlation of both levels (the dissertation: Gaussian).
     theta_bounds : tuple (low, high), optional
         Bounds of theta on normalized inputs, both levels. Default ``(1, 200)``
-        for ``"fast"`` (DACE in the dissertation), ``(1e-3, 1e2)`` otherwise.
+        for ``"fast"`` (DACE in the dissertation), ``(1e-6, 1e2)`` otherwise
+        (:class:`romkit.Kriging`'s; the former ``1e-3`` lower bound made the
+        Borehole problem 3x less accurate than SMT's MFK).
     theta_cheap, theta_diff : float or array_like, optional
         Fixed correlation parameters of the cheap / difference level (no
         optimization of that level), e.g. 10 and 20 as in the dissertation's
@@ -116,7 +130,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
 
     def __init__(
         self,
-        rho="fast",
+        rho="mle",
         poly=None,
         poly_diff=None,
         corr="gauss",
@@ -149,11 +163,12 @@ class CoKriging(RegressorMixin, BaseEstimator):
             )
         fast = self.rho == "fast"
         poly = (3 if fast else 0) if self.poly is None else self.poly
-        poly_diff = (3 if fast else 1) if self.poly_diff is None else self.poly_diff
+        default_diff = {"fast": 3, "ls": 1, "mle": 0}[self.rho]
+        poly_diff = default_diff if self.poly_diff is None else self.poly_diff
         poly = _gp.check_poly(poly, "poly", "CoKriging")
         poly_diff = _gp.check_poly(poly_diff, "poly_diff", "CoKriging")
         bounds = (
-            ((1.0, 200.0) if fast else (1e-3, 1e2))
+            ((1.0, 200.0) if fast else (1e-6, 1e2))
             if self.theta_bounds is None
             else (self.theta_bounds)
         )

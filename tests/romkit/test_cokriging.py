@@ -77,7 +77,8 @@ def test_fixed_thetas_as_in_chapter_4():
     np.testing.assert_allclose(m.cheap_model_.theta_, 10.0)
     np.testing.assert_allclose(m.diff_model_.theta_, 20.0)
     assert m.cheap_model_.optimization_runs_ == [] and m.diff_model_.optimization_runs_ == []
-    mle = _fit_forrester(rho="mle", theta_diff=5.0)
+    # a fixed short correlation (theta 5) cannot carry the linear discrepancy: linear trend
+    mle = _fit_forrester(rho="mle", theta_diff=5.0, poly_diff=1)
     np.testing.assert_allclose(mle.diff_model_.theta_, 5.0)
     assert abs(mle.rho_ - 2.0) < 0.1
 
@@ -195,7 +196,7 @@ def test_bad_trend_orders_and_unfitted_raise():
 def test_level_errors_name_cokriging_arguments():
     yc, ye = f_cheap(XC[:, 0]), f_exp(XE[:, 0])
     with pytest.raises(ValueError, match=r"cheap level: `X_cheap` has 3 samples but poly=3"):
-        CoKriging(poly_diff=1).fit(XC[:3], yc[:3], XE, ye)
+        CoKriging(rho="fast", poly_diff=1).fit(XC[:3], yc[:3], XE, ye)
     with pytest.raises(ValueError, match=r"cheap level: `y_cheap` has constant"):
         CoKriging(rho="ls").fit(XC, np.ones(11), XE, ye)
     with pytest.raises(ValueError, match=r"difference level: `X_exp` has duplicated"):
@@ -211,7 +212,8 @@ def test_mle_rho_is_the_likelihood_optimum_of_the_difference_level():
     theta_d = m.diff_model_.theta_
 
     def loglik(rho):
-        k = Kriging(poly=1, theta0=theta_d, optimize=False).fit(XE, ye - rho * c)
+        k = Kriging(poly=m.diff_model_.poly, theta0=theta_d, optimize=False)
+        k.fit(XE, ye - rho * c)
         # the normalization by the std of the differences shifts the log-likelihood by
         # n log(std): undo it to compare different rho
         return k.log_likelihood_ - len(ye) * np.log(np.std(ye - rho * c, ddof=1))
