@@ -7,8 +7,9 @@ per input, ``normalize_y=True``, its default single optimizer start), side by si
 run on the same data: a Latin hypercube of 12 d training points (SMT's LHS, seeded) and 1000
 uniform hold-out points. Error: hold-out RMSE divided by the standard deviation of the
 function there, median over the seeds. Problems: the 10 of ``smt.problems`` at their
-default dimension (Rosenbrock: 2-D; Branin, CantileverBeam, RobotArm, Rosenbrock, Sphere, TensorProduct,
-TorsionVibration, WaterFlow, WeldedBeam, WingWeight) and the expensive functions of
+default dimension (Rosenbrock: 2-D, its default 1-D form is constant; Branin,
+CantileverBeam, RobotArm, Rosenbrock, Sphere, TensorProduct, TorsionVibration, WaterFlow,
+WeldedBeam, WingWeight) and the expensive functions of
 ``bench_mf_suite.py`` (Park, Borehole, Hartmann-3).
 
 Run:  python benchmarks/bench_kriging_problems.py [--seeds 3] [--no-sklearn]
