@@ -7,7 +7,8 @@ per input, ``normalize_y=True``, its default single optimizer start), side by si
 run on the same data: a Latin hypercube of 12 d training points (SMT's LHS, seeded) and 1000
 uniform hold-out points. Error: hold-out RMSE divided by the standard deviation of the
 function there, median over the seeds. Problems: the 10 of ``smt.problems`` at their
-default dimension (Rosenbrock: 2-D, its default 1-D form is constant; Branin,
+default dimension (Rosenbrock: 2-D, its default 1-D form is constant; TensorProduct:
+2-D cos; Branin,
 CantileverBeam, RobotArm, Rosenbrock, Sphere, TensorProduct, TorsionVibration, WaterFlow,
 WeldedBeam, WingWeight) and the expensive functions of
 ``bench_mf_suite.py`` (Park, Borehole, Hartmann-3).
@@ -43,8 +44,10 @@ def problems():
         "WeldedBeam",
         "WingWeight",
     ):
-        # Rosenbrock's default ndim=1 is a constant function: use its 2-D form
-        prob = getattr(sp, name)(ndim=2) if name == "Rosenbrock" else getattr(sp, name)()
+        # Rosenbrock's default ndim=1 is a constant function: its 2-D form; TensorProduct
+        # needs a `func`: cos in 2-D
+        kw = {"Rosenbrock": {"ndim": 2}, "TensorProduct": {"ndim": 2, "func": "cos"}}
+        prob = getattr(sp, name)(**kw.get(name, {}))
         out[name] = (lambda X, prob=prob: prob(X)[:, 0], np.asarray(prob.xlimits, dtype=float))
     import bench_mf_suite as mf
 
