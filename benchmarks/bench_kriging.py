@@ -107,7 +107,7 @@ def run_sklearn(X, Y, Xt, Yt):
     return t, rmse(gp.predict(Xt), Yt)
 
 
-def threads_scan(sizes=(200, 500, 1000, 2000), d=5, repeats=2):
+def threads_scan(sizes=(200, 500, 1000, 2000), d=5, repeats=3):
     """Time ``Kriging(poly=2).fit`` as called by default and pinned to 1 and to all BLAS threads."""
     from threadpoolctl import threadpool_info, threadpool_limits
 
@@ -208,10 +208,12 @@ def main(argv=None):
         action="store_true",
         help="only time the default call against 1 and all BLAS threads (n = 200 .. 2000)",
     )
+    ap.add_argument("--sizes", type=int, nargs="*", default=[200, 500, 1000, 2000])
+    ap.add_argument("--repeats", type=int, default=3, help="--threads-scan: best of N")
     args = ap.parse_args(argv)
     print(f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}")
     if args.threads_scan:
-        threads_scan()
+        threads_scan(sizes=args.sizes, repeats=args.repeats)
         return
     if args.threads > 0:
         from threadpoolctl import threadpool_limits
