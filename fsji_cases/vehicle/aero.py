@@ -9,7 +9,8 @@ past detachment) or, optionally, a tangent cone or modified Newtonian value;
 leeward panels get a Prandtl-Meyer expansion through ``|delta|`` (vacuum cap).
 This is the panel-wise, two-dimensional shock-expansion of UM/HSV; it "does not
 account for three-dimensional effects" (dissertation Sec. 2.1), so a long
-cylinder at incidence carries strip-theory lift (see ``docs/parts/vehicle.md``).
+cylinder at incidence carries strip-theory lift (docs/reproduction.md, section
+"Vehicle", "Model choices and why numbers differ").
 
 Unsteady part: third-order *local* piston theory from the surface normal
 velocity ``w`` (rigid pitch rate and elastic velocity), about the local steady
@@ -44,6 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from fsji_cases.errors import ModelRangeError
 from fsji_cases.vehicle import _gasdynamics as gd
 from romkit.utils import check_positive
 
@@ -353,8 +355,12 @@ class AeroModel:
         """
         mach = _finite_scalar(mach, "mach")
         if mach <= MACH_MIN:
-            raise ValueError(
-                f"`mach` must be > {MACH_MIN} (supersonic shock-expansion range); got {mach}."
+            raise ModelRangeError(
+                f"`mach` must be > {MACH_MIN} (supersonic shock-expansion range); got {mach}.",
+                model="aero",
+                quantity="mach",
+                value=mach,
+                low=MACH_MIN,
             )
         p_inf = _finite_scalar(p_inf, "p_inf")
         T_inf = _finite_scalar(T_inf, "T_inf")
@@ -362,7 +368,14 @@ class AeroModel:
             raise ValueError(f"`p_inf` and `T_inf` must be > 0; got p_inf={p_inf}, T_inf={T_inf}.")
         alpha = _finite_scalar(alpha, "alpha")
         if abs(alpha) > 0.5 * math.pi:
-            raise ValueError(f"`alpha` must be within [-pi/2, pi/2] rad; got {alpha}.")
+            raise ModelRangeError(
+                f"`alpha` must be within [-pi/2, pi/2] rad; got {alpha}.",
+                model="aero",
+                quantity="alpha",
+                value=alpha,
+                low=-0.5 * math.pi,
+                high=0.5 * math.pi,
+            )
         q = _finite_scalar(q, "q")
         gamma = _finite_scalar(gamma, "gamma")
         if gamma <= 1.0:
@@ -517,7 +530,9 @@ class AeroModel:
 
         ``K[b, i, m, o]``: contribution of basis ``b`` in (c, s, w c, w s, w' s, w' c)
         of ring ``i`` times ``S_m`` to output ``o`` in (F_x, F_z, M, Q_1..Q_k), where
-        ``c = cos(th)``, ``s = sin(th)``, ``th = -w'`` (derivation in docs/parts/vehicle.md).
+        ``c = cos(th)``, ``s = sin(th)``, ``th = -w'``: a ring of the deflected body is the
+        undeformed ring shifted by ``w`` and rotated by ``th`` about the y axis (its normals
+        rotate with it), so every load is linear in these six bases.
         """
         nb = m.n_x * m.n_phi
         self._n_body, self._n_rings = nb, m.n_x
