@@ -2,8 +2,8 @@
 
 Small but real runs of the cheap studies (the Kriging demonstration, a tiny
 mass-spring-damper run, the stability pipeline on an analytic label, the flat
-plate of Table 4.1) write their tables; the figures are then drawn from those
-tables while ``pandas.read_csv`` and ``savefig`` are watched.
+plate of Table 4.1, the shipped CFD tables) write their tables; the figures are
+then drawn from those tables while ``pandas.read_csv`` and ``savefig`` are watched.
 """
 
 import numpy as np
@@ -12,9 +12,10 @@ import pytest
 from matplotlib.text import Text
 
 from fsji_cases.msd import MSDStudyConfig
-from fsji_cases.studies import ji, kriging_demo, stability
+from fsji_cases.studies import cfd, ji, kriging_demo, stability
 from fsji_cases.studies import msd as msd_study
 from paper_figures import _style
+from paper_figures import cfd as cfd_figs
 from paper_figures import ji as ji_figs
 from paper_figures import kriging_demo as kriging_figs
 from paper_figures import msd as msd_figs
@@ -47,6 +48,10 @@ def outputs(tmp_path_factory):
         budgets={"table74": 10, "extended": 16},
     )
     ji.flat_plate_tables(root / "ji", quick=True)
+    try:  # the shipped rhoCentralFoam tables, no OpenFOAM needed
+        cfd.run(root / "cfd", quick=True)
+    except FileNotFoundError:
+        pass  # a checkout without the shipped CFD data: that case is skipped below
     for png in root.rglob("*.png"):  # the figures below are drawn afresh
         png.unlink()
     return root
@@ -68,15 +73,16 @@ def watched(monkeypatch):
         return _style.savefig(fig, path, **kw)
 
     monkeypatch.setattr(pd, "read_csv", read_csv)
-    for module in (ji_figs, kriging_figs, msd_figs, stability_figs):
+    for module in (cfd_figs, ji_figs, kriging_figs, msd_figs, stability_figs):
         monkeypatch.setattr(module, "savefig", savefig)
     return saved
 
 
-DRAWERS = {
+DRAWERS = {  # each module's draw() (the paper_figures protocol); ji: its flat-plate part
+    "cfd": [cfd_figs.draw],
     "kriging": [kriging_figs.draw],
-    "msd": [msd_figs.draw_all],
-    "stability": [stability_figs.draw_all],
+    "msd": [msd_figs.draw],
+    "stability": [stability_figs.draw],
     "ji": [ji_figs.flat_plate_figures],
 }
 
@@ -84,6 +90,8 @@ DRAWERS = {
 @pytest.mark.parametrize("study", sorted(DRAWERS))
 def test_each_figure_exists_is_non_empty_and_has_its_table_beside_it(outputs, watched, study):
     out = outputs / study
+    if not any(out.glob("*.csv")):
+        pytest.skip(f"no tables of {study!r} in this checkout (shipped data missing)")
     for draw in DRAWERS[study]:
         draw(out)
     assert watched, f"{study}: no figure drawn"
@@ -101,7 +109,7 @@ def test_each_figure_exists_is_non_empty_and_has_its_table_beside_it(outputs, wa
 
 def test_empty_box_says_so_on_the_canvas(outputs, watched):
     """The Table 7.4 box has no unstable sample here: a sentence, no legend of absent dots."""
-    stability_figs.draw_all(outputs / "stability")
+    stability_figs.draw(outputs / "stability")
     runs = pd.read_csv(outputs / "stability" / "edsd_runs.csv")
     assert (runs[runs.box == "table74"].n_unstable == 0).all()
     assert (runs[runs.box == "extended"].n_unstable > 0).all()
@@ -109,7 +117,7 @@ def test_empty_box_says_so_on_the_canvas(outputs, watched):
     for name in (
         "fig_7_16_boundary_3d_table74.png",
         "fig_7_17_side_view_table74.png",
-        "edsd_convergence_table74.png",
+        "fig_edsd_convergence_table74.png",
     ):
         text = " ".join(by_name[name])
         assert "no boundary" in text.lower() or "did not iterate" in text, (name, text)
