@@ -62,7 +62,8 @@ def split_reproduction(src: Path, out: Path):
 
 # --- API reference: one page per public module, listing its ``__all__`` ---------------------
 API_MODULES = {
-    "romkit": "Static surrogates: POD bases, Kriging, co-Kriging, multi-fidelity POD.",
+    "romkit": "Static surrogates: POD bases, Kriging, co-Kriging, multi-fidelity POD; "
+    "saving and loading fitted models.",
     "romkit.dynamics": "Dynamic models: convolution, nonlinear correction, Volterra, "
     "effective dynamics, kernel surrogates.",
     "romkit.stability": "Stability: ARMA, DMD, modal stability, SVM boundaries, EDSD.",
@@ -70,7 +71,6 @@ API_MODULES = {
     "romkit.sampling": "Sampling: Latin hypercube, Halton, coordinate transforms.",
     "romkit.utils": "Utilities: executors, atomic writes, argument checks.",
     "romkit.datasets": "Measured records shipped with the package.",
-    "romkit.persistence": "Saving and loading fitted models.",
     "fsji_cases.vehicle": "The slender high-speed vehicle: geometry, atmosphere, beam modes, "
     "aerodynamics, flexible flight.",
     "fsji_cases.jet_interaction": "The semi-empirical jet-interaction model.",
