@@ -52,7 +52,7 @@ def main():
     X = rom.design(args.n, s.seed).inputs
     cp, loads, failures = rom._steady_task((s.n_x, s.n_phi, X))
     X = X[[i for i in range(len(X)) if i not in failures]]
-    steady = rom.final_model(X, cp, loads, ("shared", 16), None, truth, s)
+    steady = rom.final_model(X, cp, loads, ("log_pq", "shared", 16), None, truth, s)
     C = rom.condition_design(s.n_conditions, s.seed + 17)
     H = np.stack(
         [

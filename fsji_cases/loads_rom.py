@@ -186,6 +186,11 @@ class SteadyLoadsROM(BaseEstimator):
     choice : sequence of str, optional
         Per load, ``"integrated"`` (from the predicted field) or a key of
         ``load_models``. Default: all integrated.
+    field_transform : (forward, inverse), optional
+        Model ``g = forward(X, fields)`` instead of the fields and map the
+        predictions back with ``inverse(X, g)`` (picklable functions; e.g. a
+        log of the pressure). The loads are then integrated from the
+        back-transformed field.
 
     Attributes
     ----------
@@ -199,10 +204,11 @@ class SteadyLoadsROM(BaseEstimator):
         Loads of the basis mean field.
     """
 
-    def __init__(self, field_model, load_models=None, choice=None):
+    def __init__(self, field_model, load_models=None, choice=None, field_transform=None):
         self.field_model = field_model
         self.load_models = load_models
         self.choice = choice
+        self.field_transform = field_transform
 
     def fit(self, X, fields, loads=None, fitted_field=None):
         """Fit the field surrogate, and the direct load models on ``loads``.
@@ -234,8 +240,10 @@ class SteadyLoadsROM(BaseEstimator):
                 f"`choice` must give one of 'integrated' or {sorted(models)} per load "
                 f"({n_loads}); got {self.choice!r}."
             )
+        fields = check_array(fields, "fields", ndim=2)
+        target = fields if self.field_transform is None else self.field_transform[0](X, fields)
         if fitted_field is None:
-            self.field_model_ = clone(self.field_model).fit(X, fields)
+            self.field_model_ = clone(self.field_model).fit(X, target)
         else:
             check_is_fitted(fitted_field)
             if fitted_field.n_points_ != np.shape(fields)[1]:
@@ -272,14 +280,18 @@ class SteadyLoadsROM(BaseEstimator):
     def predict_fields(self, X):
         """Predicted surface-pressure fields, shape (n, n_points)."""
         check_is_fitted(self)
-        return self.field_model_.predict(X)
+        g = self.field_model_.predict(X)
+        return g if self.field_transform is None else self.field_transform[1](X, g)
 
     def predict_loads(self, X):
         """Predicted loads, shape (n, n_loads): integrated or direct per ``choice``."""
         check_is_fitted(self)
         # the integrated loads from the amplitudes (no field is formed): equal to
         # field_model_.predict_integrated(X), at a cost independent of the panel count
-        out = self.mean_loads_ + self.field_model_.predict_amplitudes(X) @ self.mode_loads_
+        if self.field_transform is None:
+            out = self.mean_loads_ + self.field_model_.predict_amplitudes(X) @ self.mode_loads_
+        else:  # a nonlinear transform: integrate the back-transformed field
+            out = self.predict_fields(X) @ np.atleast_2d(self.field_model.functionals).T
         for cols, model in self.load_models_.values():
             out[:, cols] = np.asarray(model.predict(X), dtype=float).reshape(out.shape)[:, cols]
         return out

@@ -72,12 +72,14 @@ class Settings:
     """Everything the study's numbers depend on (the reproduction uses the dissertation's)."""
 
     sizes: tuple[int, ...] = (100, 300, 1030)
-    modes: tuple[int, ...] = (4, 8, 16, 32)
+    modes: tuple[int, ...] = (8, 16, 32)
     strategies: tuple[str, ...] = ("shared", "per_output")
+    transforms: tuple[str, ...] = ("cp", "log_pq")
+    per_output_max_modes: int = 16
     n_x: int = 60
     n_phi: int = 24
     poly: int = 1
-    n_starts: int = 2
+    n_starts: int = 1
     seed: int = 0
     n_conditions: int = 24
     dt: float = 1e-4
@@ -93,6 +95,7 @@ def settings(quick: bool = False) -> Settings:
         return Settings(
             sizes=(60, 100),
             modes=(4, 8, 16),
+            per_output_max_modes=8,
             n_x=40,
             n_phi=16,
             n_starts=1,
@@ -261,36 +264,78 @@ def _pq_mae(cp_true, cp_pred):
     return np.mean(np.abs(cp_pred - cp_true), axis=1)
 
 
-def field_candidates(X, cp, s: Settings) -> tuple[pd.DataFrame, dict]:
-    """Closed-form LOO of the POD + Kriging field model for every mode count and strategy.
+#: offset of the log transform of p/q (keeps the vacuum-capped leeward panels finite)
+LOG_OFFSET = 0.01
 
-    Returns a table (strategy, modes, LOO median p/q MAE) and the LOO fields of
-    every candidate, keyed ``(strategy, modes)``.
+
+def pq_offset(X) -> np.ndarray:
+    """``p_inf / q = 2 / (gamma M^2)`` per Table 6.2 input row (Mach in column 1)."""
+    return 2.0 / (1.4 * np.asarray(X, dtype=float)[:, 1] ** 2)
+
+
+def to_log_pq(X, cp) -> np.ndarray:
+    """Apply the ``log_pq`` field transform: ``g = log(p/q + c)``, ``p/q = Cp + p_inf/q``."""
+    return np.log(np.maximum(cp + pq_offset(X)[:, None] + LOG_OFFSET, 1e-300))
+
+
+def from_log_pq(X, g) -> np.ndarray:
+    """Inverse of :func:`to_log_pq`: ``Cp = exp(g) - c - p_inf/q``."""
+    return np.exp(g) - LOG_OFFSET - pq_offset(X)[:, None]
+
+
+def _transform(name, X, cp):
+    return cp if name == "cp" else to_log_pq(X, cp)
+
+
+def _inverse(name, X, g):
+    return g if name == "cp" else from_log_pq(X, g)
+
+
+def field_candidates(X, cp, s: Settings) -> tuple[pd.DataFrame, dict, dict]:
+    """Closed-form LOO of the POD + Kriging field model for every candidate.
+
+    Candidates: the modelled field (``cp`` itself, or ``log_pq``: the log of
+    p/q, in which the jet-interaction pressure ratios, multiplicative on the
+    jet-off pressure, become additive and their peaks are compressed), the POD
+    mode count and the multi-output strategy. Returns a table (transform,
+    strategy, modes, LOO median p/q MAE), the LOO Cp fields and the fitted
+    surrogates, keyed ``(transform, strategy, modes)``.
     """
     from romkit import PODBasis, PODSurrogate
 
     n = X.shape[0]
     modes = tuple(r for r in s.modes if r < n)
     rows, fields, fitted = [], {}, {}
-    for strategy in s.strategies:
-        if strategy == "per_output":
-            # one regressor per mode: a mode's fit and LOO amplitude do not depend on the
-            # others, so one fit with the most modes gives every smaller count
-            sur = PODSurrogate(
-                basis=PODBasis(n_components=max(modes)), regressor=_regressor(strategy, s)
-            ).fit(X, cp)
-            for r in modes:
-                fitted[(strategy, r)] = truncate_per_output(sur, r)
-        else:
-            for r in modes:
-                fitted[(strategy, r)] = PODSurrogate(
-                    basis=PODBasis(n_components=r), regressor=_regressor(strategy, s)
-                ).fit(X, cp)
-        for r in modes:
-            fields[(strategy, r)] = fitted[(strategy, r)].loo_predict()
-        for r in modes:
-            e = _pq_mae(cp, fields[(strategy, r)])
-            rows.append({"strategy": strategy, "modes": r, "median_pq_mae": float(np.median(e))})
+    for tr in s.transforms:
+        Y = _transform(tr, X, cp)
+        for strategy in s.strategies:
+            counts = modes
+            if strategy == "per_output":
+                # one regressor per mode: a mode's fit and LOO amplitude do not depend on
+                # the others, so one fit with the most modes gives every smaller count
+                counts = tuple(r for r in modes if r <= s.per_output_max_modes) or modes[:1]
+                sur = PODSurrogate(
+                    basis=PODBasis(n_components=max(counts)), regressor=_regressor(strategy, s)
+                ).fit(X, Y)
+                for r in counts:
+                    fitted[(tr, strategy, r)] = truncate_per_output(sur, r)
+            else:
+                for r in counts:
+                    fitted[(tr, strategy, r)] = PODSurrogate(
+                        basis=PODBasis(n_components=r), regressor=_regressor(strategy, s)
+                    ).fit(X, Y)
+            for r in counts:
+                key = (tr, strategy, r)
+                fields[key] = _inverse(tr, X, fitted[key].loo_predict())
+                e = _pq_mae(cp, fields[key])
+                rows.append(
+                    {
+                        "transform": tr,
+                        "strategy": strategy,
+                        "modes": r,
+                        "median_pq_mae": float(np.median(e)),
+                    }
+                )
     return pd.DataFrame(rows), fields, fitted
 
 
@@ -377,7 +422,7 @@ def steady_piece(task) -> dict:
 
     table, fields, fitted = field_candidates(X, cp, s)
     best = table.loc[table.median_pq_mae.idxmin()]
-    key = (best.strategy, int(best.modes))
+    key = (best["transform"], best["strategy"], int(best["modes"]))
     cp_loo = fields[key]
     q_int = cp_loo @ truth.functionals.T
     direct = load_candidates(X, loads, s)
@@ -411,7 +456,7 @@ def steady_piece(task) -> dict:
     for k, (name, *_rest) in enumerate(_input_columns()):
         err[name] = X[:, k]
     table.insert(0, "n", n)
-    table["selected"] = [(r.strategy, int(r.modes)) == key for r in table.itertuples()]
+    table["selected"] = [(r.transform, r.strategy, int(r.modes)) == key for r in table.itertuples()]
 
     # Fig. 6.2: the LOO sample nearest to the Table 6.5 condition (inputs scaled to ranges)
     span = np.array([hi - lo for _, lo, hi, _ in _input_columns()])
@@ -446,14 +491,16 @@ def final_model(X, cp, loads, key, choice, truth: SteadyTruth, s: Settings, fitt
     from fsji_cases.loads_rom import SteadyLoadsROM
     from romkit import PODBasis, PODSurrogate
 
-    strategy, r = key
+    tr, strategy, r = key
     field = PODSurrogate(
         basis=PODBasis(n_components=r),
         regressor=_regressor(strategy, s),
         functionals=truth.functionals,
     )
     models = {f"direct_{k}": _regressor(k, s) for k in s.strategies}
-    return SteadyLoadsROM(field, models, choice).fit(X, cp, loads, fitted_field=fitted)
+    transform = None if tr == "cp" else (to_log_pq, from_log_pq)
+    rom_ = SteadyLoadsROM(field, models, choice, field_transform=transform)
+    return rom_.fit(X, cp, loads, fitted_field=fitted)
 
 
 def _input_columns():
@@ -467,6 +514,23 @@ def _names():
 
 
 _STEADY_PARTS = ("errors", "field_selection", "load_selection", "fig_6_2", "inputs", "failures")
+
+
+def _map(fn, tasks, executor, save) -> list:
+    """``executor_map`` that checkpoints each finished piece, also when run serially.
+
+    (``romkit.utils.SerialExecutor`` runs every task at submission, so
+    ``on_result`` would only be called once all are done; serially we loop.)
+    """
+    from romkit.utils import executor_map
+
+    if executor is not None:
+        return executor_map(fn, tasks, executor, on_result=save)
+    out = []
+    for i, task in enumerate(tasks):
+        out.append(fn(task))
+        save(i, out[-1])
+    return out
 
 
 def _model_path(pieces: Path) -> Path:
@@ -543,7 +607,7 @@ def run_steady(out_dir: Path, s: Settings, executor=None) -> dict[str, pd.DataFr
         if result["model"]:  # pickled bytes in an .npz, so piece_dir cleans it with the rest
             atomic_save_npz(_model_path(pieces), model=np.frombuffer(result["model"], np.uint8))
 
-    results = executor_map(steady_piece, todo, executor, on_result=save)
+    results = _map(steady_piece, todo, executor, save)
     for task, res in zip(todo, results):
         done[task["n"]] = res
     order = sorted(done)
@@ -636,7 +700,7 @@ def _unsteady_truth(condition, u, dt, s: Settings) -> np.ndarray:
     :class:`fsji_cases.vehicle.unsteady.UnsteadyLoads` (local indicial
     aerodynamics and transient jet interaction; the history starts from the
     steady state of its first sample). The pitch rate and the modal rate are the
-    finite-difference derivatives of the prescribed motion (forced motion).
+    backward-difference derivatives of the prescribed motion (forced motion).
     """
     veh, modes, aero = _truth_model(s.n_x, s.n_phi)
     alt, mach = condition
@@ -644,7 +708,12 @@ def _unsteady_truth(condition, u, dt, s: Settings) -> np.ndarray:
     n = len(u)
     alpha = np.radians(u[:, 0])
     eta = u[:, 1] / 100.0 * veh.length / float(modes.shapes[0, 0])
-    deriv = (lambda v: np.gradient(v, dt)) if n > 1 else np.zeros_like
+
+    # causal (backward) differences: a step at sample k is a rate impulse at k, so the
+    # step responses carry the rate effect and their convolution reproduces it (Eq. 6.1)
+    def deriv(v):
+        return np.diff(v, prepend=v[0]) / dt
+
     cols = {
         "altitude": np.full(n, alt * 1e3),
         "mach": np.full(n, float(mach)),
@@ -946,9 +1015,7 @@ def run_verification(out_dir: Path, s: Settings, ks, steady, executor=None):
         {"settings": s, "label": cases[i][0], "u": cases[i][1], "ks": ks, "steady": steady}
         for i in todo
     ]
-    executor_map(
-        _verify_task, tasks, executor, on_result=lambda j, df: atomic_to_csv(df, paths[todo[j]])
-    )
+    _map(_verify_task, tasks, executor, lambda j, df: atomic_to_csv(df, paths[todo[j]]))
     signals = pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
     errors = verification_errors(signals)
     errors["source"] = SOURCE_NOTE

@@ -174,3 +174,16 @@ def test_truncated_per_output_surrogate_equals_a_refit():
     np.testing.assert_allclose(cut.predict(Xt), ref.predict(Xt), rtol=1e-8, atol=1e-10)
     np.testing.assert_allclose(cut.loo_predict(), ref.loo_predict(), rtol=1e-8, atol=1e-10)
     assert big.basis_.n_components_ == 5  # the original is untouched
+
+
+def test_log_pq_transform_round_trip_and_rom_with_transform():
+    X = np.array([[20.0, 2.0] + [0.0] * 7, [20.0, 4.0] + [0.0] * 7])
+    cp = np.array([[-0.35, 0.0, 1.2], [-0.08, 0.5, 2.0]])  # p/q >= 0 (vacuum: -p_inf/q)
+    np.testing.assert_allclose(rom.from_log_pq(X, rom.to_log_pq(X, cp)), cp, atol=1e-12)
+    Xd, Y = _data(30)
+    L = np.array([[1.0, 0.5, 0.0]])
+    fwd, inv = (lambda X, F: np.log(F + 2.0)), (lambda X, G: np.exp(G) - 2.0)
+    field = PODSurrogate(basis=PODBasis(n_components=3), regressor=Kriging(poly=1), functionals=L)
+    m = loads_rom.SteadyLoadsROM(field, field_transform=(fwd, inv)).fit(Xd, Y)
+    np.testing.assert_allclose(m.predict_fields(Xd), Y, atol=1e-6)  # interpolates
+    np.testing.assert_allclose(m.predict_loads(Xd[:4]), m.predict_fields(Xd[:4]) @ L.T)
