@@ -588,7 +588,7 @@ def table_6_4(errors: pd.DataFrame, load_names) -> pd.DataFrame:
 def run_steady(out_dir: Path, s: Settings, executor=None) -> dict[str, pd.DataFrame]:
     """Sec. 6.1 / 6.2.1 for every design size of ``s``; returns the steady tables."""
     from fsji_cases.studies._resume import piece_dir
-    from romkit.utils import atomic_save_npz, atomic_to_csv, executor_map
+    from romkit.utils import atomic_save_npz, atomic_to_csv
 
     pieces = piece_dir(Path(out_dir) / "rom_pieces" / "steady", asdict(s))
     done, todo = {}, []
@@ -1005,7 +1005,7 @@ def table_6_7(errors: pd.DataFrame) -> pd.DataFrame:
 def run_verification(out_dir: Path, s: Settings, ks, steady, executor=None):
     """Sec. 6.2.3: the NCF model and the steady-only model against the truth."""
     from fsji_cases.studies._resume import piece_dir
-    from romkit.utils import atomic_to_csv, executor_map
+    from romkit.utils import atomic_to_csv
 
     pieces = piece_dir(Path(out_dir) / "rom_pieces" / "verification", asdict(s))
     cases = verification_inputs(s)
