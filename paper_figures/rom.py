@@ -39,7 +39,7 @@ _LABELS = {
 def draw_fig_6_1(out_dir: Path) -> Path:
     """Fig. 6.1: the clustered design (pairs of Table 6.2 inputs)."""
     plt = use_agg()
-    df = pd.read_csv(Path(out_dir) / "fig_6_1_inputs.csv")
+    df = pd.read_csv(Path(out_dir) / "design_inputs.csv")
     pairs = [
         ("altitude", "mach"),
         ("angle_of_attack", "angle_of_sideslip"),
@@ -64,7 +64,7 @@ def draw_fig_6_1(out_dir: Path) -> Path:
 def draw_fig_6_2(out_dir: Path) -> Path:
     """Fig. 6.2: truth vs LOO model pressure on the unrolled surface at one sample."""
     plt = use_agg()
-    df = pd.read_csv(Path(out_dir) / "fig_6_2_pressure.csv")
+    df = pd.read_csv(Path(out_dir) / "pressure_map.csv")
     x, phi = df["x"].to_numpy(), np.degrees(df["phi"].to_numpy())
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharey=True)
     lo = min(df.cp_truth.min(), df.cp_model.min())
@@ -95,7 +95,7 @@ def draw_fig_6_2(out_dir: Path) -> Path:
 def draw_error_vs_n(out_dir: Path) -> Path:
     """LOO median (95 % CI) of the p/q MAE and scaled load errors against the design size."""
     plt = use_agg()
-    t = pd.read_csv(Path(out_dir) / "table_6_4.csv")
+    t = pd.read_csv(Path(out_dir) / "table_6_4_steady_loo.csv")
     fig, ax = plt.subplots(figsize=(7, 4.5))
     curves = [("p/q", "relative", "p/q MAE")]
     curves += [
@@ -121,12 +121,12 @@ def draw_error_vs_n(out_dir: Path) -> Path:
     ax.set_title(f"Steady ROM error vs design size ({STAND_IN})", fontsize=10)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    return savefig(fig, Path(out_dir) / "steady_error_vs_n.png")
+    return savefig(fig, Path(out_dir) / "fig_steady_error_vs_n.png")
 
 
 def draw_fig_6_3(out_dir: Path) -> Path | None:
     """Fig. 6.3: step responses at the sampled conditions and one LOO prediction per input."""
-    path = Path(out_dir) / "fig_6_3_steps.csv"
+    path = Path(out_dir) / "step_responses.csv"
     if not path.exists():
         return None
     plt = use_agg()
@@ -178,7 +178,7 @@ def draw_verification(out_dir: Path) -> Path | None:
     axes[0, 0].legend(fontsize=8, ncol=3)
     fig.suptitle(f"Unsteady ROM verification at 21.3 km, Mach 3 ({STAND_IN})", y=1.0)
     fig.tight_layout()
-    return savefig(fig, Path(out_dir) / "verification.png")
+    return savefig(fig, Path(out_dir) / "fig_6_9_verification.png")
 
 
 def draw(out_dir) -> list[Path]:

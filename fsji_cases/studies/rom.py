@@ -25,7 +25,7 @@ Steps (one section per dissertation step)
    * loads: integrated from the selected field model, or Kriged directly
      (shared or per output); per load the lower LOO median wins.
 
-   Table 6.4 (``table_6_4.csv``): LOO median and 95 % bootstrap CI
+   Table 6.4 (``table_6_4_steady_loo.csv``): LOO median and 95 % bootstrap CI
    (100 x n resamples) of the p/q MAE and of the load relative errors, plus a
    *scaled* error ``|dC| / rms(C)`` (rms over the design) that stays
    meaningful for loads whose value at a point can be near zero (C_MX of an
@@ -33,9 +33,10 @@ Steps (one section per dissertation step)
    ``MAE of p/q`` equals the MAE of Cp: the two differ by ``p_inf/q = 2/(gamma
    M^2)``, a known function of the input Mach number.
 
-Tables (CSV) and figures (``paper_figures.rom``) are written to ``out_dir``;
-pieces (truth snapshots, LOO results per design size) are cached in
-``out_dir/rom_pieces`` so that a rerun resumes.
+Tables (CSV) are written to ``out_dir`` and drawn by ``paper_figures.rom``;
+pieces (LOO results per design size, the fitted steady model, step responses per
+condition, verification signals) are cached in ``out_dir/cache/rom-*`` so that
+a rerun resumes.
 """
 
 from __future__ import annotations
@@ -54,6 +55,34 @@ DESCRIPTION = (
 )
 
 SOURCE_NOTE = "engineering-level stand-in for FUN3D (not a CFD number)"
+SOURCE = (
+    "engineering-level stand-in for CFD (FUN3D RANS): AeroModel3D steady loads and "
+    "UnsteadyLoads (local indicial aerodynamics, transient jet interaction)"
+)
+RUN_TIME = ("~1-2 min", "~20-30 min")
+CAPTIONS = {
+    "fig_6_1_inputs.png": "Fig. 6.1 analogue: the clustered LHS design in the Table 6.2 inputs",
+    "fig_6_2_pressure.png": "Fig. 6.2 analogue: truth vs leave-one-out ROM pressure at the "
+    "sample nearest to Table 6.5",
+    "fig_6_3_steps.png": "Fig. 6.3 analogue: step responses at the sampled flight conditions "
+    "and a leave-one-out Kriged one",
+    "fig_6_9_verification.png": "Figs. 6.4-6.9 analogue: truth, steady-only ROM and NCF ROM "
+    "for pitch, bending and jet inputs",
+    "fig_steady_error_vs_n.png": "steady ROM LOO error (median, 95 % CI) vs number of samples",
+    "table_6_4_steady_loo.csv": "Table 6.4: LOO median and bootstrap CI of p/q MAE and load "
+    "errors (relative and rms-scaled), per design size",
+    "table_6_6_step_loo.csv": "Table 6.6: LOO L2 relative error of the Kriged step responses",
+    "table_6_7_verification.csv": "Table 6.7: RE of the NCF, linear and steady-only models per "
+    "input and reduced frequency",
+    "steady_*_selection.csv": "LOO model selection: field transform, POD modes, multi-output "
+    "strategy; integrated vs direct per load",
+    "steady_loo_errors.csv": "LOO errors per sample and design size",
+    "design_inputs.csv": "the Table 6.2 inputs of the largest design",
+    "pressure_map.csv": "the Fig. 6.2 pressure fields",
+    "truth_failures.csv": "design points where the truth raised (outside its validity range)",
+    "step_*.csv": "step responses (Fig. 6.3) and their LOO errors",
+    "verification_*.csv": "verification signals and their errors",
+}
 
 #: Table 6.4 dissertation values: quantity -> (median, lower, upper)
 TABLE_6_4_DISSERTATION = {
@@ -73,9 +102,10 @@ class Settings:
 
     sizes: tuple[int, ...] = (100, 300, 1030)
     modes: tuple[int, ...] = (8, 16, 32)
-    strategies: tuple[str, ...] = ("shared", "per_output")
+    field_strategies: tuple[str, ...] = ("shared", "grouped", "separate")
+    load_strategies: tuple[str, ...] = ("shared", "per_output")
     transforms: tuple[str, ...] = ("cp", "log_pq")
-    per_output_max_modes: int = 16
+    separate_max_modes: int = 16
     n_x: int = 60
     n_phi: int = 24
     poly: int = 1
@@ -95,7 +125,7 @@ def settings(quick: bool = False) -> Settings:
         return Settings(
             sizes=(60, 100),
             modes=(4, 8, 16),
-            per_output_max_modes=8,
+            separate_max_modes=8,
             n_x=40,
             n_phi=16,
             n_starts=1,
@@ -145,11 +175,11 @@ def _truth_model(n_x: int, n_phi: int):
     """Return the finless vehicle, its first bending mode and the 3-D loads model (cached)."""
     key = (n_x, n_phi)
     if key not in _TRUTH_CACHE:
+        from fsji_cases.studies._vehicles import make_vehicle
         from fsji_cases.vehicle.aero3d import AeroModel3D
-        from fsji_cases.vehicle.geometry import Vehicle
         from fsji_cases.vehicle.structure import BeamStructure
 
-        veh = Vehicle.baseline()
+        veh = make_vehicle("baseline")
         modes = BeamStructure(veh, config=1, f1_hz=25.0).modes(1)
         _TRUTH_CACHE[key] = (veh, modes, AeroModel3D(veh, modes, n_x=n_x, n_phi=n_phi))
     return _TRUTH_CACHE[key]
@@ -250,6 +280,7 @@ def _kriging(s: Settings):
 
 
 def _regressor(strategy: str, s: Settings):
+    """Direct load model: one Kriging for all loads (shared theta) or one per load."""
     from fsji_cases.loads_rom import PerOutputKriging
 
     if strategy == "shared":
@@ -257,6 +288,24 @@ def _regressor(strategy: str, s: Settings):
     if strategy == "per_output":
         return PerOutputKriging(_kriging(s))
     raise ValueError(f"`strategy` must be 'shared' or 'per_output'; got {strategy!r}.")
+
+
+#: field strategies -> ``PODSurrogate(mode_groups=...)``: one Kriging (theta) for all
+#: modes, modes grouped by amplitude variance (romkit's default), one Kriging per mode
+MODE_GROUPS = {"shared": 1, "grouped": "auto", "separate": "separate"}
+
+
+def _field_model(strategy: str, r: int, s: Settings, functionals=None):
+    from romkit import PODBasis, PODSurrogate
+
+    if strategy not in MODE_GROUPS:
+        raise ValueError(f"`strategy` must be one of {tuple(MODE_GROUPS)}; got {strategy!r}.")
+    return PODSurrogate(
+        basis=PODBasis(n_components=r),
+        regressor=_kriging(s),
+        functionals=functionals,
+        mode_groups=MODE_GROUPS[strategy],
+    )
 
 
 def _pq_mae(cp_true, cp_pred):
@@ -301,29 +350,23 @@ def field_candidates(X, cp, s: Settings) -> tuple[pd.DataFrame, dict, dict]:
     strategy, modes, LOO median p/q MAE), the LOO Cp fields and the fitted
     surrogates, keyed ``(transform, strategy, modes)``.
     """
-    from romkit import PODBasis, PODSurrogate
-
     n = X.shape[0]
     modes = tuple(r for r in s.modes if r < n)
     rows, fields, fitted = [], {}, {}
     for tr in s.transforms:
         Y = _transform(tr, X, cp)
-        for strategy in s.strategies:
+        for strategy in s.field_strategies:
             counts = modes
-            if strategy == "per_output":
-                # one regressor per mode: a mode's fit and LOO amplitude do not depend on
+            if strategy == "separate":
+                # one Kriging per mode: a mode's fit and LOO amplitude do not depend on
                 # the others, so one fit with the most modes gives every smaller count
-                counts = tuple(r for r in modes if r <= s.per_output_max_modes) or modes[:1]
-                sur = PODSurrogate(
-                    basis=PODBasis(n_components=max(counts)), regressor=_regressor(strategy, s)
-                ).fit(X, Y)
+                counts = tuple(r for r in modes if r <= s.separate_max_modes) or modes[:1]
+                sur = _field_model(strategy, max(counts), s).fit(X, Y)
                 for r in counts:
-                    fitted[(tr, strategy, r)] = truncate_per_output(sur, r)
+                    fitted[(tr, strategy, r)] = truncate_separate(sur, r)
             else:
                 for r in counts:
-                    fitted[(tr, strategy, r)] = PODSurrogate(
-                        basis=PODBasis(n_components=r), regressor=_regressor(strategy, s)
-                    ).fit(X, Y)
+                    fitted[(tr, strategy, r)] = _field_model(strategy, r, s).fit(X, Y)
             for r in counts:
                 key = (tr, strategy, r)
                 fields[key] = _inverse(tr, X, fitted[key].loo_predict())
@@ -339,16 +382,18 @@ def field_candidates(X, cp, s: Settings) -> tuple[pd.DataFrame, dict, dict]:
     return pd.DataFrame(rows), fields, fitted
 
 
-def truncate_per_output(sur, r: int):
-    """Cut a fitted POD surrogate with one regressor per mode to its first ``r`` modes.
+def truncate_separate(sur, r: int):
+    """Cut a fitted POD surrogate with one Kriging per mode to its first ``r`` modes.
 
-    With :class:`~fsji_cases.loads_rom.PerOutputKriging` the regressor of mode
-    ``j`` is fitted on amplitude ``j`` alone, and the first ``r`` POD modes of
-    an SVD do not depend on how many are kept, so the cut model is the model
-    fitted with ``r`` modes (tested against a refit), without refitting.
+    With ``mode_groups="separate"`` the regressor of mode ``j`` is fitted on
+    amplitude ``j`` alone, and the first ``r`` POD modes of an SVD do not
+    depend on how many are kept, so the cut model is the model fitted with
+    ``r`` modes (tested against a refit), without refitting.
     """
     import copy
 
+    if sur.mode_groups != "separate":
+        raise ValueError(f"`sur` must have mode_groups='separate'; got {sur.mode_groups!r}.")
     out = copy.deepcopy(sur)
     b = out.basis_
     r = min(int(r), b.n_components_)
@@ -357,8 +402,9 @@ def truncate_per_output(sur, r: int):
     b.n_components_ = r
     k = min(r, out.n_modes_regressed_)
     out.n_modes_regressed_ = k
-    out.regressor_.estimators_ = out.regressor_.estimators_[:k]
-    out.regressor_.n_outputs_ = k
+    out.mode_groups_ = out.mode_groups_[:k]
+    reg = out.regressor_
+    reg.groups, reg.estimators, reg.n_outputs_ = reg.groups[:k], reg.estimators[:k], k
     out.basis = _basis_like(out.basis, r)
     return out
 
@@ -378,7 +424,7 @@ def load_candidates(X, loads, s: Settings) -> dict:
 
     return {
         strategy: leave_one_out(_regressor(strategy, s), X, loads).predictions
-        for strategy in s.strategies
+        for strategy in s.load_strategies
     }
 
 
@@ -489,15 +535,10 @@ def final_model(X, cp, loads, key, choice, truth: SteadyTruth, s: Settings, fitt
     (reused instead of refitting it).
     """
     from fsji_cases.loads_rom import SteadyLoadsROM
-    from romkit import PODBasis, PODSurrogate
 
     tr, strategy, r = key
-    field = PODSurrogate(
-        basis=PODBasis(n_components=r),
-        regressor=_regressor(strategy, s),
-        functionals=truth.functionals,
-    )
-    models = {f"direct_{k}": _regressor(k, s) for k in s.strategies}
+    field = _field_model(strategy, r, s, truth.functionals)
+    models = {f"direct_{k}": _regressor(k, s) for k in s.load_strategies}
     transform = None if tr == "cp" else (to_log_pq, from_log_pq)
     rom_ = SteadyLoadsROM(field, models, choice, field_transform=transform)
     return rom_.fit(X, cp, loads, fitted_field=fitted)
@@ -533,12 +574,20 @@ def _map(fn, tasks, executor, save) -> list:
     return out
 
 
-def _model_path(pieces: Path) -> Path:
-    return pieces / "steady_model.npz"
+_STEADY_FIELDS = (
+    "sizes", "modes", "field_strategies", "load_strategies", "transforms", "separate_max_modes",
+    "n_x", "n_phi", "poly", "n_starts", "seed",
+)  # fmt: skip
+_STEP_FIELDS = ("n_conditions", "dt", "kernel_steps", "n_x", "n_phi", "poly", "n_starts", "seed")
 
 
-def _steady_paths(pieces: Path, n: int) -> dict[str, Path]:
-    return {k: pieces / f"steady_{k}_n{n}.csv" for k in _STEADY_PARTS}
+def _store(out_dir, s: Settings, part: str):
+    """Return the piece store of one part of the study, keyed by the settings it reads."""
+    from fsji_cases.studies._resume import PieceStore
+
+    fields = {"steady": _STEADY_FIELDS, "steps": _STEP_FIELDS}.get(part)
+    key = asdict(s) if fields is None else {f: getattr(s, f) for f in fields}
+    return PieceStore(out_dir, key, name=f"rom-{part}")
 
 
 def table_6_4(errors: pd.DataFrame, load_names) -> pd.DataFrame:
@@ -586,26 +635,25 @@ def table_6_4(errors: pd.DataFrame, load_names) -> pd.DataFrame:
 
 
 def run_steady(out_dir: Path, s: Settings, executor=None) -> dict[str, pd.DataFrame]:
-    """Sec. 6.1 / 6.2.1 for every design size of ``s``; returns the steady tables."""
-    from fsji_cases.studies._resume import piece_dir
-    from romkit.utils import atomic_save_npz, atomic_to_csv
+    """Sec. 6.1 / 6.2.1 for every design size of ``s``; returns the steady tables and model."""
+    from romkit.utils import atomic_to_csv
 
-    pieces = piece_dir(Path(out_dir) / "rom_pieces" / "steady", asdict(s))
+    store = _store(out_dir, s, "steady")
     done, todo = {}, []
     for n in s.sizes:
-        paths = _steady_paths(pieces, n)
         final = n == max(s.sizes)
-        have = all(p.exists() for p in paths.values())
-        if have and (not final or _model_path(pieces).exists()):
-            done[n] = {k: pd.read_csv(p) for k, p in paths.items()}
+        parts = {k: store.load(f"steady_{k}_n{n}.csv") for k in _STEADY_PARTS}
+        have = all(v is not None for v in parts.values())
+        if have and (not final or store.valid("steady_model.npz")):
+            done[n] = parts
         else:
             todo.append({"n": n, "settings": s, "final": final})
 
     def save(i, result):
-        for k, p in _steady_paths(pieces, todo[i]["n"]).items():
-            atomic_to_csv(result[k], p)
-        if result["model"]:  # pickled bytes in an .npz, so piece_dir cleans it with the rest
-            atomic_save_npz(_model_path(pieces), model=np.frombuffer(result["model"], np.uint8))
+        for k in _STEADY_PARTS:
+            store.save(f"steady_{k}_n{todo[i]['n']}.csv", result[k])
+        if result["model"]:  # the fitted steady ROM, pickled
+            store.save("steady_model.npz", {"model": np.frombuffer(result["model"], np.uint8)})
 
     results = _map(steady_piece, todo, executor, save)
     for task, res in zip(todo, results):
@@ -617,24 +665,24 @@ def run_steady(out_dir: Path, s: Settings, executor=None) -> dict[str, pd.DataFr
         "steady_loo_errors": cat["errors"],
         "steady_field_selection": cat["field_selection"],
         "steady_load_selection": cat["load_selection"],
-        "table_6_4": table_6_4(cat["errors"], names),
-        "fig_6_1_inputs": cat["inputs"][cat["inputs"].n == order[-1]],
-        "fig_6_2_pressure": cat["fig_6_2"][cat["fig_6_2"].n == order[-1]],
+        "table_6_4_steady_loo": table_6_4(cat["errors"], names),
+        "design_inputs": cat["inputs"][cat["inputs"].n == order[-1]],
+        "pressure_map": cat["fig_6_2"][cat["fig_6_2"].n == order[-1]],
         "truth_failures": cat["failures"],
     }
     for name, df in tables.items():
         atomic_to_csv(df, Path(out_dir) / f"{name}.csv")
-    model = pickle.loads(np.load(_model_path(pieces))["model"].tobytes())
+    model = pickle.loads(store.load("steady_model.npz", count=False)["model"].tobytes())
     return tables, model
 
 
 def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.DataFrame]:
-    """Run the ROM study; write the CSV tables and figures into ``out_dir``.
+    """Run the ROM study; write the CSV tables into ``out_dir`` (figures: ``paper_figures.rom``).
 
     Parameters
     ----------
     out_dir : pathlib.Path
-        Output folder (created); pieces are cached in ``out_dir/rom_pieces``.
+        Output folder (created); pieces are cached in ``out_dir/cache/rom-*``.
     quick : bool, default False
         Smaller designs and grids (same code path).
     executor : concurrent.futures.Executor, optional
@@ -651,10 +699,6 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
     step_tables, ks = run_steps(out_dir, s, executor)
     tables.update(step_tables)
     tables.update(run_verification(out_dir, s, ks, steady_model, executor))
-
-    from paper_figures.rom import draw
-
-    draw(out_dir)
     return tables
 
 
@@ -779,20 +823,24 @@ def kernel_loo_errors(H_true, H_pred) -> np.ndarray:
 
 def run_steps(out_dir: Path, s: Settings, executor=None):
     """Step responses at the sampled flight conditions, their Kriging and Table 6.6."""
-    from fsji_cases.studies._resume import piece_dir
     from romkit.dynamics import KernelSurrogate
-    from romkit.utils import atomic_save_npz, atomic_to_csv, executor_map
+    from romkit.utils import atomic_to_csv
     from romkit.validation import bootstrap_median_ci, leave_one_out
 
-    pieces = piece_dir(Path(out_dir) / "rom_pieces" / "steps", asdict(s))
+    store = _store(out_dir, s, "steps")
     C = condition_design(s.n_conditions, s.seed + 17)
-    path = pieces / "step_responses.npz"
-    if path.exists():
-        H = np.load(path)["H"]
-    else:
-        tasks = [{"condition": c, "settings": s, "n_steps": s.kernel_steps, "dt": s.dt} for c in C]
-        H = np.stack(executor_map(_step_task, tasks, executor))
-        atomic_save_npz(path, H=H, conditions=C)
+    names_ = [f"step_{i}.npz" for i in range(len(C))]
+    got = {i: store.load(nm) for i, nm in enumerate(names_)}
+    todo = [i for i, v in got.items() if v is None]
+    tasks = [
+        {"condition": C[i], "settings": s, "n_steps": s.kernel_steps, "dt": s.dt} for i in todo
+    ]
+
+    def save(j, H_c):
+        got[todo[j]] = store.save(names_[todo[j]], {"H": H_c, "condition": C[todo[j]]})
+
+    _map(_step_task, tasks, executor, save)
+    H = np.stack([got[i]["H"] for i in range(len(C))])
     from fsji_cases.loads_rom import VaryingOutputs
 
     reg = VaryingOutputs(_kriging(s))
@@ -835,7 +883,7 @@ def run_steps(out_dir: Path, s: Settings, executor=None):
                 )
             )
     fig = pd.concat(rows, ignore_index=True)
-    tables = {"table_6_6": ci, "step_loo_errors": errors, "fig_6_3_steps": fig}
+    tables = {"table_6_6_step_loo": ci, "step_loo_errors": errors, "step_responses": fig}
     for name, df in tables.items():
         atomic_to_csv(df, Path(out_dir) / f"{name}.csv")
     return tables, ks
@@ -872,9 +920,7 @@ def verification_inputs(s: Settings, condition=MEAN_CONDITION) -> list[tuple[str
       deformation of 5 % tip, frequency rising quadratically from 1 to 10 Hz
       over ``s.maneuver_time`` seconds.
     """
-    from fsji_cases.vehicle.geometry import Vehicle
-
-    L = Vehicle.baseline().length
+    L = _truth_model(s.n_x, s.n_phi)[0].length
     U = _free_stream_speed(condition)
     cases = []
     for k in s.k_bars:
@@ -1004,25 +1050,29 @@ def table_6_7(errors: pd.DataFrame) -> pd.DataFrame:
 
 def run_verification(out_dir: Path, s: Settings, ks, steady, executor=None):
     """Sec. 6.2.3: the NCF model and the steady-only model against the truth."""
-    from fsji_cases.studies._resume import piece_dir
     from romkit.utils import atomic_to_csv
 
-    pieces = piece_dir(Path(out_dir) / "rom_pieces" / "verification", asdict(s))
+    store = _store(out_dir, s, "verification")
     cases = verification_inputs(s)
-    paths = [pieces / f"case_{i}.csv" for i in range(len(cases))]
-    todo = [i for i, p in enumerate(paths) if not p.exists()]
+    names_ = [f"verification_{i}.csv" for i in range(len(cases))]
+    got = {i: store.load(nm) for i, nm in enumerate(names_)}
+    todo = [i for i, v in got.items() if v is None]
     tasks = [
         {"settings": s, "label": cases[i][0], "u": cases[i][1], "ks": ks, "steady": steady}
         for i in todo
     ]
-    _map(_verify_task, tasks, executor, lambda j, df: atomic_to_csv(df, paths[todo[j]]))
-    signals = pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
+
+    def save(j, df):
+        got[todo[j]] = store.save(names_[todo[j]], df)
+
+    _map(_verify_task, tasks, executor, save)
+    signals = pd.concat([got[i] for i in range(len(cases))], ignore_index=True)
     errors = verification_errors(signals)
     errors["source"] = SOURCE_NOTE
     tables = {
         "verification_signals": signals,
         "verification_errors": errors,
-        "table_6_7": table_6_7(errors),
+        "table_6_7_verification": table_6_7(errors),
     }
     for name, df in tables.items():
         atomic_to_csv(df, Path(out_dir) / f"{name}.csv")

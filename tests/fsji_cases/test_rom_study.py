@@ -140,7 +140,7 @@ def test_verification_errors_and_table_6_7():
 def test_steady_study_end_to_end_small(tmp_path):
     s = rom.Settings(sizes=(24,), modes=(3, 6), n_x=16, n_phi=8, n_starts=1)
     tables, model = rom.run_steady(tmp_path, s)
-    t4 = tables["table_6_4"]
+    t4 = tables["table_6_4_steady_loo"]
     assert {"p/q", "C_X", "C_Z", "C_MY"} <= set(t4.quantity)
     pq = t4[(t4.quantity == "p/q") & (t4.metric == "relative")].iloc[0]
     assert pq.lower <= pq["median"] <= pq.upper and pq.dissertation_median == 0.051
@@ -155,25 +155,28 @@ def test_steady_study_end_to_end_small(tmp_path):
     np.testing.assert_allclose(
         model.predict_loads(X[ok])[:, 2], loads[:, 2], atol=1e-6 * np.abs(loads[:, 2]).max()
     )
-    # a rerun reads the pieces
+    # a rerun reads the verified pieces instead of recomputing
+    from fsji_cases.studies._resume import reused_count
+
+    before = reused_count()
     tables2, _ = rom.run_steady(tmp_path, s)
-    pd.testing.assert_frame_equal(tables2["table_6_4"], t4)
+    assert reused_count() - before == len(rom._STEADY_PARTS)
+    pd.testing.assert_frame_equal(tables2["table_6_4_steady_loo"], t4)
 
 
-def test_truncated_per_output_surrogate_equals_a_refit():
+def test_truncated_separate_surrogate_equals_a_refit():
     X, Y = _data(40)
     Y = np.column_stack([Y, Y[:, :2] ** 2, np.sin(3 * X[:, 1])])
-    big = PODSurrogate(
-        basis=PODBasis(n_components=5), regressor=loads_rom.PerOutputKriging(Kriging(poly=1))
-    ).fit(X, Y)
-    cut = rom.truncate_per_output(big, 3)
-    ref = PODSurrogate(
-        basis=PODBasis(n_components=3), regressor=loads_rom.PerOutputKriging(Kriging(poly=1))
-    ).fit(X, Y)
+    s = rom.Settings()
+    big = rom._field_model("separate", 5, s).fit(X, Y)
+    cut = rom.truncate_separate(big, 3)
+    ref = rom._field_model("separate", 3, s).fit(X, Y)
     Xt = X[:6] + 0.03
     np.testing.assert_allclose(cut.predict(Xt), ref.predict(Xt), rtol=1e-8, atol=1e-10)
     np.testing.assert_allclose(cut.loo_predict(), ref.loo_predict(), rtol=1e-8, atol=1e-10)
     assert big.basis_.n_components_ == 5  # the original is untouched
+    with pytest.raises(ValueError, match="separate"):
+        rom.truncate_separate(rom._field_model("shared", 3, s).fit(X, Y), 2)
 
 
 def test_log_pq_transform_round_trip_and_rom_with_transform():
