@@ -82,6 +82,7 @@ CAPTIONS = {
     "truth_failures.csv": "design points where the truth raised (outside its validity range)",
     "step_*.csv": "step responses (Fig. 6.3) and their LOO errors",
     "verification_*.csv": "verification signals and their errors",
+    "fig_6_9_claims.csv": "the Fig. 6.9 claims of Sec. 6.2.3, checked on the chirp maneuvers",
 }
 
 #: Table 6.4 dissertation values: quantity -> (median, lower, upper)
@@ -630,6 +631,10 @@ def table_6_4(errors: pd.DataFrame, load_names) -> pd.DataFrame:
                 }
             )
     out = pd.DataFrame(rows)
+    # the issue's aim: errors below the dissertation's CFD-trained model
+    out["holds"] = np.where(
+        out.dissertation_median.notna(), out["median"] <= out.dissertation_median, np.nan
+    )
     out["source"] = SOURCE_NOTE
     return out
 
@@ -857,6 +862,7 @@ def run_steps(out_dir: Path, s: Settings, executor=None):
     ci["dissertation_lower"] = [0.018, 0.015, 0.434]
     ci["dissertation_upper"] = [0.064, 0.086, 0.938]
     ci["loo_method"] = loo.method
+    ci["holds"] = ci["median"] <= ci.dissertation_median  # at or below the dissertation's
     ci["source"] = SOURCE_NOTE
 
     # Fig. 6.3: one primary output per input; the LOO sample is the median-error condition
@@ -1042,10 +1048,48 @@ def table_6_7(errors: pd.DataFrame) -> pd.DataFrame:
                     "re_steady_pct": float(sub.re_steady_pct.iloc[0]),
                     "re_linear_pct": float(sub.re_linear_pct.iloc[0]),
                     "dissertation_pct": TABLE_6_7_DISSERTATION[name][j],
+                    "holds": float(sub.re_unsteady_pct.iloc[0]) <= TABLE_6_7_DISSERTATION[name][j],
                     "source": SOURCE_NOTE,
                 }
             )
     return pd.DataFrame(rows)
+
+
+def fig_6_9_claims(errors: pd.DataFrame) -> pd.DataFrame:
+    """Check the Sec. 6.2.3 claims about Fig. 6.9 (a)-(d) on the two chirp maneuvers.
+
+    "Adequate" is read as an RE no larger than the dissertation's own Table 6.7
+    error at the highest frequency (44 % pitch, 38 % deformation), since the
+    chirps reach k of about 0.1.
+    """
+    e = errors.set_index("case")
+    pitch, bend = e.loc["Fig. 6.9 pitch chirp"], e.loc["Fig. 6.9 bending chirp"]
+    rows = [
+        {
+            "claim": "steady and unsteady models adequate for rigid-body input (RE <= 44 %)",
+            "ours": f"steady {pitch.re_steady_pct:.1f} %, NCF {pitch.re_unsteady_pct:.1f} %",
+            "holds": max(pitch.re_steady_pct, pitch.re_unsteady_pct) <= 44.0,
+        },
+        {
+            "claim": "steady and unsteady models adequate for structural input (RE <= 38 %)",
+            "ours": f"steady {bend.re_steady_pct:.1f} %, NCF {bend.re_unsteady_pct:.1f} %",
+            "holds": max(bend.re_steady_pct, bend.re_unsteady_pct) <= 38.0,
+        },
+        {
+            "claim": "the unsteady model augments the steady one for the deformation case",
+            "ours": f"NCF {bend.re_unsteady_pct:.1f} % vs steady {bend.re_steady_pct:.1f} %",
+            "holds": bend.re_unsteady_pct < bend.re_steady_pct,
+        },
+        {
+            "claim": "at worst the unsteady model matches the steady one (every case)",
+            "ours": "NCF - steady RE, max over cases: "
+            f"{(e.re_unsteady_pct - e.re_steady_pct).max():+.1f} points",
+            "holds": bool((e.re_unsteady_pct <= e.re_steady_pct + 0.5).all()),
+        },
+    ]
+    out = pd.DataFrame(rows)
+    out["source"] = SOURCE_NOTE
+    return out
 
 
 def run_verification(out_dir: Path, s: Settings, ks, steady, executor=None):
@@ -1073,6 +1117,7 @@ def run_verification(out_dir: Path, s: Settings, ks, steady, executor=None):
         "verification_signals": signals,
         "verification_errors": errors,
         "table_6_7_verification": table_6_7(errors),
+        "fig_6_9_claims": fig_6_9_claims(errors),
     }
     for name, df in tables.items():
         atomic_to_csv(df, Path(out_dir) / f"{name}.csv")
