@@ -13,27 +13,36 @@ import pandas as pd
 
 from paper_figures._style import savefig, use_agg
 
-_LABEL = "rhoCentralFoam, {kind} Euler, this project's grid (not 3-D RANS)"
+_LABEL = "rhoCentralFoam, {kind}, this project's grid (not the dissertation's 3-D RANS)"
 
 
 def _planar(out_dir: Path, surf: pd.DataFrame, profile: str, title: str, path: str):
     plt = use_agg()
     d = surf[(surf["group"] == "planar") & (surf["profile"] == profile)]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    from matplotlib.lines import Line2D
+
+    styles = [("-", 1.6, "CFD", "p_ratio"), ("--", 1.0, "2-D shock-expansion", "p_se")]
+    if profile == "ogive":
+        styles.append((":", 1.2, "tangent wedge (panel kernel)", "p_tw"))
     for ax, side in zip(axes, ("windward", "leeward"), strict=True):
         sub = d[d["side"] == side]
+        handles = []
         for i, (alpha, s) in enumerate(sub.groupby("alpha_deg")):
             col = f"C{i}"
-            ax.plot(s["x"], s["p_ratio"], "-", color=col, lw=1.6, label=f"CFD, alpha {alpha:g} deg")
-            ax.plot(s["x"], s["p_se"], "--", color=col, lw=1.0, label="2-D shock-expansion")
-            if profile == "ogive":
-                ax.plot(s["x"], s["p_tw"], ":", color=col, lw=1.0, label="tangent wedge (panel)")
+            for ls, lw, _, column in styles:
+                ax.plot(s["x"], s[column], ls, color=col, lw=lw)
+            theta = s["theta_deg"].iloc[0]
+            handles.append(
+                Line2D([], [], color=col, lw=2, label=f"alpha {alpha:g} deg (LE {theta:.1f} deg)")
+            )
+        handles += [Line2D([], [], color="k", ls=ls, lw=lw, label=lab) for ls, lw, lab, _ in styles]
         ax.set_xlabel("x along the turned profile (m)")
         ax.set_ylabel("wall p / p_inf")
         ax.set_title(f"{side} surface, Mach 3")
         ax.set_yscale("log")
-        ax.legend(fontsize=6.5, ncol=1 if profile == "wedge" else 2)
-    fig.suptitle(f"{title}\n" + _LABEL.format(kind="2-D planar"), fontsize=9)
+        ax.legend(handles=handles, fontsize=7)
+    fig.suptitle(f"{title}\n" + _LABEL.format(kind="2-D planar Euler"), fontsize=9)
     return savefig(fig, out_dir / path)
 
 
@@ -59,7 +68,7 @@ def _grid(out_dir: Path, g: pd.DataFrame):
         ax.legend(fontsize=7)
     fig.suptitle(
         "Grid convergence: planar vehicle outline (ogive + cylinder), windward, "
-        "alpha 0, Mach 3\n" + _LABEL.format(kind="2-D planar"),
+        "alpha 0, Mach 3\n" + _LABEL.format(kind="2-D planar Euler"),
         fontsize=9,
     )
     return savefig(fig, out_dir / "fig_cfd_grid_convergence.png")
@@ -85,16 +94,71 @@ def _axisym(out_dir: Path, surf: pd.DataFrame, loads: pd.DataFrame):
             transform=ax.transAxes,
             fontsize=6.5,
         )
-        ax.set_xscale("symlog", linthresh=0.4)
-        ax.set_xlabel("body station x (m), log above 0.4 m")
+        ax.set_xlabel("body station x (m)")
         ax.set_ylabel("wall p / p_inf")
         ax.set_title(f"Mach {m:g}, alpha 0")
         ax.legend(fontsize=7, loc="center right")
     fig.suptitle(
-        "Baseline vehicle (ogive-cylinder-flare), alpha 0\n" + _LABEL.format(kind="axisymmetric"),
+        "Baseline vehicle (ogive-cylinder-flare), alpha 0\n"
+        + _LABEL.format(kind="axisymmetric Euler"),
         fontsize=9,
     )
     return savefig(fig, out_dir / "fig_cfd_axisymmetric_vehicle.png")
+
+
+def _mf(out_dir: Path, preds: pd.DataFrame, ci: pd.DataFrame, errors: pd.DataFrame):
+    plt = use_agg()
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4), constrained_layout=True)
+    # the left-out case where fusion and expensive-only differ most, and the median one
+    piv = errors.pivot_table(index="case", columns="method", values="l2")
+    worst = int((piv["kriging"] - piv["fused"]).abs().idxmax())
+    med = int((piv["fused"] - piv["fused"].median()).abs().idxmin())
+    styles = {
+        "cfd": ("k-", "CFD (left out)"),
+        "cheap": ("C1:", "cheap: semi-empirical (2-D use)"),
+        "kriging": ("C0--", "expensive-only POD-Kriging"),
+        "fused": ("C3-", "fused MF-POD"),
+    }
+    for ax, case in zip(axes[:2], (med, worst), strict=True):
+        row = errors[errors["case"] == case].iloc[0]
+        for method, (st, label) in styles.items():
+            d = preds[(preds["case"] == case) & (preds["method"] == method)]
+            ax.plot(1e3 * d["x_rel"], d["p_ratio"], st, lw=1.3, label=label)
+        ax.set_xlabel("x - x_jet (mm)")
+        ax.set_ylabel("wall p / p_inf")
+        ax.set_title(
+            f"LOO case {case}: M {row.mach:.2f}, PR {row.pr:.2f}, slot {row.width_mm:.2f} mm",
+            fontsize=8,
+        )
+        ax.legend(fontsize=6.5)
+    ax = axes[2]
+    metrics = list(dict.fromkeys(ci["metric"]))
+    methods = list(dict.fromkeys(ci["method"]))
+    w = 0.8 / len(methods)
+    for j, m in enumerate(methods):
+        d = ci[ci["method"] == m].set_index("metric").loc[metrics]
+        pos = np.arange(len(metrics)) + j * w
+        ax.bar(pos, d["median"], w, label=m, color=f"C{j}")
+        ax.errorbar(
+            pos,
+            d["median"],
+            yerr=[d["median"] - d["lower"], d["upper"] - d["median"]],
+            fmt="none",
+            ecolor="k",
+            capsize=3,
+            lw=0.8,
+        )
+    ax.set_xticks(np.arange(len(metrics)) + 0.4 - w / 2, metrics)
+    ax.set_ylabel("median LOO error (95 % bootstrap CI)")
+    ax.set_yscale("log")
+    ax.legend(fontsize=7)
+    ax.set_title(f"{errors['case'].nunique()} CFD cases, leave-one-out", fontsize=8)
+    fig.suptitle(
+        "Slot jet on a flat plate, multi-fidelity (Fig. 4.7 / Table 4.2 analog)\n"
+        + _LABEL.format(kind="2-D planar laminar"),
+        fontsize=9,
+    )
+    return savefig(fig, out_dir / "fig_cfd_slotjet_multifidelity.png")
 
 
 def draw(out_dir: str | Path) -> list[Path]:
@@ -119,4 +183,13 @@ def draw(out_dir: str | Path) -> list[Path]:
             pd.read_csv(out_dir / "cfd_axisym_loads.csv"),
         ),
     ]
+    if (out_dir / "cfd_mf_ci.csv").exists():
+        paths.append(
+            _mf(
+                out_dir,
+                pd.read_csv(out_dir / "cfd_mf_loo_profiles.csv"),
+                pd.read_csv(out_dir / "cfd_mf_ci.csv"),
+                pd.read_csv(out_dir / "cfd_mf_errors.csv"),
+            )
+        )
     return paths

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from fsji_cases.cfd._cases import CaseResult, WallCase, run_cases
+from fsji_cases.cfd._slotjet import X_REL, cfd_profile, design, model_profile, slot_jet_case
 from fsji_cases.cfd._validation import (
     P_INF,
     T_INF,
@@ -44,8 +45,18 @@ PLANAR_MACH = 3.0
 AXISYM_MACH = (2.0, 3.0, 4.0)
 #: Grid-convergence case: the planar ogive windward at alpha = 0, grids n x n/2.
 GRID_NX = (60, 120, 240)
+#: Slot-jet expensive design: Latin-hypercube size and seed; flow-through times
+#: (the laminar separation creeps upstream for ~5 passages, measured).
+SLOTJET_N, SLOTJET_SEED, SLOTJET_FLOW_THROUGHS = 8, 1, 6.0
 
-TABLES = ("cases", "planar_surface", "grid_convergence", "axisym_surface", "axisym_loads")
+TABLES = (
+    "cases",
+    "planar_surface",
+    "grid_convergence",
+    "axisym_surface",
+    "axisym_loads",
+    "slotjet_profiles",
+)
 
 
 def database_cases(quick: bool = False) -> dict[str, list[WallCase]]:
@@ -65,9 +76,14 @@ def database_cases(quick: bool = False) -> dict[str, list[WallCase]]:
     grid = [
         planar_profile_case("ogive", 0.0, "windward", PLANAR_MACH, n_x=n, n_y=n // 2) for n in grids
     ]
-    ax_nx, ax_ny = (60, 20) if quick else (100, 30)
+    ax_nx, ax_ny = (60, 20) if quick else (80, 24)
     axisym = [vehicle_axisymmetric_case(m, n_x=ax_nx, n_y=ax_ny) for m in AXISYM_MACH]
-    return {"planar": planar, "grid": grid, "axisym": axisym}
+    sj_nx, sj_ny = (60, 26) if quick else (100, 44)
+    slotjet = [
+        slot_jet_case(m, pr, w, n_x=sj_nx, n_y=sj_ny, flow_throughs=SLOTJET_FLOW_THROUGHS)
+        for m, pr, w in design(SLOTJET_N, SLOTJET_SEED)
+    ]
+    return {"planar": planar, "grid": grid, "axisym": axisym, "slotjet": slotjet}
 
 
 def run_database(root, executor=None, *, quick: bool = False) -> dict[str, list[CaseResult]]:
@@ -83,7 +99,7 @@ def run_database(root, executor=None, *, quick: bool = False) -> dict[str, list[
 
 # ------------------------------------------------------------------ tables
 def _planar_coefficients(case: WallCase, wall: pd.DataFrame, column: str) -> tuple[float, float]:
-    """Pressure force per unit span on the surface, as (C_x, C_y) on q_inf x chord."""
+    """Pressure force per unit span on the surface, (C_axial, C_normal) on q_inf x chord."""
     xw, yw = np.asarray(case.x), np.asarray(case.y)
     # face lengths from the face centres: the wall is resolved, use the midpoints
     xc = wall["x"].to_numpy()
@@ -93,9 +109,11 @@ def _planar_coefficients(case: WallCase, wall: pd.DataFrame, column: str) -> tup
     dp = wall[column].to_numpy() - 1.0
     qn = 0.5 * case.gamma * case.mach**2  # q_inf / p_inf
     chord = xw[-1] - xw[0]
-    # outward wall normal of a lower wall with the flow above it is (dy, -dx)/ds;
-    # the force on the body is -dp n ds = dp (-dy, dx)
-    return float(np.sum(-dp * dy) / (qn * chord)), float(np.sum(dp * dx) / (qn * chord))
+    # the body lies below the wall, the flow above it: the body's outward normal is
+    # (-dy, dx)/ds and the pressure force on the body -dp n ds = dp (dy, -dx). Returned:
+    # C_axial = sum dp dy (drag-like, + aft) and C_normal = sum dp dx (+ pressing onto
+    # the wall), both on q_inf x chord.
+    return float(np.sum(dp * dy) / (qn * chord)), float(np.sum(dp * dx) / (qn * chord))
 
 
 def observed_order(f1: float, f2: float, f3: float, ratio: float = 2.0) -> dict:
@@ -200,6 +218,25 @@ def build_tables(results: dict[str, list[CaseResult]]) -> dict[str, pd.DataFrame
         loads.append(axisym_loads_row(mach, xs, w["p_ratio"].to_numpy(), models, c.gamma))
     tables["axisym_surface"] = pd.concat(surf, ignore_index=True)
     tables["axisym_loads"] = pd.DataFrame(loads)
+    prof = []
+    for i, r in enumerate(results.get("slotjet", [])):
+        c = r.case
+        width = c.tags["width"]
+        prof.append(
+            pd.DataFrame(
+                {
+                    "sample": i,
+                    "case": c.name,
+                    "mach": c.mach,
+                    "pr": c.tags["pr"],
+                    "width": width,
+                    "x_rel": X_REL,
+                    "p_cfd": cfd_profile(r.wall),
+                    "p_model": model_profile(c.mach, c.tags["pr"], width),
+                }
+            )
+        )
+    tables["slotjet_profiles"] = pd.concat(prof, ignore_index=True) if prof else pd.DataFrame()
     return tables
 
 
@@ -283,7 +320,10 @@ def load_shipped(folder=None) -> dict[str, pd.DataFrame]:
         path = folder / f"{name}.csv.gz"
         if not path.exists():
             raise FileNotFoundError(f"CFD table {name!r} not found at {path}.")
-        out[name] = pd.read_csv(path)
+        try:
+            out[name] = pd.read_csv(path)
+        except pd.errors.EmptyDataError:  # a group without cases (e.g. no slot-jet runs)
+            out[name] = pd.DataFrame()
     return out
 
 

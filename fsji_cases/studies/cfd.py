@@ -22,7 +22,11 @@ Tables written into ``out_dir``:
 - ``cfd_axisym_surface.csv``, ``cfd_axisym_errors.csv``, ``cfd_axisym_loads.csv``:
   the baseline vehicle at alpha = 0 against the panel model's tangent-wedge
   ("shock-expansion") and tangent-cone options: surface pressure per body part,
-  axial-force coefficient (forebody and whole body without base).
+  axial-force coefficient (forebody and whole body without base);
+- ``cfd_slotjet_profiles.csv``: the laminar slot-jet CFD wall profiles with the
+  semi-empirical model's; ``cfd_mf_errors.csv``, ``cfd_mf_ci.csv`` (Table 4.2
+  layout), ``cfd_mf_loo_profiles.csv``: leave-one-out comparison of the cheap model,
+  expensive-only Kriging and the fused multi-fidelity POD (Fig. 4.7 analog).
 """
 
 from __future__ import annotations
@@ -96,6 +100,19 @@ def axisym_errors(surface: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def multifidelity_tables(profiles: pd.DataFrame, *, quick: bool = False) -> dict:
+    """LOO errors, Table 4.2-style intervals and LOO profiles of the slot-jet surrogates."""
+    from fsji_cases.cfd._multifidelity import ci_table, loo_study
+
+    if profiles.empty or profiles["sample"].nunique() < 4:
+        return {}  # leave-one-out needs a few expensive cases
+    samples = profiles.groupby("sample", sort=True)
+    X = np.array([[g["mach"].iloc[0], g["pr"].iloc[0], g["width"].iloc[0]] for _, g in samples])
+    P = np.array([g["p_cfd"].to_numpy() for _, g in samples])
+    errors, preds = loo_study(X, P, n_cheap=60 if quick else 200)
+    return {"cfd_mf_errors": errors, "cfd_mf_ci": ci_table(errors), "cfd_mf_loo_profiles": preds}
+
+
 def _tables(quick: bool, executor, rerun: bool, out_dir: Path) -> dict[str, pd.DataFrame]:
     from fsji_cases.cfd import _database as db
 
@@ -140,7 +157,9 @@ def run(out_dir: Path, *, quick: bool = False, executor=None, rerun: bool = Fals
         "cfd_axisym_surface": raw["axisym_surface"],
         "cfd_axisym_errors": axisym_errors(raw["axisym_surface"]),
         "cfd_axisym_loads": raw["axisym_loads"],
+        "cfd_slotjet_profiles": raw["slotjet_profiles"],
     }
+    tables.update(multifidelity_tables(raw["slotjet_profiles"], quick=quick))
     for name, df in tables.items():
         atomic_to_csv(df, out_dir / f"{name}.csv", index=False)
     from paper_figures import cfd as figs
