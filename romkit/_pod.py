@@ -1,4 +1,4 @@
-"""POD/SVD basis of snapshot matrices and the POD + regressor field surrogate.
+"""POD/SVD basis, the POD + regressor field surrogate and its multi-fidelity variant.
 
 Conventions
 -----------
@@ -33,7 +33,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from romkit.utils import check_array
 
-__all__ = ["PODBasis", "PODSurrogate"]
+__all__ = ["ModeGroups", "MultiFidelityPOD", "PODBasis", "PODSurrogate", "group_modes"]
 
 
 def _check_fields(P, name: str, n_points: int | None = None) -> np.ndarray:
@@ -281,6 +281,157 @@ class PODBasis(TransformerMixin, BaseEstimator):
         return _check_rows(A, name, self.n_components_, "n_components_ columns")
 
 
+class _IntegratedQuantitiesMixin:
+    """``integrate`` / ``predict_integrated`` of the field surrogates (one copy for both).
+
+    Integrated quantities (forces, moments, generalized forces) are linear
+    functionals of the field, the rows of ``functionals``.
+    """
+
+    def integrate(self, fields):
+        """Apply the linear ``functionals`` to fields: ``q = fields @ functionals.T``.
+
+        Parameters
+        ----------
+        fields : array_like of shape (n, n_points)
+
+        Returns
+        -------
+        ndarray of shape (n, n_quantities)
+        """
+        check_is_fitted(self)
+        if getattr(self, "_single", False):
+            fields = np.reshape(fields, (-1, 1))
+        return _integrate(self, fields)
+
+    def predict_integrated(self, X):
+        """Integrated quantities (forces, moments, generalized forces) at ``X``.
+
+        Parameters
+        ----------
+        X : array_like of shape (n, n_features)
+
+        Returns
+        -------
+        ndarray of shape (n, n_quantities)
+            ``predict(X) @ functionals.T``.
+        """
+        return self.integrate(self.predict(X))
+
+
+#: ``mode_groups="auto"``: at most this many groups of modes ...
+AUTO_MAX_GROUPS = 8
+#: ... each spanning at most this factor in amplitude variance
+GROUP_VARIANCE_RATIO = 3.0
+
+
+def _check_mode_groups(value, owner):
+    if value in ("auto", "separate"):
+        return value
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+        raise ValueError(
+            f"The 'mode_groups' parameter of {owner} must be 'auto', 'separate' or an int >= 1. "
+            f"Got {value!r} instead."
+        )
+    return int(value)
+
+
+def group_modes(amplitudes, mode_groups="auto") -> list[np.ndarray]:
+    """Split modal amplitudes into groups of similar energy, each fitted by its own regressor.
+
+    The modes are sorted by the variance of their amplitudes over the training
+    samples and cut into consecutive groups whose variances lie within a
+    factor :data:`GROUP_VARIANCE_RATIO` of the group's first mode; the last
+    allowed group takes all remaining modes. With a Kriging regressor each
+    group gets its own correlation model: the dominant modes no longer share
+    the theta that the many low-energy modes (each normalized to unit
+    variance) pull towards noise, and modes of similar energy still share one
+    fit. On the 5-D field benchmark (``benchmarks/bench_cokriging.py
+    --field-defaults --quick``) this reached 1.13x (MultiFidelityPOD) and
+    0.96x (PODSurrogate) the field error of one model per mode at 6.4x and
+    2.2x the cost of one shared fit; one shared model had 7.9x and 18.6x the
+    per-mode error.
+
+    Parameters
+    ----------
+    amplitudes : numpy.ndarray of shape (n_samples, n_modes)
+        Modal amplitudes in field units (scaled, ``PODBasis.transform``).
+    mode_groups : "auto", "separate" or int >= 1
+        Largest number of groups (``"auto"``: :data:`AUTO_MAX_GROUPS`; ``1``:
+        all modes in one group); ``"separate"``: one group per mode.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        Column indices (ascending) per group, most energetic group first.
+    """
+    m = amplitudes.shape[1]
+    if mode_groups == "separate":
+        return [np.array([j]) for j in range(m)]
+    max_groups = AUTO_MAX_GROUPS if mode_groups == "auto" else int(mode_groups)
+    var = np.var(amplitudes, axis=0)
+    order = np.argsort(-var, kind="stable")
+    groups, chunk = [], []
+    for j in order:
+        if chunk and len(groups) < max_groups - 1 and var[j] * GROUP_VARIANCE_RATIO < var[chunk[0]]:
+            groups.append(np.sort(np.array(chunk)))
+            chunk = []
+        chunk.append(j)
+    groups.append(np.sort(np.array(chunk)))
+    return groups
+
+
+class ModeGroups:
+    """Fitted regressors of groups of modal amplitudes, used as one multi-output regressor.
+
+    Built by :class:`PODSurrogate` and :class:`MultiFidelityPOD` when
+    ``mode_groups`` splits the modes (see :func:`group_modes`).
+
+    Attributes
+    ----------
+    groups : list of numpy.ndarray
+        Output columns of each group.
+    estimators : list
+        One fitted estimator per group (single-mode groups fitted on 1-D ``y``).
+    n_outputs_ : int
+        Total number of outputs.
+    """
+
+    def __init__(self, groups, estimators, n_outputs):
+        self.groups = groups
+        self.estimators = estimators
+        self.n_outputs_ = n_outputs
+
+    def _gather(self, outputs):
+        n = np.asarray(outputs[0]).shape[0]
+        out = np.empty((n, self.n_outputs_))
+        for g, o in zip(self.groups, outputs):
+            out[:, g] = np.asarray(o, dtype=float).reshape(n, -1)
+        return out
+
+    def predict(self, X):
+        """Predictions of all outputs, shape (n, n_outputs_)."""
+        return self._gather([e.predict(X) for e in self.estimators])
+
+    @available_if(lambda self: all(hasattr(e, "loo_predict") for e in self.estimators))
+    def loo_predict(self):
+        """Closed-form leave-one-out predictions of all outputs (each group's own)."""
+        return self._gather([e.loo_predict() for e in self.estimators])
+
+    @property
+    def rho_(self):
+        """Co-Kriging scale factors of all outputs (when the estimators are co-Krigings)."""
+        return self._gather([np.atleast_1d(e.rho_)[None, :] for e in self.estimators])[0]
+
+
+def _fit_groups(estimator, groups, fit):
+    """Fit a clone of ``estimator`` per group: ``fit(est, cols, single)`` returns it fitted."""
+    if len(groups) == 1 and groups[0].size > 1:
+        return fit(clone(estimator), groups[0], False)
+    fitted = [fit(clone(estimator), g, g.size == 1) for g in groups]
+    return ModeGroups(groups, fitted, int(sum(g.size for g in groups)))
+
+
 def _regressor_has_loo(self) -> bool:
     reg = getattr(self, "regressor_", None)
     if reg is None:
@@ -288,7 +439,7 @@ def _regressor_has_loo(self) -> bool:
     return reg is None or hasattr(reg, "loo_predict")
 
 
-class PODSurrogate(RegressorMixin, BaseEstimator):
+class PODSurrogate(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
     """Field surrogate: POD basis of the output fields plus a regressor of the amplitudes.
 
     The flow of Fig. 2.6 (single fidelity): the training fields are reduced to
@@ -309,14 +460,26 @@ class PODSurrogate(RegressorMixin, BaseEstimator):
         Rows are linear functionals of the field: ``q = functionals @ p``
         (e.g. panel area times normal component for a force). Needed only by
         :meth:`predict_integrated`.
+    mode_groups : "auto", "separate" or int >= 1, default "auto"
+        The modes are fitted in groups of similar amplitude variance, each
+        with its own clone of ``regressor`` (see :func:`group_modes`):
+        ``"auto"`` makes at most 8 groups, an int at most that many, ``1`` one
+        regressor for all modes (one shared Kriging theta, as DACE and the
+        dissertation), ``"separate"`` one per mode. Outputs of very different
+        energy are the reason: with one shared theta the many low-energy modes,
+        each normalized to unit variance, pull the correlation model of the
+        dominant modes towards noise.
 
     Attributes
     ----------
     basis_ : PODBasis
         Fitted basis.
-    regressor_ : estimator
+    regressor_ : estimator or ModeGroups
         Fitted regressor of the scaled amplitudes (``basis_.transform``) of the
-        first ``n_modes_regressed_`` modes.
+        first ``n_modes_regressed_`` modes; a :class:`ModeGroups` (one fitted
+        clone per group) when ``mode_groups`` splits them.
+    mode_groups_ : list of numpy.ndarray
+        The groups of regressed modes (:func:`group_modes`).
     n_modes_regressed_ : int
         Modes whose singular value is numerically nonzero (above
         ``s_max * max(n_samples, n_points) * eps``). Only these are given to
@@ -332,10 +495,11 @@ class PODSurrogate(RegressorMixin, BaseEstimator):
         Points per field.
     """
 
-    def __init__(self, basis=None, regressor=None, functionals=None):
+    def __init__(self, basis=None, regressor=None, functionals=None, mode_groups="auto"):
         self.basis = basis
         self.regressor = regressor
         self.functionals = functionals
+        self.mode_groups = mode_groups
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -363,6 +527,7 @@ class PODSurrogate(RegressorMixin, BaseEstimator):
         self._single = np.ndim(Y) == 1
         Y = np.asarray(Y, dtype=float).reshape(X.shape[0], -1)
         basis = _clone_basis(self.basis)
+        groups = _check_mode_groups(self.mode_groups, "PODSurrogate")
         if self.functionals is not None:
             _check_functionals(self.functionals, Y.shape[1])
         if self.regressor is None:
@@ -375,7 +540,13 @@ class PODSurrogate(RegressorMixin, BaseEstimator):
         sv = self.basis_.singular_values_
         k = int(np.count_nonzero(sv > sv[0] * max(Y.shape) * np.finfo(float).eps))
         self.n_modes_regressed_ = k
-        self.regressor_ = regressor.fit(X, self.basis_.transform(Y)[:, :k])
+        A = self.basis_.transform(Y)[:, :k]
+        self.mode_groups_ = group_modes(A, groups)
+        self.regressor_ = _fit_groups(
+            regressor,
+            self.mode_groups_,
+            lambda est, g, single: est.fit(X, A[:, g[0]] if single else A[:, g]),
+        )
         self.n_points_ = Y.shape[1]
         return self
 
@@ -417,36 +588,6 @@ class PODSurrogate(RegressorMixin, BaseEstimator):
         fields = self.basis_.inverse_transform(self.predict_amplitudes(X))
         return fields[:, 0] if self._single else fields
 
-    def integrate(self, fields):
-        """Apply the linear ``functionals`` to fields: ``q = fields @ functionals.T``.
-
-        Parameters
-        ----------
-        fields : array_like of shape (n, n_points)
-
-        Returns
-        -------
-        ndarray of shape (n, n_quantities)
-        """
-        check_is_fitted(self)
-        if self._single:
-            fields = np.reshape(fields, (-1, 1))
-        return _integrate(self, fields)
-
-    def predict_integrated(self, X):
-        """Integrated quantities (forces, moments, generalized forces) at ``X``.
-
-        Parameters
-        ----------
-        X : array_like of shape (n, n_features)
-
-        Returns
-        -------
-        ndarray of shape (n, n_quantities)
-            ``predict(X) @ functionals.T``.
-        """
-        return self.integrate(self.predict(X))
-
     @available_if(_regressor_has_loo)
     def loo_predict(self):
         """Closed-form leave-one-out fields (when the regressor has ``loo_predict``).
@@ -470,3 +611,138 @@ class PODSurrogate(RegressorMixin, BaseEstimator):
         check_is_fitted(self)
         fields = self.basis_.inverse_transform(self._pad_amplitudes(self.regressor_.loo_predict()))
         return fields[:, 0] if self._single else fields
+
+
+class MultiFidelityPOD(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
+    """Multi-fidelity field surrogate: expensive POD basis + co-Kriging of modal coefficients.
+
+    The pre-processing block of Fig. 2.6: the SVD of the expensive snapshots
+    gives the basis ``Xi = U_e S_e``; the expensive coefficients are the rows of
+    ``V_e`` and the cheap snapshots are projected onto the same basis,
+    ``V_c^T = S_e^-1 U_e^T p_c`` (Eq. 2.28-2.30); a co-Kriging maps inputs to
+    the coefficients, and a field is reconstructed as ``p_hat = Xi v_hat``.
+
+    Parameters
+    ----------
+    basis : PODBasis, optional
+        Unfitted basis for the expensive snapshots (cloned). Default
+        ``PODBasis()``: all modes, as the dissertation (Fig. 4.8 shows that
+        an ``energy`` truncation loses little).
+    cokriging : CoKriging, optional
+        Unfitted co-Kriging (cloned). Default ``CoKriging()`` (``rho="fast"``).
+    functionals : array_like of shape (n_quantities, n_points), optional
+        Linear functionals for :meth:`predict_integrated` (forces, moments,
+        generalized forces).
+    mode_groups : "auto", "separate" or int >= 1, default "auto"
+        Modes fitted in groups of similar (expensive) amplitude variance, each
+        with its own co-Kriging, as in :class:`PODSurrogate`; ``1`` fits all
+        modes with one co-Kriging (shared correlation per level, the
+        dissertation's setting).
+
+    Attributes
+    ----------
+    basis_ : PODBasis
+    cokriging_ : CoKriging or ModeGroups
+        One fitted co-Kriging, or a :class:`ModeGroups` of one per group.
+    mode_groups_ : list of numpy.ndarray
+    n_features_in_ : int
+    n_points_ : int
+    """
+
+    def __init__(self, basis=None, cokriging=None, functionals=None, mode_groups="auto"):
+        self.basis = basis
+        self.cokriging = cokriging
+        self.functionals = functionals
+        self.mode_groups = mode_groups
+
+    def fit(self, X_cheap, P_cheap, X_exp, P_exp):
+        """Build the expensive basis, project both snapshot sets and fit the co-Kriging.
+
+        Parameters
+        ----------
+        X_cheap : array_like of shape (n_cheap, n_features)
+        P_cheap : array_like of shape (n_cheap, n_points)
+            Cheap snapshots, one field per row.
+        X_exp : array_like of shape (n_exp, n_features)
+        P_exp : array_like of shape (n_exp, n_points)
+            Expensive snapshots on the same points.
+
+        Returns
+        -------
+        self
+        """
+        Pe = _check_fields(P_exp, "P_exp")
+        Pc = _check_fields(P_cheap, "P_cheap")
+        if Pc.shape[1] != Pe.shape[1]:
+            raise ValueError(
+                f"`P_cheap` and `P_exp` must have the same number of points (columns); got "
+                f"{Pc.shape[1]} and {Pe.shape[1]}."
+            )
+        from romkit._cokriging import CoKriging
+
+        basis = _clone_basis(self.basis)
+        groups = _check_mode_groups(self.mode_groups, "MultiFidelityPOD")
+        if self.cokriging is not None and not isinstance(self.cokriging, CoKriging):
+            raise ValueError(
+                f"`cokriging` must be a CoKriging or None; got {type(self.cokriging).__name__}."
+            )
+        if self.functionals is not None:
+            _check_functionals(self.functionals, Pe.shape[1])
+        self.basis_ = basis.fit(Pe)
+        Ve = self.basis_.project(Pe)  # rows of V_e
+        Vc = self.basis_.project(Pc)  # Eq. 2.30
+        ck = CoKriging() if self.cokriging is None else clone(self.cokriging)
+        # groups by the variance of the expensive amplitudes in field units (V S)
+        self.mode_groups_ = group_modes(Ve * self.basis_.singular_values_, groups)
+
+        def fit(est, g, single):
+            cols = g[0] if single else g
+            return est.fit(X_cheap, Vc[:, cols], X_exp, Ve[:, cols])
+
+        self.cokriging_ = _fit_groups(ck, self.mode_groups_, fit)
+        self.n_features_in_ = int(np.asarray(X_exp).shape[1])  # validated by CoKriging.fit
+        self.n_points_ = Pe.shape[1]
+        return self
+
+    def predict_coefficients(self, X):
+        """Co-Kriging prediction of the modal coefficients ``v_hat`` (rows of ``V``, Eq. 2.30).
+
+        Parameters
+        ----------
+        X : array_like of shape (n, n_features)
+
+        Returns
+        -------
+        ndarray of shape (n, basis_.n_components_)
+        """
+        check_is_fitted(self)
+        V = np.asarray(self.cokriging_.predict(X), dtype=float)
+        return V.reshape(V.shape[0], -1)
+
+    def predict(self, X):
+        """Predicted fields ``p_hat = Xi v_hat`` at ``X`` (Fig. 2.6).
+
+        Parameters
+        ----------
+        X : array_like of shape (n, n_features)
+
+        Returns
+        -------
+        ndarray of shape (n, n_points)
+        """
+        check_is_fitted(self)
+        return self.basis_.reconstruct(self.predict_coefficients(X))
+
+    def loo_predict(self):
+        """Closed-form leave-one-out fields at the expensive points.
+
+        The cheap level, ``rho``, the difference theta and the POD basis are
+        held fixed (see :meth:`CoKriging.loo_predict`).
+
+        Returns
+        -------
+        ndarray of shape (n_exp, n_points)
+        """
+        check_is_fitted(self)
+        V = np.asarray(self.cokriging_.loo_predict(), dtype=float)
+        return self.basis_.reconstruct(V.reshape(V.shape[0], -1))

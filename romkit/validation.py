@@ -21,7 +21,6 @@ bootstrap_median_ci
 
 from __future__ import annotations
 
-import numbers
 from concurrent.futures import Executor
 from dataclasses import dataclass
 
@@ -29,7 +28,7 @@ import numpy as np
 import pandas as pd
 from sklearn.base import clone
 
-from romkit.utils import check_array, executor_map
+from romkit.utils import Interval, check_array, check_random_state, check_scalar, executor_map
 
 __all__ = [
     "LeaveOneOutResult",
@@ -132,6 +131,7 @@ def leave_one_out(
         fitted = clone(estimator).fit(X, y)
         if hasattr(fitted, "loo_predict"):
             pred = np.asarray(fitted.loo_predict(), dtype=float).reshape(y.shape)
+            _check_finite_predictions(pred, estimator, "closed form")
             return LeaveOneOutResult(predictions=pred, y=y, method="closed_form")
         if method == "closed_form":
             raise ValueError(
@@ -140,7 +140,22 @@ def leave_one_out(
             )
     tasks = [(estimator, X, y, i) for i in range(X.shape[0])]
     rows = executor_map(_fit_predict_left_out, tasks, executor, progress=progress)
-    return LeaveOneOutResult(predictions=np.stack(rows).reshape(y.shape), y=y, method="refit")
+    pred = np.stack(rows).reshape(y.shape)
+    _check_finite_predictions(pred, estimator, "refits")
+    return LeaveOneOutResult(predictions=pred, y=y, method="refit")
+
+
+def _check_finite_predictions(pred: np.ndarray, estimator, how: str) -> None:
+    """No silent NaN: a leave-one-out prediction that is NaN or infinite is an error."""
+    bad = ~np.isfinite(pred)
+    if bad.any():
+        rows = np.flatnonzero(bad.reshape(pred.shape[0], -1).any(axis=1))
+        raise ValueError(
+            f"{type(estimator).__name__} returned NaN or infinite leave-one-out predictions "
+            f"({how}) for {rows.size} of {pred.shape[0]} samples (first left-out rows "
+            f"{rows[:5].tolist()}); the error metrics would be NaN. Check the estimator on "
+            "those samples (e.g. a singular fit without them)."
+        )
 
 
 # --------------------------------------------------------------------------
@@ -331,25 +346,29 @@ def bootstrap_median_ci(
         Columns ``metric, n, median, lower, upper``, one row per metric.
     """
     metrics = _as_metric_dict(errors)
-    if not isinstance(level, numbers.Real) or not 0.0 < float(level) < 1.0:
-        raise ValueError(f"`level` must be in (0, 1); got {level!r}.")
-    if n_resamples is not None and (
-        not isinstance(n_resamples, numbers.Integral)
-        or isinstance(n_resamples, bool)
-        or n_resamples < 1
-    ):
-        raise ValueError(f"`n_resamples` must be a positive integer or None; got {n_resamples!r}.")
-    rng = np.random.default_rng(random_state)
-    alpha = (1.0 - float(level)) / 2.0
+    owner = "bootstrap_median_ci"
+    level = check_scalar(level, "level", Interval(float, 0, 1, closed="neither"), owner=owner)
+    n_resamples = check_scalar(
+        n_resamples, "n_resamples", [None, Interval(int, 1, None)], owner=owner
+    )
+    rng = check_random_state(random_state, owner=owner)
+    alpha = (1.0 - level) / 2.0
     rows = []
     for name, e in metrics.items():
         n = e.size
         B = 100 * n if n_resamples is None else int(n_resamples)
-        medians = _bootstrap_medians(e, B, rng)
+        # values near the float maximum (1.7e308): the mean of the two middle values
+        # and the quantile interpolation would overflow, so work on e / 2^k
+        peak = float(np.max(np.abs(e)))
+        k = int(np.ceil(np.log2(peak))) if peak > 1e300 else 0  # exact scaling by 2^-k
+        es = np.ldexp(e, -k) if k else e
+        medians = _bootstrap_medians(es, B, rng)
         lo, hi = np.quantile(medians, [alpha, 1.0 - alpha])
-        rows.append(
-            {"metric": name, "n": n, "median": float(np.median(e)), "lower": lo, "upper": hi}
-        )
+        med = np.median(es)
+        if k:
+            lo, hi, med = np.ldexp(lo, k), np.ldexp(hi, k), np.ldexp(med, k)
+        med = float(med)
+        rows.append({"metric": name, "n": n, "median": med, "lower": lo, "upper": hi})
     return pd.DataFrame(rows, columns=["metric", "n", "median", "lower", "upper"])
 
 
