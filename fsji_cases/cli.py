@@ -122,6 +122,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _reproduce(names: list[str], args) -> int:
+    from fsji_cases.cfd._foam import FoamNotFoundError
     from fsji_cases.studies import reproduce
     from fsji_cases.studies._index import write_index
     from fsji_cases.studies._resume import OutputInUseError
@@ -133,7 +134,13 @@ def _reproduce(names: list[str], args) -> int:
         for name in names:
             print(f"[fsji] {name}: {load_study(name).DESCRIPTION}", flush=True)
             try:
-                report = reproduce(name, args.out / name, quick=args.quick, executor=executor)
+                options = {"rerun": True} if args.rerun and name == "cfd" else {}
+                report = reproduce(
+                    name, args.out / name, quick=args.quick, executor=executor, **options
+                )
+            except FoamNotFoundError as exc:
+                _error(f"{name}: {exc}")
+                return 2
             except OutputInUseError as exc:
                 _error(str(exc))
                 return 3
