@@ -134,7 +134,7 @@ def _reproduce(names: list[str], args) -> int:
         for name in names:
             print(f"[fsji] {name}: {load_study(name).DESCRIPTION}", flush=True)
             try:
-                options = {"rerun": True} if args.rerun and name == "cfd" else {}
+                options = {"rerun": True} if getattr(args, "rerun", False) and name == "cfd" else {}
                 report = reproduce(
                     name, args.out / name, quick=args.quick, executor=executor, **options
                 )
