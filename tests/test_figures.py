@@ -2,8 +2,9 @@
 
 Small but real runs of the cheap studies (the Kriging demonstration, a tiny
 mass-spring-damper run, the stability pipeline on an analytic label, the flat
-plate of Table 4.1, the shipped CFD tables) write their tables; the figures are
-then drawn from those tables while ``pandas.read_csv`` and ``savefig`` are watched.
+plate of Table 4.1, the amplification maps, the shipped CFD tables) write their
+tables; the figures are then drawn from those tables while ``pandas.read_csv``
+and ``savefig`` are watched.
 """
 
 import numpy as np
@@ -48,6 +49,7 @@ def outputs(tmp_path_factory):
         budgets={"table74": 10, "extended": 16},
     )
     ji.flat_plate_tables(root / "ji", quick=True)
+    ji.amplification_tables(root / "ji", quick=True)
     try:  # the shipped rhoCentralFoam tables, no OpenFOAM needed
         cfd.run(root / "cfd", quick=True)
     except FileNotFoundError:
@@ -69,7 +71,13 @@ def watched(monkeypatch):
 
     def savefig(fig, path, **kw):
         texts = [t.get_text() for t in fig.findobj(Text)]
-        saved[path] = {"texts": texts, "tables": list(reads)}
+        axes = []
+        for ax in fig.axes:
+            legend = ax.get_legend()
+            labels = [t.get_text() for t in legend.get_texts()] if legend else []
+            contours = [c for c in ax.collections if type(c).__name__.endswith("ContourSet")]
+            axes.append({"legend": labels, "n_contours": len(contours)})
+        saved[path] = {"texts": texts, "tables": list(reads), "axes": axes}
         return _style.savefig(fig, path, **kw)
 
     monkeypatch.setattr(pd, "read_csv", read_csv)
@@ -83,7 +91,7 @@ DRAWERS = {  # each module's draw() (the paper_figures protocol); ji: its flat-p
     "kriging": [kriging_figs.draw],
     "msd": [msd_figs.draw],
     "stability": [stability_figs.draw],
-    "ji": [ji_figs.flat_plate_figures],
+    "ji": [ji_figs.flat_plate_figures, ji_figs.amplification_figures],
 }
 
 
@@ -151,3 +159,21 @@ def test_units_are_written_in_parentheses_everywhere():
         if bracketed.search(line)
     ]
     assert not offenders, offenders
+
+
+def test_svm_legend_entries_only_where_a_boundary_is_drawn(outputs, watched):
+    """Fig. 5.1: 'linear SVM boundary' in a legend exactly where its zero contour is drawn."""
+    ji_figs.amplification_figures(outputs / "ji")
+    assert len(watched) == 2
+    n_lines = n_notes = 0
+    for info in watched.values():
+        for ax in info["axes"]:
+            listed = "linear SVM boundary" in ax["legend"]
+            assert listed == (ax["n_contours"] > 0), ax
+            n_lines += listed
+        n_notes += sum(
+            "SVM" in t and ("no SVM line" in t or "does not cross" in t) for t in info["texts"]
+        )
+        assert not any("_deg" in t or "_pct" in t or "_MPa" in t for t in info["texts"])
+    assert n_lines > 0  # the quick maps have losses at negative tip deflection: a boundary
+    assert n_notes > 0  # and slices without one, which say so
