@@ -19,7 +19,10 @@ Public API (stable; the steady ROM of issue 12 is built on it)
 ``altitude, mach, alpha, beta`` and optionally ``tip_long, tip_lat`` (fractions of
 L), ``eta_0.. / eta_lat_0..``, ``attitude, divert, divert_2`` (Pa)) and returns one
 row of coefficients and generalized forces per condition (``pressures=True`` also
-returns the (n_conditions, n_panels) p/q matrix). Angles are in radians.
+returns the (n_conditions, n_panels) p/q matrix). Angles are in radians. For
+many conditions at once, ``UnsteadyLoads(model, memory=False,
+jet_transient=None).simulate(columns, dt=1.0)`` (:mod:`fsji_cases.vehicle.unsteady`)
+evaluates the same loads vectorized over the rows.
 
 Conventions
 -----------
