@@ -66,7 +66,7 @@ DESCRIPTION = (
 
 #: Label put on every table and figure of this study.
 SOURCE = "engineering-level unsteady model (stand-in for the dissertation's FUN3D RANS)"
-RUN_TIME = ("~1 min", "~4 min")
+RUN_TIME = ("~1 min", "~2 min")
 CAPTIONS = {
     "fig_5_2_*": "Table 5.3 double steps and coupled steps vs their linear approximation "
     "(Figs. 5.2-5.8 analogs, finless)",
