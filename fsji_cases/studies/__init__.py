@@ -163,7 +163,7 @@ def reproduce(name: str, out_dir, *, quick: bool = False, executor=None, **optio
     Holds the output folder's lock (:func:`~fsji_cases.studies._resume.study_lock`)
     for the duration, so a second run into the same folder stops with a message.
     """
-    from fsji_cases.studies._resume import reused_count, start_run, study_lock
+    from fsji_cases.studies._resume import reused_count, study_lock
     from romkit.utils import atomic_write_json
 
     module = load_study(name)
@@ -172,7 +172,6 @@ def reproduce(name: str, out_dir, *, quick: bool = False, executor=None, **optio
     t0 = time.perf_counter()
     with study_lock(out_dir):
         started = time.time()
-        start_run()
         before = reused_count()
         tables = module.run(out_dir, quick=quick, executor=executor, **options)
         figures = list(figure_module(name).draw(out_dir))

@@ -50,7 +50,6 @@ __all__ = [
     "piece_dir",
     "reused_count",
     "settings_key",
-    "start_run",
     "study_lock",
 ]
 
@@ -58,7 +57,6 @@ __all__ = [
 CACHE_DIR = "cache"  # same as fsji_cases.studies.CACHE_DIR
 _CHECK_SUFFIX = ".sha256"
 _REUSED = [0]
-_SAVED_HERE: set[str] = set()  # pieces written by this process: reading them is no reuse
 
 
 class PieceWarning(UserWarning):
@@ -69,16 +67,11 @@ class OutputInUseError(RuntimeError):
     """Another run holds the lock of the output folder."""
 
 
-def start_run() -> None:
-    """Mark the start of a run: pieces written before it count as reused from now on."""
-    _SAVED_HERE.clear()
-
-
 def reused_count() -> int:
     """Return the number of cached pieces reused by :class:`PieceStore` objects in this process.
 
-    Pieces written since the last :func:`start_run` (e.g. a sample shared by two
-    boxes of one run) are not counted: only work of an earlier run not redone.
+    A piece read back through the store object that wrote it (e.g. a sample shared
+    by two boxes of one run) is not counted: only work of an earlier run not redone.
     """
     return _REUSED[0]
 
@@ -129,6 +122,7 @@ class PieceStore:
 
     def __init__(self, out_dir, settings, *, name: str = "pieces"):
         self.key = settings_key(settings)
+        self._saved: set[str] = set()  # written through this object: reading is no reuse
         self.root = Path(out_dir) / CACHE_DIR / f"{name}-{self.key}"
         self.root.mkdir(parents=True, exist_ok=True)
         stamp = self.root / "settings.json"
@@ -210,7 +204,7 @@ class PieceStore:
         except Exception as exc:  # noqa: BLE001 - any unreadable piece is recomputed
             self._invalid(name, f"unreadable ({type(exc).__name__}: {exc})")
             return None
-        if count and str(p) not in _SAVED_HERE:
+        if count and str(p) not in self._saved:
             _REUSED[0] += 1
         return obj
 
@@ -235,7 +229,7 @@ class PieceStore:
             atomic_write_bytes(p, obj)
         digest, size = _digest(p)
         atomic_write_text(c, f"{digest} {size}\n")
-        _SAVED_HERE.add(str(p))
+        self._saved.add(str(p))
         return obj
 
     def get(self, name: str, make, **kwargs):

@@ -21,7 +21,6 @@ from fsji_cases.studies._resume import (
     PieceStore,
     PieceWarning,
     reused_count,
-    start_run,
     study_lock,
 )
 
@@ -56,8 +55,8 @@ def test_store_round_trip_and_reuse_count(tmp_path):
     store.save("a.npz", {"x": np.arange(4.0)})
     before = reused_count()
     pd.testing.assert_frame_equal(store.load("t.csv"), df)
-    assert reused_count() == before  # written by this run: not a reuse
-    start_run()  # a new run
+    assert reused_count() == before  # written through this store: not a reuse
+    store = PieceStore(tmp_path, {"n": 3})  # a new run opens its own store
     pd.testing.assert_frame_equal(store.load("t.csv"), df)
     assert store.load("sub/s.json") == {"v": [1, 2]}
     np.testing.assert_array_equal(store.load("a.npz")["x"], np.arange(4.0))
