@@ -24,13 +24,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from romkit.utils import check_array, check_positive
+from romkit.utils import Interval, check_array, check_positive, check_random_state, check_scalar
 
 __all__ = [
     "MSDStudyConfig",
     "MSDSystem",
     "force_signals",
-    "relative_error",
+    "record_mae_peak_to_peak",
 ]
 
 _METHODS = ("euler", "rk4")
@@ -355,9 +355,7 @@ class _Simulator:
 
 
 def _check_count(value, name: str, minimum: int) -> int:
-    if isinstance(value, bool) or int(value) != value or int(value) < minimum:
-        raise ValueError(f"`{name}` must be an integer >= {minimum}; got {value!r}.")
-    return int(value)
+    return check_scalar(value, name, Interval(int, minimum, None, integral_floats=True))
 
 
 def force_signals(
@@ -422,7 +420,7 @@ def force_signals(
         raise ValueError(f"`A1` must be a number; got {A1!r}.") from None
     if not np.isfinite(A1):
         raise ValueError(f"`A1` must be finite; got {A1!r}.")
-    rng = np.random.default_rng(rng)
+    rng = check_random_state(rng, "rng")
     t = np.arange(n_steps) * dt
     omega = 2.0 * np.pi * np.linspace(0.5 * f, 10.0 * f, n_components)
     a = rng.uniform(0.0, 1.0, size=(n_signals, n_components)) * omega
@@ -435,28 +433,34 @@ def force_signals(
     return scale * s + A1 * np.sin(np.pi * t)[None, :]
 
 
-def relative_error(prediction, reference) -> float:
-    """Relative error of Sec. 6.3.2: MAE normalized by the reference peak-to-peak.
+def record_mae_peak_to_peak(y_true, y_pred) -> float:
+    """Relative error of Sec. 6.3.2 of a whole record: MAE over the reference peak-to-peak.
 
-    The whole record is one signal (arrays are flattened); the metric itself is
-    :func:`romkit.validation.mae_peak_to_peak`.
+    The whole record is one signal (arrays are flattened, so several output
+    channels share one peak-to-peak); the metric itself is
+    :func:`romkit.validation.mae_peak_to_peak`, with the same argument order
+    (reference first). Not :func:`romkit.validation.relative_error`, the
+    element-wise ``|q_pred - q_true| / |q_true|`` of integrated quantities.
 
     Parameters
     ----------
-    prediction, reference : array_like, same shape
+    y_true : array_like
+        Reference record (e.g. the RK4 simulation).
+    y_pred : array_like, same shape
+        Approximation (e.g. a dynamic model's prediction).
 
     Returns
     -------
     float
-        ``mean(|prediction - reference|) / ptp(reference)``.
+        ``mean(|y_pred - y_true|) / ptp(y_true)``.
     """
     from romkit.validation import mae_peak_to_peak
 
-    p = check_array(prediction, "prediction")
-    r = check_array(reference, "reference")
+    r = check_array(y_true, "y_true")
+    p = check_array(y_pred, "y_pred")
     if p.shape != r.shape:
         raise ValueError(
-            f"`prediction` and `reference` must have the same shape; got {p.shape} and {r.shape}."
+            f"`y_true` and `y_pred` must have the same shape; got {r.shape} and {p.shape}."
         )
     return float(mae_peak_to_peak(r.ravel(), p.ravel()))
 

@@ -81,8 +81,10 @@ class SignalModel(BaseEstimator):
     only validates the signal and evaluates (with one BLAS thread, so that the
     numbers do not depend on the process or executor).
 
-    Shared behaviour
-    ----------------
+    Notes
+    -----
+    Shared behaviour:
+
     * ``predict(u, u_past=None)``: ``u`` one signal ``(n_steps, n_inputs)``
       (1-D: one input), a list of them, or a 3-D array; the result has the
       same form. ``u_past`` is the input applied *before* ``u`` (same forms,

@@ -8,37 +8,20 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
-from romkit.utils import check_array
+from romkit.utils import (
+    Interval,
+    Options,
+    _from_unit_box,
+    _to_unit_box,
+    check_array,
+    check_bounds,
+    check_scalar,
+    validate_params,
+)
 
 __all__ = ["SVMBoundary", "DecisionGrid", "check_bounds"]
 
 _GAMMA_GRID = np.logspace(-1.0, 3.0, 41)  # on coordinates scaled to [0, 1]
-
-
-def check_bounds(bounds, name: str = "bounds") -> np.ndarray:
-    """Validate box bounds given as ``(d, 2)`` rows ``[lower, upper]``.
-
-    Returns
-    -------
-    ndarray, shape (d, 2)
-
-    Raises
-    ------
-    ValueError
-        If the shape is wrong, an entry is not finite, or some ``lower >= upper``.
-    """
-    b = check_array(bounds, name, ndim=2)
-    if b.shape[1] != 2 or b.shape[0] < 1:
-        raise ValueError(
-            f"`{name}` must have shape (n_dims, 2) with rows [lower, upper]; got shape {b.shape}."
-        )
-    bad = np.flatnonzero(b[:, 0] >= b[:, 1])
-    if bad.size:
-        i = int(bad[0])
-        raise ValueError(
-            f"`{name}` must have lower < upper in every row; row {i} is [{b[i, 0]!r}, {b[i, 1]!r}]."
-        )
-    return b
 
 
 def _check_labels(labels, n: int, name: str = "labels") -> np.ndarray:
@@ -117,6 +100,12 @@ class SVMBoundary(ClassifierMixin, BaseEstimator):
         Misclassified training samples.
     """
 
+    _parameter_constraints = {
+        "kernel": [Options(("rbf", "linear"))],
+        "C": [Interval(float, 0, None, closed="neither")],
+        "gamma": [Options(("auto",)), Interval(float, 0, None, closed="neither")],
+    }
+
     def __init__(self, kernel="rbf", C=1e5, gamma="auto", bounds=None):
         self.kernel = kernel
         self.C = C
@@ -138,24 +127,10 @@ class SVMBoundary(ClassifierMixin, BaseEstimator):
         """
         from sklearn.svm import SVC
 
-        if self.kernel not in ("rbf", "linear"):
-            raise ValueError(f"`kernel` must be 'rbf' or 'linear'; got {self.kernel!r}.")
-        try:
-            C = float(self.C)
-        except (TypeError, ValueError):
-            C = np.nan
-        if not np.isfinite(C) or C <= 0:
-            raise ValueError(f"`C` must be a finite number > 0; got {self.C!r}.")
-        gamma = self.gamma
-        if not (isinstance(gamma, str) and gamma == "auto"):
-            try:
-                gamma = float(gamma)
-            except (TypeError, ValueError):
-                gamma = np.nan
-            if not np.isfinite(gamma) or gamma <= 0:
-                raise ValueError(
-                    f"`gamma` must be 'auto' or a finite number > 0; got {self.gamma!r}."
-                )
+        params = validate_params(
+            self.get_params(deep=False), self._parameter_constraints, owner="SVMBoundary"
+        )
+        C, gamma = params["C"], params["gamma"]
         X = check_array(X, "X", ndim=2, min_rows=2)
         lab = _check_labels(labels, X.shape[0])
         if np.unique(lab).size < 2:
@@ -204,12 +179,10 @@ class SVMBoundary(ClassifierMixin, BaseEstimator):
 
     # ------------------------------------------------------------- helpers
     def _scale(self, X):
-        b = self.bounds_
-        return (X - b[:, 0]) / (b[:, 1] - b[:, 0])
+        return _to_unit_box(X, self.bounds_)
 
     def _unscale(self, Z):
-        b = self.bounds_
-        return b[:, 0] + Z * (b[:, 1] - b[:, 0])
+        return _from_unit_box(Z, self.bounds_)
 
     def _check_X(self, X, name="X"):
         X = check_array(X, name, ndim=(1, 2))
@@ -331,9 +304,9 @@ class SVMBoundary(ClassifierMixin, BaseEstimator):
         """
         check_is_fitted(self)
         d = self.n_features_in_
-        n = int(n)
-        if n < 2:
-            raise ValueError(f"`n` must be an integer >= 2; got {n!r}.")
+        owner = "SVMBoundary.boundary_points"
+        n = check_scalar(n, "n", Interval(int, 2, None, integral_floats=True), owner=owner)
+        tol = check_scalar(tol, "tol", Interval(float, 0, None, closed="neither"), owner=owner)
         if n**d > 4_000_000:
             raise ValueError(f"`n`**n_dims = {n**d} grid nodes (> 4e6); lower `n`.")
         g = np.linspace(0.0, 1.0, n)

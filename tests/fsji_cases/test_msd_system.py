@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from fsji_cases.msd import MSDStudyConfig, MSDSystem, force_signals, relative_error
+import fsji_cases.msd as msd_module
+from fsji_cases.msd import MSDStudyConfig, MSDSystem, force_signals, record_mae_peak_to_peak
 
 
 def _linear_step(t, sys, f0):
@@ -110,22 +111,30 @@ def test_force_signals_eq_6_4_properties():
     np.testing.assert_allclose(drift[0], 2.0 * np.sin(np.pi * np.arange(200) * dt))
 
 
-def test_relative_error():
+def test_record_mae_peak_to_peak():
     ref = np.array([0.0, 2.0, 0.0, -2.0])
-    assert relative_error(ref + 0.4, ref) == pytest.approx(0.1)
+    assert record_mae_peak_to_peak(ref, ref + 0.4) == pytest.approx(0.1)
+    # reference first, as romkit.validation.mae_peak_to_peak: swapping the
+    # arguments normalizes by the other record's peak-to-peak
+    pred = 2.0 * ref
+    assert record_mae_peak_to_peak(ref, pred) == pytest.approx(0.25)  # mean 1 / ptp 4
+    assert record_mae_peak_to_peak(pred, ref) == pytest.approx(
+        0.5 * record_mae_peak_to_peak(ref, pred)
+    )
     with pytest.raises(ValueError, match="same shape"):
-        relative_error(ref[:3], ref)
+        record_mae_peak_to_peak(ref, ref[:3])
     with pytest.raises(ValueError, match="zero peak-to-peak"):
-        relative_error(np.zeros(3), np.ones(3))
+        record_mae_peak_to_peak(np.ones(3), np.zeros(3))
+    assert "relative_error" not in dir(msd_module)
 
 
 @pytest.mark.parametrize(
     "kwargs,match",
     [
-        ({"mass": 0.0}, "`mass` must be a finite number > 0; got 0.0"),
+        ({"mass": 0.0}, r"`mass` must be a float in the range \(0, inf\); got 0.0"),
         ({"mass": -1.0}, "`mass`"),
         ({"k0": float("nan")}, "`k0`"),
-        ({"k2": -1.0}, "`k2` must be a finite number >= 0"),
+        ({"k2": -1.0}, r"`k2` must be a float in the range \[0, inf\)"),
         ({"frequency": 0}, "`frequency`"),
     ],
 )
@@ -136,7 +145,7 @@ def test_bad_system_parameters(kwargs, match):
 
 def test_bad_simulation_and_signal_arguments():
     s = MSDSystem()
-    with pytest.raises(ValueError, match="`dt` must be a finite number > 0; got 0"):
+    with pytest.raises(ValueError, match=r"`dt` must be a float in the range \(0, inf\); got 0"):
         s.simulate(np.zeros(5), 0)
     with pytest.raises(ValueError, match="`dt`"):
         s.simulate(np.zeros(5), -1e-3)
@@ -146,7 +155,7 @@ def test_bad_simulation_and_signal_arguments():
         s.simulate([0.0, np.nan])
     with pytest.raises(ValueError, match="diverged"):
         s.simulate(np.ones(2000), 0.2)
-    with pytest.raises(ValueError, match="`A0` must be a finite number >= 0; got -0.1"):
+    with pytest.raises(ValueError, match=r"`A0` must be a float in the range \[0, inf\); got -0.1"):
         force_signals(2, 10, 1e-3, A0=-0.1, A1=0.0)
     with pytest.raises(ValueError, match="`n_signals`"):
         force_signals(0, 10, 1e-3, A0=0.1, A1=0.0)
