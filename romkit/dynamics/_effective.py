@@ -475,17 +475,24 @@ class EffectiveDynamics(SignalModel):
             Wh = np.broadcast_to(sfft.fft(w)[: g.K, None], (g.n_man, g.K, 1))
         changes = []
         c = np.zeros(g.n_out)
+        fit_w = None
         scale = max(np.linalg.norm(y), 1e-300)
         for it in range(n_iter):
             Yh = sfft.fft(np.concatenate([y, tail], axis=1), axis=1)[:, : g.K]  # (N, K, n_out)
+            spec = None
             if Wh is None:
                 coef = solver.solve(Yh)
             else:
                 both = solver.solve(np.concatenate([Yh, Wh], axis=2))
-                c, coef = project_offset(solver.Xe, solver.terms, both, Yh, Wh, g.P)
+                c, coef, spec, fit_w = project_offset(
+                    solver.Xe, solver.terms, both, Yh, Wh, g.P, fit_w
+                )
             if it == n_iter - 1:
                 break
-            fitted = fitted_output(solver.Xe, solver.terms, coef, g.K, g.P)
+            if spec is None:
+                fitted = fitted_output(solver.Xe, solver.terms, coef, g.K, g.P)
+            else:
+                fitted = sfft.irfft(spec, g.P, axis=1)
             new_tail = fitted[:, g.n :]
             change = np.linalg.norm(new_tail - tail) / scale
             if g.warmup:

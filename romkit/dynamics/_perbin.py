@@ -355,8 +355,8 @@ def fitted_output(Xe, terms: Terms, coef, K, P):
     return sfft.irfft(fitted_spectrum(Xe, terms, coef, K), P, axis=1)
 
 
-def project_offset(Xe, terms: Terms, coef_all, Yh, Wh, P):
-    """Output offset by variable projection; returns ``(c (n_out,), coef (T, n_out))``.
+def project_offset(Xe, terms: Terms, coef_all, Yh, Wh, P, fit_w=None):
+    """Output offset by variable projection.
 
     The per-bin systems were solved for the output spectra ``Yh`` and for the
     spectrum ``Wh`` of the offset's shape on the padded grid (the same linear
@@ -364,12 +364,24 @@ def project_offset(Xe, terms: Terms, coef_all, Yh, Wh, P):
     ``r_y - c r_w``; the real ``c`` minimizing its energy over all bins
     (Parseval: bins ``0 < k < P/2`` counted twice) is
     ``Re sum conj(r_w) r_y / sum |r_w|^2``, and ``theta = S y - c S w``.
+
+    Returns
+    -------
+    c : ndarray, shape (n_out,)
+    coef : ndarray, shape (n_terms, n_out)
+    fitted : ndarray, shape (N, K, n_out)
+        Spectra of the kernels' response (without the offset).
+    fit_w : ndarray, shape (N, K, 1)
+        Fitted spectra of the offset shape (pass it back on the next call with
+        the same regressors: ``S w`` does not change).
     """
     K = Yh.shape[1]
     n_out = Yh.shape[2]
-    fit = fitted_spectrum(Xe, terms, coef_all, K)
-    ry = Yh - fit[:, :, :n_out]
-    rw = Wh - fit[:, :, n_out:]
+    fit_y = fitted_spectrum(Xe, terms, coef_all[:, :n_out], K)
+    if fit_w is None:
+        fit_w = fitted_spectrum(Xe, terms, coef_all[:, n_out:], K)
+    ry = Yh - fit_y
+    rw = Wh - fit_w
     wk = np.full(K, 2.0)
     wk[0] = 1.0
     if P % 2 == 0:
@@ -378,7 +390,8 @@ def project_offset(Xe, terms: Terms, coef_all, Yh, Wh, P):
     den = float(np.einsum("k,nk->", wk, np.abs(rw[:, :, 0]) ** 2))
     ref = float(np.einsum("k,nk->", wk, np.abs(Wh[:, :, 0]) ** 2))
     c = num / den if den > 1e-10 * max(ref, 1e-300) else np.zeros(n_out)
-    return c, coef_all[:, :n_out] - coef_all[:, n_out:] * c
+    coef = coef_all[:, :n_out] - coef_all[:, n_out:] * c
+    return c, coef, fit_y - fit_w * c, fit_w
 
 
 class Kernels(NamedTuple):
