@@ -106,7 +106,11 @@ class SignalModel(BaseEstimator):
         sigs, form = as_signal_list(u, "u", self.n_inputs_)
         pasts = _past_list(u_past, len(sigs), self.n_inputs_)
         out = []
-        with threadpool_limits(limits=1, user_api="blas"):  # same numbers in every process
+        # one BLAS thread: same numbers in every process; overflow is reported below
+        with (
+            threadpool_limits(limits=1, user_api="blas"),
+            np.errstate(over="ignore", invalid="ignore"),
+        ):
             for s, p in zip(sigs, pasts):
                 full = s if p is None else np.vstack([p, s])
                 y = self._predict_one(full, **options)

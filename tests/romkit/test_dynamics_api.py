@@ -207,7 +207,7 @@ def test_segment_record():
 
 def test_overflow_is_an_error_not_inf():
     tv = TimeVolterra(np.ones(3), np.eye(3)).fit()
-    with np.errstate(over="ignore"), pytest.raises(ValueError, match="overflowed.*1e\\+200"):
+    with pytest.raises(ValueError, match="overflowed.*1e\\+200"):
         tv.predict(np.full((10, 1), 1e200))
     assert np.all(np.isfinite(tv.predict(np.full((10, 1), 1e100))))
 
