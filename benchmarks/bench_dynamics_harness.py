@@ -224,19 +224,28 @@ def figure(table, path):
     arx = t[t.method == "ARX"].set_index("case")["rmse"]
     t["ratio"] = t["rmse"] / t["case"].map(arx)
     piv = t.pivot_table(index="case", columns="method", values="ratio")
-    order = [
-        m for m in ("ARX", "CV", "Vol", "ED", "EDV", "TC", "TC2", "NARX (SysIdentPy)") if m in piv
-    ]
-    piv = piv[order]
-    fig, ax = plt.subplots(figsize=(11, 5.5))
-    piv.clip(upper=5).plot.bar(ax=ax, width=0.85)
+    names = ("ARX", "CV", "Vol", "ED", "EDV", "TC", "TC2", "NARX (SysIdentPy)")
+    piv = piv[[m for m in names if m in piv]]
+    diverged = np.isinf(piv)
+    fig, ax = plt.subplots(figsize=(11, 6.2))
+    piv.where(~diverged).plot.bar(ax=ax, width=0.85)
     ax.axhline(1.0, color="k", lw=0.8)
     ax.set_yscale("log")
-    ax.set_ylabel("free-run RMSE / ARX(4,4) RMSE (log; clipped at 5)")
+    ax.set_ylabel("free-run RMSE / ARX(4,4) RMSE (log scale)")
     ax.set_xlabel("data set and test record")
-    ax.set_title("romkit.dynamics harness: free-run test error relative to linear ARX")
+    ax.set_title("romkit.dynamics harness: free-run test error relative to linear ARX (same run)")
     ax.tick_params(axis="x", rotation=0, labelsize=7)
-    ax.legend(ncol=4, fontsize=8)
+    width = 0.85 / piv.shape[1]
+    for r, case in enumerate(piv.index):
+        for c, method in enumerate(piv.columns):
+            x = r - 0.425 + (c + 0.5) * width
+            if diverged.loc[case, method]:
+                ax.text(x, 1.0, "diverged", rotation=90, ha="center", va="bottom", fontsize=6)
+            elif np.isnan(piv.loc[case, method]):
+                ax.text(x, 1.0, "no simulator", rotation=90, ha="center", va="bottom", fontsize=6)
+    finite = piv.where(~diverged).stack()
+    ax.set_ylim(0.5 * finite.min(), 2.5 * max(finite.max(), 1.0))
+    ax.legend(ncol=8, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
