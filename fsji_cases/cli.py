@@ -60,11 +60,6 @@ def _build_parser() -> argparse.ArgumentParser:
         help=f"studies to run (default: all available: {', '.join(available_studies())})",
     )
     rep.add_argument("--quick", action="store_true", help="same code path on less data (minutes)")
-    rep.add_argument(
-        "--rerun",
-        action="store_true",
-        help="cfd study: run the OpenFOAM cases instead of drawing the shipped results",
-    )
     rep.add_argument("--out", default="results", type=Path, help="output folder (default: results)")
     rep.add_argument(
         "--workers", type=int, default=None, help="local worker processes (default: serial)"
@@ -139,7 +134,7 @@ def _reproduce(names: list[str], args) -> int:
         for name in names:
             print(f"[fsji] {name}: {load_study(name).DESCRIPTION}", flush=True)
             try:
-                options = {"rerun": True} if args.rerun and name == "cfd" else {}
+                options = {"rerun": True} if getattr(args, "rerun", False) and name == "cfd" else {}
                 report = reproduce(
                     name, args.out / name, quick=args.quick, executor=executor, **options
                 )

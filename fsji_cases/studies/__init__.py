@@ -85,6 +85,7 @@ STUDIES: dict[str, str] = {
     "stability": "fsji_cases.studies.stability",
     "rom": "fsji_cases.studies.rom",
     "cfd": "fsji_cases.studies.cfd",
+    "sensitivity": "fsji_cases.studies.sensitivity",
 }
 
 
