@@ -348,8 +348,8 @@ def group_modes(amplitudes, mode_groups="auto") -> list[np.ndarray]:
     variance) pull towards noise, and modes of similar energy still share one
     fit. On the 5-D field benchmark (``benchmarks/bench_cokriging.py
     --field-defaults --quick``) this reached 1.13x (MultiFidelityPOD) and
-    0.96x (PODSurrogate) the field error of one model per mode at 6.4x and
-    2.2x the cost of one shared fit; one shared model had 7.9x and 18.6x the
+    0.96x (PODSurrogate) the field error of one model per mode at 6.0x and
+    4.3x the cost of one shared fit; one shared model had 7.9x and 18.6x the
     per-mode error.
 
     Parameters
