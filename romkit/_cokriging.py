@@ -59,9 +59,10 @@ class CoKriging(RegressorMixin, BaseEstimator):
         least squares, ``"mle"`` maximum likelihood (GLS, Le Gratiet). The
         default was ``"fast"`` (the dissertation's method) until the
         two-fidelity suite showed that it cannot fit the small expensive
-        designs of any of its five problems with its order-3 difference trend
-        and that ``"mle"`` matches or beats SMT's MFK there; pass
-        ``rho="fast"`` for the dissertation's setting.
+        designs of any of its five problems with its order-3 difference trend,
+        while ``"mle"`` reached 0.45-1.12x the median hold-out error of SMT's
+        MFK there (``benchmarks/bench_mf_suite.py``); pass ``rho="fast"`` for
+        the dissertation's setting.
     poly : int, optional
         Trend order of the cheap Kriging. Default: 3 for ``"fast"`` (the
         dissertation), 0 (ordinary Kriging, as SMT's MFK) otherwise.

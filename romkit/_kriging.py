@@ -171,9 +171,11 @@ class Kriging(RegressorMixin, BaseEstimator):
     the predicted variance meaningless gives an :class:`IllConditionedWarning`.
 
     Threads: fits below 1200 samples run with one BLAS thread
-    (threadpoolctl), larger ones with the library default; on 2 cores this is
-    within a few percent of the faster setting at each size (see
-    ``benchmarks/bench_kriging.py --threads-scan``).
+    (threadpoolctl), larger ones with the library default. On a 2-core
+    machine a second OpenBLAS thread made ``Kriging(poly=2).fit`` at n = 500,
+    d = 5 2.5x slower (3.0 s against 1.2 s, issue 15); the crossover was
+    measured with ``benchmarks/bench_kriging.py --threads-scan``
+    (benchmarks/README.md).
     """
 
     def __init__(
