@@ -459,3 +459,21 @@ def test_rounding_dominated_variance_warns_only_when_std_is_asked():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         good.predict(np.vstack([Xt, X[:5]]), return_std=True)
+
+
+def test_blas_threads_single_below_the_threshold():
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+
+    def blas_threads_now():
+        return [
+            i["num_threads"] for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas"
+        ]
+
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
+        if not blas_threads_now() or max(blas_threads_now()) < 2:
+            pytest.skip("BLAS cannot run two threads here")
+        with K._gp.blas_threads(K._gp.THREADED_MIN_SAMPLES - 1):
+            assert max(blas_threads_now()) == 1
+        with K._gp.blas_threads(K._gp.THREADED_MIN_SAMPLES):
+            assert max(blas_threads_now()) == 2
+        assert max(blas_threads_now()) == 2  # restored
