@@ -4,7 +4,7 @@ romkit.Kriging, SMT KRG and scikit-learn's GaussianProcessRegressor, all at thei
 with a constant trend (romkit ``Kriging()``: ``poly=0``; SMT ``KRG()``: constant trend,
 squared-exponential correlation; sklearn: ``ConstantKernel * RBF`` with one length scale
 per input, ``normalize_y=True``, its default single optimizer start), side by side in one
-run on the same data: a Latin hypercube of 12 d training points (SMT's LHS, seeded) and 1000
+run on the same data: a Latin hypercube of 12 d training points (scipy.stats.qmc, seeded) and 1000
 uniform hold-out points. Error: hold-out RMSE divided by the standard deviation of the
 function there, median over the seeds. Problems: the 10 of ``smt.problems`` at their
 default dimension (Rosenbrock: 2-D, its default 1-D form is constant; TensorProduct:
@@ -24,6 +24,7 @@ import time
 import warnings
 
 import numpy as np
+from scipy.stats import qmc
 
 from romkit import Kriging
 
@@ -89,7 +90,6 @@ def main(argv=None):
     ap.add_argument("--no-sklearn", action="store_true")
     args = ap.parse_args(argv)
     import smt
-    from smt.sampling_methods import LHS
 
     print(f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}, SMT {smt.__version__}")
     models = {"romkit": fit_romkit, "SMT KRG": fit_smt}
@@ -107,7 +107,7 @@ def main(argv=None):
         n = 12 * d
         res = {m: [] for m in models}
         for seed in range(args.seeds):
-            X = LHS(xlimits=xlim, criterion="ese", seed=seed)(n)
+            X = qmc.scale(qmc.LatinHypercube(d=d, seed=seed).random(n), xlim[:, 0], xlim[:, 1])
             rng = np.random.default_rng(1000 + seed)
             Xt = xlim[:, 0] + (xlim[:, 1] - xlim[:, 0]) * rng.random((1000, d))
             y, yt = f(X), f(Xt)
