@@ -118,6 +118,8 @@ class Settings:
     k_bars: tuple[float, ...] = (0.01, 0.1, 1.0)
     periods: float = 2.0
     maneuver_time: float = 1.0
+    ed_maneuvers: int = 40
+    ed_steps: int = 400
 
 
 def settings(quick: bool = False) -> Settings:
@@ -135,6 +137,8 @@ def settings(quick: bool = False) -> Settings:
             k_bars=(0.1, 1.0),
             periods=1.0,
             maneuver_time=0.25,
+            ed_maneuvers=8,
+            ed_steps=150,
         )
     return Settings()
 
@@ -703,7 +707,8 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
     tables, steady_model = run_steady(out_dir, s, executor)
     step_tables, ks = run_steps(out_dir, s, executor)
     tables.update(step_tables)
-    tables.update(run_verification(out_dir, s, ks, steady_model, executor))
+    ed = run_effective_dynamics(out_dir, s, executor)
+    tables.update(run_verification(out_dir, s, ks, steady_model, executor, ed))
     return tables
 
 
@@ -906,6 +911,9 @@ TABLE_6_7_DISSERTATION = {
 }
 #: outputs compared in the verification (the dissertation's figures show lift and moment)
 VERIFY_OUTPUTS = ("C_Z", "C_MY")
+#: models compared: steady-only ROM, linear convolution (Eq. 6.1), NCF (Eq. 2.4-2.6),
+#: effective dynamics (ED, Eq. 2.10) and ED with the steady correction (EDC)
+VERIFY_MODELS = ("steady", "linear", "unsteady", "ed", "edc")
 
 
 def _free_stream_speed(condition) -> float:
@@ -967,6 +975,7 @@ def _verify_task(task) -> pd.DataFrame:
     from fsji_cases.loads_rom import ncf_model
 
     s, label, u, ks, steady = task["settings"], task["label"], task["u"], task["ks"], task["steady"]
+    ed = task.get("ed")
     cond = MEAN_CONDITION
     names = steady_truth(s).load_names
     y_true = _unsteady_truth(cond, u, s.dt, s)
@@ -983,6 +992,15 @@ def _verify_task(task) -> pd.DataFrame:
 
     linear, ncf = ncf_model(ks, cond, steady_fn, y0, u_ref)
     y_ss, y_ncf, y_lin = steady_fn(u), ncf.predict(u), linear.predict(u)
+    names_out = list(VERIFY_OUTPUTS)
+    cols = [names.index(o) for o in names_out]
+    y_ed = y_edc = None
+    if ed is not None:
+        from sklearn.base import clone
+
+        y_ed = ed.predict(u)
+        edc = clone(ed).set_params(steady_model=lambda v: steady_fn(v)[:, cols])
+        y_edc = edc.fit(task["ed_U"], task["ed_Y"]).predict(u)
     rows = []
     t = np.arange(len(u)) * s.dt
     for name in VERIFY_OUTPUTS:
@@ -1000,6 +1018,8 @@ def _verify_task(task) -> pd.DataFrame:
                     "steady": y_ss[:, j],
                     "linear": y_lin[:, j],
                     "unsteady": y_ncf[:, j],
+                    "ed": np.nan if y_ed is None else y_ed[:, names_out.index(name)],
+                    "edc": np.nan if y_edc is None else y_edc[:, names_out.index(name)],
                 }
             )
         )
@@ -1015,7 +1035,7 @@ def verification_errors(signals: pd.DataFrame) -> pd.DataFrame:
     """
     rows = []
     for case, g in signals.groupby("case", sort=False):
-        parts = {m: [] for m in ("steady", "linear", "unsteady")}
+        parts = {m: [] for m in VERIFY_MODELS if m in g and g[m].notna().all()}
         ref = []
         for _, h in g.groupby("output", sort=False):
             sc = float(np.abs(h.truth).max()) or 1.0
@@ -1055,6 +1075,65 @@ def table_6_7(errors: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def random_maneuvers(s: Settings) -> list[np.ndarray]:
+    """Random input histories (alpha deg, tip % L, jet MPa) for the effective dynamics.
+
+    Smooth random pitch and bending motion (Gaussian noise low-passed at 150 Hz,
+    the band of the verification inputs, scaled to the Table 5.3 amplitudes) and
+    a random on/off attitude jet (on/off switching every 2-10 ms, 0.5 MPa); every
+    maneuver starts at the reference (rest) input.
+    """
+    from scipy import signal
+
+    rng = np.random.default_rng(s.seed + 101)
+    b, a = signal.butter(2, 150.0 * 2.0 * s.dt)
+    out = []
+    for _ in range(s.ed_maneuvers):
+        u = np.zeros((s.ed_steps, 3))
+        for i in range(2):
+            w = signal.lfilter(b, a, rng.standard_normal(s.ed_steps))
+            u[:, i] = SWEEP_AMPLITUDES[i] * w / max(np.abs(w).max(), 1e-12)
+        t, on = 0, bool(rng.integers(2))
+        while t < s.ed_steps:
+            d = int(rng.integers(20, 100))
+            u[t : t + d, 2] = SWEEP_AMPLITUDES[2] * on
+            t, on = t + d, not on
+        u -= u[0]  # start at rest
+        u[:, 2] = np.maximum(u[:, 2], 0.0)
+        out.append(u)
+    return out
+
+
+def _ed_task(task) -> np.ndarray:
+    return _unsteady_truth(MEAN_CONDITION, task["u"], task["settings"].dt, task["settings"])
+
+
+def run_effective_dynamics(out_dir: Path, s: Settings, executor=None):
+    """ED (Eq. 2.10, 2.13) identified from random maneuvers of the truth at the mean condition.
+
+    Beyond the dissertation (Sec. 6.3 proposes it for the vehicle but applies it
+    to the mass-spring-damper only): first-order effective dynamics of C_Z and
+    C_MY from :func:`random_maneuvers`; returns ``(ed, U, Y)``: the fitted model
+    and its maneuvers (EDC, the steady-corrected form, is fitted in the
+    verification with the steady ROM).
+    """
+    from romkit.dynamics import EffectiveDynamics
+
+    store = _store(out_dir, s, "ed")
+    U = random_maneuvers(s)
+    names_ = [f"ed_{i}.npz" for i in range(len(U))]
+    got = {i: store.load(nm) for i, nm in enumerate(names_)}
+    todo = [i for i, v in got.items() if v is None]
+
+    def save(j, y):
+        got[todo[j]] = store.save(names_[todo[j]], {"u": U[todo[j]], "y": y})
+
+    _map(_ed_task, [{"u": U[i], "settings": s} for i in todo], executor, save)
+    cols = [steady_truth(s).load_names.index(o) for o in VERIFY_OUTPUTS]
+    Y = [got[i]["y"][:, cols] for i in range(len(U))]
+    return EffectiveDynamics(order=1, ridge=1e-8, dt=s.dt).fit(U, Y), U, Y
+
+
 def fig_6_9_claims(errors: pd.DataFrame) -> pd.DataFrame:
     """Check the Sec. 6.2.3 claims about Fig. 6.9 (a)-(d) on the two chirp maneuvers.
 
@@ -1092,8 +1171,38 @@ def fig_6_9_claims(errors: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def run_verification(out_dir: Path, s: Settings, ks, steady, executor=None):
-    """Sec. 6.2.3: the NCF model and the steady-only model against the truth."""
+def model_ranking(errors: pd.DataFrame) -> pd.DataFrame:
+    """All models ranked by their median RE over the verification cases (one table)."""
+    label = {
+        "steady": "steady-state ROM",
+        "linear": "linear convolution (Eq. 6.1)",
+        "unsteady": "NCF (Eq. 6.1 + 2.4-2.6)",
+        "ed": "ED (Eq. 2.10)",
+        "edc": "EDC (ED + steady correction)",
+    }
+    rows = []
+    for m in VERIFY_MODELS:
+        col = f"re_{m}_pct"
+        if col in errors and errors[col].notna().all():
+            rows.append(
+                {
+                    "model": label[m],
+                    "median_re_pct": float(errors[col].median()),
+                    "max_re_pct": float(errors[col].max()),
+                    "best_in_cases": int((errors[col] == errors.filter(like="re_").min(1)).sum()),
+                }
+            )
+    out = pd.DataFrame(rows).sort_values("median_re_pct", ignore_index=True)
+    out.insert(0, "rank", np.arange(1, len(out) + 1))
+    out["source"] = SOURCE_NOTE
+    return out
+
+
+def run_verification(out_dir: Path, s: Settings, ks, steady, executor=None, ed=None):
+    """Sec. 6.2.3: the NCF, linear, steady-only (and ED/EDC) models against the truth.
+
+    ``ed``: optional ``(EffectiveDynamics, U, Y)`` from :func:`run_effective_dynamics`.
+    """
     from romkit.utils import atomic_to_csv
 
     store = _store(out_dir, s, "verification")
@@ -1101,8 +1210,11 @@ def run_verification(out_dir: Path, s: Settings, ks, steady, executor=None):
     names_ = [f"verification_{i}.csv" for i in range(len(cases))]
     got = {i: store.load(nm) for i, nm in enumerate(names_)}
     todo = [i for i, v in got.items() if v is None]
+    extra = {}
+    if ed is not None:
+        extra = {"ed": ed[0], "ed_U": ed[1], "ed_Y": ed[2]}
     tasks = [
-        {"settings": s, "label": cases[i][0], "u": cases[i][1], "ks": ks, "steady": steady}
+        {"settings": s, "label": cases[i][0], "u": cases[i][1], "ks": ks, "steady": steady} | extra
         for i in todo
     ]
 
@@ -1118,6 +1230,7 @@ def run_verification(out_dir: Path, s: Settings, ks, steady, executor=None):
         "verification_errors": errors,
         "table_6_7_verification": table_6_7(errors),
         "fig_6_9_claims": fig_6_9_claims(errors),
+        "model_ranking": model_ranking(errors),
     }
     for name, df in tables.items():
         atomic_to_csv(df, Path(out_dir) / f"{name}.csv")
