@@ -171,11 +171,15 @@ def draw_verification(out_dir: Path) -> Path | None:
             g = df[(df["case"] == case) & (df["output"] == out)]
             ax.plot(g.t, g.truth, "k", lw=1.4, label="truth")
             ax.plot(g.t, g.steady, "C0--", lw=1, label="steady-state ROM")
+            if "linear" in g:
+                ax.plot(g.t, g.linear, "C2:", lw=1.2, label="linear convolution")
             ax.plot(g.t, g.unsteady, "C3", lw=1, label="unsteady ROM (NCF)")
+            if "ed" in g and g.ed.notna().all():
+                ax.plot(g.t, g.ed, "C4-.", lw=0.9, label="ED")
             ax.set_ylabel(out.replace("C_", "$C_{") + "}$" if out.startswith("C_") else out)
             ax.set_title(case, fontsize=9)
             ax.set_xlabel("time (s)")
-    axes[0, 0].legend(fontsize=8, ncol=3)
+    axes[0, 0].legend(fontsize=7, ncol=5, loc="lower left")
     fig.suptitle(f"Unsteady ROM verification at 21.3 km, Mach 3 ({STAND_IN})", y=1.0)
     fig.tight_layout()
     return savefig(fig, Path(out_dir) / "fig_6_9_verification.png")
