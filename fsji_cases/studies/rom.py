@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import math
 import pickle
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -107,6 +107,7 @@ class Settings:
     load_strategies: tuple[str, ...] = ("shared", "per_output")
     transforms: tuple[str, ...] = ("cp", "log_pq")
     separate_max_modes: int = 16
+    select_max_n: int = 300
     n_x: int = 60
     n_phi: int = 24
     poly: int = 1
@@ -116,7 +117,7 @@ class Settings:
     dt: float = 1e-4
     kernel_steps: int = 200
     k_bars: tuple[float, ...] = (0.01, 0.1, 1.0)
-    periods: float = 2.0
+    periods: float = 1.0
     maneuver_time: float = 1.0
     ed_maneuvers: int = 40
     ed_steps: int = 400
@@ -129,6 +130,7 @@ def settings(quick: bool = False) -> Settings:
             sizes=(60, 100),
             modes=(4, 8, 16),
             separate_max_modes=8,
+            select_max_n=60,
             n_x=40,
             n_phi=16,
             n_starts=1,
@@ -471,6 +473,17 @@ def steady_piece(task) -> dict:
     # coefficients whose truth is round-off relative to the other coefficients
     scale[scale < 1e-12 * scale.max()] = 0.0
 
+    fixed = task.get("fixed")
+    if fixed is not None:  # the configuration selected at a smaller size (see run_steady)
+        tr, st, r = fixed["key"]
+        s = replace(
+            s,
+            transforms=(tr,),
+            field_strategies=(st,),
+            modes=(r,),
+            separate_max_modes=max(r, s.separate_max_modes),
+            load_strategies=fixed["load_strategies"],
+        )
     table, fields, fitted = field_candidates(X, cp, s)
     best = table.loc[table.median_pq_mae.idxmin()]
     key = (best["transform"], best["strategy"], int(best["modes"]))
@@ -581,6 +594,7 @@ def _map(fn, tasks, executor, save) -> list:
 
 _STEADY_FIELDS = (
     "sizes", "modes", "field_strategies", "load_strategies", "transforms", "separate_max_modes",
+    "select_max_n",
     "n_x", "n_phi", "poly", "n_starts", "seed",
 )  # fmt: skip
 _STEP_FIELDS = ("n_conditions", "dt", "kernel_steps", "n_x", "n_phi", "poly", "n_starts", "seed")
@@ -648,25 +662,47 @@ def run_steady(out_dir: Path, s: Settings, executor=None) -> dict[str, pd.DataFr
     from romkit.utils import atomic_to_csv
 
     store = _store(out_dir, s, "steady")
-    done, todo = {}, []
-    for n in s.sizes:
-        final = n == max(s.sizes)
-        parts = {k: store.load(f"steady_{k}_n{n}.csv") for k in _STEADY_PARTS}
-        have = all(v is not None for v in parts.values())
-        if have and (not final or store.valid("steady_model.npz")):
-            done[n] = parts
-        else:
-            todo.append({"n": n, "settings": s, "final": final})
+    done: dict = {}
+    small = [n for n in s.sizes if n <= s.select_max_n] or sorted(s.sizes)[:1]
+    large = [n for n in s.sizes if n not in small]
+    final_n = max(s.sizes)
 
-    def save(i, result):
-        for k in _STEADY_PARTS:
-            store.save(f"steady_{k}_n{todo[i]['n']}.csv", result[k])
-        if result["model"]:  # the fitted steady ROM, pickled
-            store.save("steady_model.npz", {"model": np.frombuffer(result["model"], np.uint8)})
+    def piece(k, n, suffix):
+        return f"steady_{k}_n{n}{suffix}.csv"
 
-    results = _map(steady_piece, todo, executor, save)
-    for task, res in zip(todo, results):
-        done[task["n"]] = res
+    def run_sizes(sizes, suffix, fixed):
+        todo = []
+        for n in sizes:
+            parts = {k: store.load(piece(k, n, suffix)) for k in _STEADY_PARTS}
+            have = all(v is not None for v in parts.values())
+            if have and (n != final_n or store.valid("steady_model.npz")):
+                done[n] = parts
+            else:
+                todo.append({"n": n, "settings": s, "final": n == final_n, "fixed": fixed})
+
+        def save(i, result):
+            for k in _STEADY_PARTS:
+                store.save(piece(k, todo[i]["n"], suffix), result[k])
+            if result["model"]:  # the fitted steady ROM, pickled
+                store.save("steady_model.npz", {"model": np.frombuffer(result["model"], np.uint8)})
+
+        for task, res in zip(todo, _map(steady_piece, todo, executor, save)):
+            done[task["n"]] = res
+
+    # model selection over every candidate up to select_max_n samples; the larger designs
+    # fit and cross-validate only the configuration selected at the largest of those
+    run_sizes(small, "", None)
+    if large:
+        m = max(small)
+        sel = done[m]["field_selection"]
+        best = sel[sel["selected"].astype(bool)].iloc[0]
+        loads_used = {c[len("direct_") :] for c in done[m]["load_selection"]["choice"]}
+        fixed = {
+            "key": (best["transform"], best["strategy"], int(best["modes"])),
+            "load_strategies": tuple(k for k in s.load_strategies if k in loads_used)
+            or s.load_strategies[:1],
+        }
+        run_sizes(large, f"_sel{m}", fixed)
     order = sorted(done)
     cat = {k: pd.concat([done[n][k] for n in order], ignore_index=True) for k in _STEADY_PARTS}
     names = steady_truth(s).load_names

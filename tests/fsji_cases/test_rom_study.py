@@ -138,29 +138,43 @@ def test_verification_errors_and_table_6_7():
 
 
 def test_steady_study_end_to_end_small(tmp_path):
-    s = rom.Settings(sizes=(24,), modes=(3, 6), n_x=16, n_phi=8, n_starts=1)
+    s = rom.Settings(sizes=(20, 24), modes=(3, 6), n_x=16, n_phi=8, n_starts=1, select_max_n=20)
     tables, model = rom.run_steady(tmp_path, s)
+    # the larger design cross-validates only the configuration selected at n = 20
+    sel = tables["steady_field_selection"]
+    assert len(sel[sel.n == 24]) == 1
+    assert (
+        sel[sel.n == 24].iloc[0, 1:4].tolist()
+        == sel[(sel.n == 20) & sel.selected].iloc[0, 1:4].tolist()
+    )
     t4 = tables["table_6_4_steady_loo"]
     assert {"p/q", "C_X", "C_Z", "C_MY"} <= set(t4.quantity)
     pq = t4[(t4.quantity == "p/q") & (t4.metric == "relative")].iloc[0]
     assert pq.lower <= pq["median"] <= pq.upper and pq.dissertation_median == 0.051
     sel = tables["steady_field_selection"]
-    assert sel.selected.sum() == 1
-    best = sel.loc[sel.median_pq_mae.idxmin()]
-    assert bool(best.selected)
-    # the fitted model interpolates its training data (Kriging, all inputs kept)
+    assert sel.selected.sum() == 2
+    small = sel[sel.n == 20]
+    assert bool(small.loc[small.median_pq_mae.idxmin()].selected)
+    # direct loads interpolate their training data (Kriging); integrated loads are the
+    # functionals applied to the predicted field
     X = rom.design(24, s.seed).inputs
     cp, loads, failures = rom._steady_task((s.n_x, s.n_phi, X))
-    ok = [i for i in range(24) if i not in failures]
-    np.testing.assert_allclose(
-        model.predict_loads(X[ok])[:, 2], loads[:, 2], atol=1e-6 * np.abs(loads[:, 2]).max()
-    )
+    X = X[[i for i in range(24) if i not in failures]]
+    pred = model.predict_loads(X)
+    L = rom.steady_truth(s).functionals
+    for j, c in enumerate(model.choice_):
+        if c == "integrated":
+            np.testing.assert_allclose(pred[:, j], (model.predict_fields(X) @ L.T)[:, j])
+        else:
+            np.testing.assert_allclose(
+                pred[:, j], loads[:, j], atol=1e-6 * np.abs(loads[:, j]).max()
+            )
     # a rerun reads the verified pieces instead of recomputing
     from fsji_cases.studies._resume import reused_count
 
     before = reused_count()
     tables2, _ = rom.run_steady(tmp_path, s)
-    assert reused_count() - before == len(rom._STEADY_PARTS)
+    assert reused_count() - before == 2 * len(rom._STEADY_PARTS)
     pd.testing.assert_frame_equal(tables2["table_6_4_steady_loo"], t4)
 
 
