@@ -82,7 +82,9 @@ CAPTIONS = {
     "truth_failures.csv": "design points where the truth raised (outside its validity range)",
     "step_*.csv": "step responses (Fig. 6.3) and their LOO errors",
     "verification_*.csv": "verification signals and their errors",
-    "fig_6_9_claims.csv": "the Fig. 6.9 claims of Sec. 6.2.3, checked on the chirp maneuvers",
+    "claims_fig_6_9.csv": "the Fig. 6.9 claims of Sec. 6.2.3, checked on the chirp maneuvers",
+    "model_ranking.csv": "steady-only, linear, NCF, ED and EDC models ranked by their median RE "
+    "over the verification cases (ED/EDC: beyond the dissertation)",
 }
 
 #: Table 6.4 dissertation values: quantity -> (median, lower, upper)
@@ -1265,7 +1267,7 @@ def run_verification(out_dir: Path, s: Settings, ks, steady, executor=None, ed=N
         "verification_signals": signals,
         "verification_errors": errors,
         "table_6_7_verification": table_6_7(errors),
-        "fig_6_9_claims": fig_6_9_claims(errors),
+        "claims_fig_6_9": fig_6_9_claims(errors),
         "model_ranking": model_ranking(errors),
     }
     for name, df in tables.items():
