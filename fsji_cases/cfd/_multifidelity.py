@@ -15,6 +15,10 @@ Error metrics per left-out case (Table 4.2 layout): the normalized L2 norm of th
 profile error, and the relative error of the JI force per unit span
 ``F = int (p/p_inf - 1) dx`` and of its moment about the slot; medians with
 95 % bootstrap intervals (:func:`romkit.validation.bootstrap_median_ci`).
+
+With 7 training cases in 3 inputs the Kriging correlation lengths often end on a
+bound of ``theta_bounds`` (romkit's ``ThetaBoundWarning``); those warnings are
+silenced inside the leave-one-out loop, the errors say how good the fits are.
 """
 
 from __future__ import annotations
@@ -39,8 +43,23 @@ def functionals(x_rel=X_REL) -> np.ndarray:
 
 
 def _fit_predict(method, Xc, Pc, Xe, Pe, Xt):
+    import warnings
+
     from romkit import CoKriging, Kriging, MultiFidelityPOD, PODSurrogate
 
+    with warnings.catch_warnings():
+        # 7-point designs: theta often ends on a bound (said in the docstring)
+        from romkit._gp import ThetaBoundWarning
+
+        warnings.simplefilter("ignore", ThetaBoundWarning)
+        return _fit_predict_inner(
+            method, Xc, Pc, Xe, Pe, Xt, CoKriging, Kriging, MultiFidelityPOD, PODSurrogate
+        )
+
+
+def _fit_predict_inner(
+    method, Xc, Pc, Xe, Pe, Xt, CoKriging, Kriging, MultiFidelityPOD, PODSurrogate
+):
     if method == "kriging":
         m = PODSurrogate(regressor=Kriging(poly=0))
         return m.fit(Xe, Pe).predict(Xt)

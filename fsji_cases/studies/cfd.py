@@ -3,7 +3,7 @@
 ``fsji reproduce cfd`` draws its tables and figures from the compact results that
 ship inside the package (``fsji_cases/cfd/data``), so it runs on any machine
 without OpenFOAM; ``fsji reproduce cfd --rerun`` reruns the cases with
-OpenFOAM (through foamlib) into ``out_dir/cfd_cases`` (resumable: a finished
+OpenFOAM (through foamlib) into ``out_dir/cache/cfd_cases`` (resumable: a finished
 case is not rerun) and rebuilds the tables from them.
 
 Every CFD number here is a 2-D planar or axisymmetric **Euler** solution
@@ -31,6 +31,7 @@ Tables written into ``out_dir``:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -42,6 +43,44 @@ DESCRIPTION = (
     "Issue 18: rhoCentralFoam (2-D / axisymmetric Euler, shipped results; --rerun needs "
     "OpenFOAM) vs shock-expansion, tangent wedge and tangent cone; grid convergence"
 )
+
+SOURCE = (
+    "OpenFOAM rhoCentralFoam, 2-D planar / axisymmetric Euler and 2-D laminar slot jet on "
+    "this project's grids (shipped results), not the dissertation's 3-D FUN3D RANS"
+)
+RUN_TIME = ("~20 s (shipped data)", "~30 s (shipped data); --rerun: ~25 CPU-min")
+CAPTIONS = {
+    "fig_cfd_planar_wedge.png": "planar 10-deg wedge at incidence, Mach 3: rhoCentralFoam "
+    "wall p/p_inf vs the exact oblique shock / Prandtl-Meyer value",
+    "fig_cfd_planar_ogive.png": "planar vehicle outline (ogive + cylinder) at incidence, Mach 3: "
+    "CFD vs 2-D shock-expansion and the panel model's tangent-wedge kernel",
+    "fig_cfd_grid_convergence.png": "three-grid convergence of the planar ogive surface force, "
+    "observed order and Richardson estimate",
+    "fig_cfd_axisymmetric_vehicle.png": "baseline vehicle at alpha 0, Mach 2-4: axisymmetric "
+    "Euler wall pressure vs tangent wedge and tangent cone, axial-force coefficients",
+    "fig_cfd_slotjet_multifidelity.png": "slot jet on a flat plate: leave-one-out profiles of "
+    "the cheap model, expensive-only POD-Kriging and fused MF-POD; median errors with CIs",
+    "cfd_mf_ci.csv": "median LOO errors with bootstrap 95 % CIs per method (Table 4.2 layout)",
+    "cfd_*.csv": "data behind the CFD figures (see fsji_cases.studies.cfd)",
+}
+
+
+@dataclass(frozen=True)
+class CFDSettings:
+    """What the study's results depend on.
+
+    ``rerun`` reruns the OpenFOAM cases (else the shipped tables are drawn);
+    ``quick`` coarsens the rerun grids and the cheap design of the MF study.
+    """
+
+    quick: bool = False
+    n_cheap: int = 200
+
+
+def settings(quick: bool) -> CFDSettings:
+    """Return the study's settings (``quick``: 60 cheap samples, coarse rerun grids)."""
+    return CFDSettings(quick=quick, n_cheap=60 if quick else 200)
+
 
 #: Faces closer than this fraction of the chord to the leading edge are left out
 #: of the planar error norms (the scheme smears the leading-edge shock over them).
@@ -109,7 +148,7 @@ def multifidelity_tables(profiles: pd.DataFrame, *, quick: bool = False) -> dict
     samples = profiles.groupby("sample", sort=True)
     X = np.array([[g["mach"].iloc[0], g["pr"].iloc[0], g["width"].iloc[0]] for _, g in samples])
     P = np.array([g["p_cfd"].to_numpy() for _, g in samples])
-    errors, preds = loo_study(X, P, n_cheap=60 if quick else 200)
+    errors, preds = loo_study(X, P, n_cheap=settings(quick).n_cheap)
     return {"cfd_mf_errors": errors, "cfd_mf_ci": ci_table(errors), "cfd_mf_loo_profiles": preds}
 
 
@@ -122,14 +161,15 @@ def _tables(quick: bool, executor, rerun: bool, out_dir: Path) -> dict[str, pd.D
 
     if not foam_available():  # foamlib missing or no OpenFOAM installation
         raise FoamNotFoundError(INSTALL_HINT)
-    results = db.run_database(out_dir / "cfd_cases", executor, quick=quick)
+    # every case checks its own settings hash (a case of other settings is rerun)
+    results = db.run_database(out_dir / "cache" / "cfd_cases", executor, quick=quick)
     tables = db.build_tables(results)
-    db.save_tables(tables, out_dir / "cfd_data")
+    db.save_tables(tables, out_dir / "cache" / "cfd_data")  # same layout as the shipped data
     return tables
 
 
 def run(out_dir: Path, *, quick: bool = False, executor=None, rerun: bool = False):
-    """Write the CFD comparison tables and figures into ``out_dir``.
+    """Write the CFD comparison tables into ``out_dir`` (figures: :mod:`paper_figures.cfd`).
 
     Parameters
     ----------
@@ -162,7 +202,4 @@ def run(out_dir: Path, *, quick: bool = False, executor=None, rerun: bool = Fals
     tables.update(multifidelity_tables(raw["slotjet_profiles"], quick=quick))
     for name, df in tables.items():
         atomic_to_csv(df, out_dir / f"{name}.csv", index=False)
-    from paper_figures import cfd as figs
-
-    figs.draw(out_dir)
     return tables

@@ -160,9 +160,10 @@ def test_shipped_grid_study_has_three_grids(shipped):
 
 # ------------------------------------------------------------------ study and CLI
 def test_cfd_study_draws_from_the_shipped_data(tmp_path):
-    from fsji_cases.studies import cfd
+    from fsji_cases.studies import reproduce
 
-    tables = cfd.run(tmp_path)
+    report = reproduce("cfd", tmp_path)
+    tables = report.tables
     assert {"cfd_planar_errors", "cfd_axisym_loads", "cfd_grid_convergence"} <= set(tables)
     err = tables["cfd_planar_errors"]
     assert (err["rms_shock_expansion"] >= 0).all()
@@ -195,3 +196,26 @@ def test_tiny_wedge_case_runs_and_is_not_rerun(tmp_path):
     again = run_case(case, tmp_path)  # finished: read back, not rerun
     assert again.meta == res.meta
     assert not (tmp_path / case.name).exists()  # fields removed, compact result kept
+
+
+# ------------------------------------------------------------------ multi-fidelity slot jet
+def test_fusion_recovers_a_scaled_cheap_model_that_expensive_only_kriging_misses():
+    from fsji_cases.cfd._multifidelity import ci_table, loo_study
+    from fsji_cases.cfd._slotjet import design, model_profile
+
+    X = design(8, 3)
+    # an "expensive" level that is exactly 1.5 x the cheap model's interaction
+    P = np.array([1.0 + 1.5 * (model_profile(*x) - 1.0) for x in X])
+    errors, preds = loo_study(X, P, n_cheap=40)
+    med = errors.groupby("method")["l2"].median()
+    assert med["fused"] < 0.5 * med["kriging"]
+    assert set(preds["method"]) == {"cfd", "cheap", "kriging", "fused"}
+    ci = ci_table(errors)
+    assert (ci["lower"] <= ci["median"]).all() and (ci["median"] <= ci["upper"]).all()
+
+
+def test_slot_jet_case_resolves_the_slot():
+    from fsji_cases.cfd import slot_jet_case
+
+    case = slot_jet_case(3.0, 5.0, 0.5e-3, n_x=100, n_y=44)
+    assert case.block_cells()[1] >= 6 and case.jet_block == 1 and case.mu > 0
