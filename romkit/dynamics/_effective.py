@@ -13,7 +13,6 @@ from threadpoolctl import threadpool_limits
 from ._base import SignalModel
 from ._perbin import (
     PerBinSolver,
-    fitted_output,
     project_offset,
     reconstruct_kernels,
     term_table,
@@ -475,24 +474,17 @@ class EffectiveDynamics(SignalModel):
             Wh = np.broadcast_to(sfft.fft(w)[: g.K, None], (g.n_man, g.K, 1))
         changes = []
         c = np.zeros(g.n_out)
-        fit_w = None
         scale = max(np.linalg.norm(y), 1e-300)
         for it in range(n_iter):
             Yh = sfft.fft(np.concatenate([y, tail], axis=1), axis=1)[:, : g.K]  # (N, K, n_out)
-            spec = None
             if Wh is None:
-                coef = solver.solve(Yh)
+                coef, spec = solver.solve(Yh)
             else:
-                both = solver.solve(np.concatenate([Yh, Wh], axis=2))
-                c, coef, spec, fit_w = project_offset(
-                    solver.Xe, solver.terms, both, Yh, Wh, g.P, fit_w
-                )
+                both, fit_all = solver.solve(np.concatenate([Yh, Wh], axis=2))
+                c, coef, spec = project_offset(both, fit_all, Yh, Wh, g.P)
             if it == n_iter - 1:
                 break
-            if spec is None:
-                fitted = fitted_output(solver.Xe, solver.terms, coef, g.K, g.P)
-            else:
-                fitted = sfft.irfft(spec, g.P, axis=1)
+            fitted = sfft.irfft(spec, g.P, axis=1)
             new_tail = fitted[:, g.n :]
             change = np.linalg.norm(new_tail - tail) / scale
             if g.warmup:

@@ -190,7 +190,16 @@ class PerBinSolver:
         )
 
     def solve(self, Yh):
-        """Coefficients of every term, ``(n_terms, n_outputs)``, for spectra ``(N, K, n_out)``."""
+        """Solve for the output spectra ``Yh`` ``(N, K, n_rhs)``.
+
+        Returns
+        -------
+        coef : ndarray, shape (n_terms, n_rhs)
+            Coefficients of every term.
+        fit : ndarray, shape (N, K, n_rhs)
+            The model's spectra of the training maneuvers, ``A_k c_k`` per bin
+            (obtained from the per-bin blocks, not by re-summing the terms).
+        """
         if self.kind == "primal":
             return self._solve_primal(Yh)
         return self._solve_dual(Yh)
@@ -225,6 +234,7 @@ class PerBinSolver:
         K, O = self.K, int(self.counts.max())
         lay = self._layout
         coef_pad = np.zeros((K, O, Yh.shape[2]), complex)
+        fit = np.empty((K, n_man, Yh.shape[2]), complex)
         step = max(1, int(CHUNK_BYTES // (16 * n_man * O * 2)))
         XeT = np.ascontiguousarray(self.Xe.T)  # (columns, N): per-bin blocks are contiguous
         first = self._ops is None
@@ -241,8 +251,11 @@ class PerBinSolver:
                 W = self._primal_operator(lay, b, Bm, Bc)
                 if keep and self.multi_pass:
                     self._ops[b0] = W
-            coef_pad[b] = (W @ rhs) * lay.wpad[b][:, :, None]
-        return coef_pad[self.terms.k[lay.order], lay.pos][np.argsort(lay.order)]
+            scaled = W @ rhs  # c / w
+            coef_pad[b] = scaled * lay.wpad[b][:, :, None]
+            fit[b] = np.swapaxes(Bm, 1, 2) @ scaled  # A_k c_k = (A_k w) (c / w)
+        coef = coef_pad[self.terms.k[lay.order], lay.pos][np.argsort(lay.order)]
+        return coef, fit.transpose(1, 0, 2)
 
     # ------------------------------------------------------------------ dual
     def _dual_gram(self, X1):
@@ -257,7 +270,7 @@ class PerBinSolver:
         lam = self.ridge * (tr / n_pen + RCOND * self.gscale)
         idx = np.arange(gram.shape[1])
         gram[:, idx, idx] += lam[:, None]
-        return gram
+        return gram, lam
 
     def _solve_dual(self, Yh):
         """Kernel-ridge form per bin.
@@ -271,14 +284,16 @@ class PerBinSolver:
         X1 = np.ascontiguousarray(self.X[:, :, :K].transpose(2, 0, 1))  # (K, N, n_in)
         Yk = Yh.transpose(1, 0, 2)  # (K, N, n_out)
         if self._ops is None:
-            gram = self._dual_gram(X1)
+            gram, lam = self._dual_gram(X1)
             inv = _singular(np.linalg.inv, gram) if self.multi_pass else None
-            self._ops = (gram, inv)
-        gram, inv = self._ops
+            self._ops = (gram, lam, inv)
+        gram, lam, inv = self._ops
         rhs = Yk if self.order == 1 else np.concatenate([Yk, X1], axis=2)
         Z = inv @ rhs if inv is not None else _singular(np.linalg.solve, gram, rhs)
         if self.order == 1:
-            return dual_coef(self.Xe, self.terms, Z)
+            # fitted A c = A A^H Z = (gram - lambda) Z
+            fit = gram @ Z - lam[:, None, None] * Z
+            return dual_coef(self.Xe, self.terms, Z), fit.transpose(1, 0, 2)
         n_out = Yk.shape[2]
         Zy, Zx = Z[:, :, :n_out], Z[:, :, n_out:]
         X1h = np.conj(np.swapaxes(X1, 1, 2))
@@ -288,7 +303,9 @@ class PerBinSolver:
         coef = dual_coef(self.Xe, self.terms, alpha) * self.terms.fac[:, None]
         lin = self.terms.typ == 0
         coef[lin] = beta[self.terms.k[lin], self.terms.i[lin]]
-        return coef
+        # fitted A_q c_q + X_1 beta = (gram - lambda) alpha + X_1 beta (weighted gram)
+        fit = gram @ alpha - lam[:, None, None] * alpha + X1 @ beta
+        return coef, fit.transpose(1, 0, 2)
 
 
 def quadratic_gram(X, P, K, n_freq):
@@ -355,12 +372,13 @@ def fitted_output(Xe, terms: Terms, coef, K, P):
     return sfft.irfft(fitted_spectrum(Xe, terms, coef, K), P, axis=1)
 
 
-def project_offset(Xe, terms: Terms, coef_all, Yh, Wh, P, fit_w=None):
+def project_offset(coef_all, fit_all, Yh, Wh, P):
     """Output offset by variable projection.
 
     The per-bin systems were solved for the output spectra ``Yh`` and for the
     spectrum ``Wh`` of the offset's shape on the padded grid (the same linear
-    solution operator ``S``). With ``theta(c) = S (y - c w)`` the residual is
+    solution operator ``S``; ``coef_all`` and the fitted spectra ``fit_all``
+    hold both, outputs first). With ``theta(c) = S (y - c w)`` the residual is
     ``r_y - c r_w``; the real ``c`` minimizing its energy over all bins
     (Parseval: bins ``0 < k < P/2`` counted twice) is
     ``Re sum conj(r_w) r_y / sum |r_w|^2``, and ``theta = S y - c S w``.
@@ -371,15 +389,10 @@ def project_offset(Xe, terms: Terms, coef_all, Yh, Wh, P, fit_w=None):
     coef : ndarray, shape (n_terms, n_out)
     fitted : ndarray, shape (N, K, n_out)
         Spectra of the kernels' response (without the offset).
-    fit_w : ndarray, shape (N, K, 1)
-        Fitted spectra of the offset shape (pass it back on the next call with
-        the same regressors: ``S w`` does not change).
     """
     K = Yh.shape[1]
     n_out = Yh.shape[2]
-    fit_y = fitted_spectrum(Xe, terms, coef_all[:, :n_out], K)
-    if fit_w is None:
-        fit_w = fitted_spectrum(Xe, terms, coef_all[:, n_out:], K)
+    fit_y, fit_w = fit_all[:, :, :n_out], fit_all[:, :, n_out:]
     ry = Yh - fit_y
     rw = Wh - fit_w
     wk = np.full(K, 2.0)
@@ -391,7 +404,7 @@ def project_offset(Xe, terms: Terms, coef_all, Yh, Wh, P, fit_w=None):
     ref = float(np.einsum("k,nk->", wk, np.abs(Wh[:, :, 0]) ** 2))
     c = num / den if den > 1e-10 * max(ref, 1e-300) else np.zeros(n_out)
     coef = coef_all[:, :n_out] - coef_all[:, n_out:] * c
-    return c, coef, fit_y - fit_w * c, fit_w
+    return c, coef, fit_y - fit_w * c
 
 
 class Kernels(NamedTuple):

@@ -254,3 +254,28 @@ def test_fit_and_predict_do_not_depend_on_the_blas_thread_count():
             fits.append((ed.kernel2_freq_, ed.predict(U[0])))
     np.testing.assert_array_equal(fits[0][0], fits[1][0])
     np.testing.assert_array_equal(fits[0][1], fits[1][1])
+
+
+@pytest.mark.parametrize(
+    "order, n_man, ridge", [(1, 30, 0.0), (2, 40, 0.0), (2, 8, 1e-3), (1, 1, 1e-3)]
+)
+def test_per_bin_fitted_spectra_equal_the_term_sum(order, n_man, ridge):
+    """The solver's fitted spectra (from the per-bin blocks / Gram matrices) equal A c."""
+    from scipy import fft as sfft
+
+    from romkit.dynamics._perbin import PerBinSolver, fitted_spectrum, term_table
+
+    n, P, K = 10, 20, 11
+    U = RNG.standard_normal((n_man, n, 1))
+    Y = RNG.standard_normal((n_man, n, 2))
+    X = sfft.fft(U, P, axis=1).transpose(0, 2, 1)
+    Xe = np.concatenate([X.reshape(n_man, P), np.ones((n_man, 1)), np.zeros((n_man, 1))], axis=1)
+    terms = term_table(order, None, P, K, 1)
+    counts = np.bincount(terms.k, minlength=K)
+    solver = PerBinSolver(X, Xe, terms, counts, ridge, order, None, multi_pass=True)
+    Yh = sfft.fft(np.concatenate([Y, 0 * Y], axis=1), axis=1)[:, :K]
+    coef, fit = solver.solve(Yh)
+    assert solver.kind == ("primal" if n_man >= counts.max() else "dual")
+    np.testing.assert_allclose(
+        fit, fitted_spectrum(Xe, terms, coef, K), atol=1e-9 * np.abs(fit).max()
+    )
