@@ -153,7 +153,10 @@ class EffectiveDynamics(SignalModel):
         over the penalized columns of bin ``k``. With ``order=2`` only the
         second-order coefficients are penalized (a large ridge tends to ED, not
         to zero); with ``order=1`` the first-order ones. Required (``> 0``) when
-        there are fewer maneuvers than unknowns per bin.
+        there are fewer maneuvers than unknowns per bin. The penalty is the same
+        for every lag; for decaying, smooth (stable-spline TC / DC) priors tuned
+        by marginal likelihood use :class:`RegularizedVolterra`: a prior over
+        lags couples all frequency bins, which this per-bin solver keeps apart.
     steady_model : fitted regressor with ``predict`` or callable, optional
         Nonlinear steady state ``u (n_steps, n_inputs) -> y_ss``; enables the
         EDC / EDVC zero-frequency correction.
