@@ -12,6 +12,7 @@ from romkit.dynamics import (
     KernelLOOResult,
     KernelSurrogate,
     NonlinearCorrection,
+    RegularizedVolterra,
     StepResponseModel,
     TimeVolterra,
 )
@@ -480,6 +481,7 @@ def test_all_models_follow_the_estimator_contract():
             causal=True,
         ),
         KernelSurrogate(regressor=LinearRegression(), kind="impulse", dt=0.3),
+        RegularizedVolterra(order=2, memory=7, memory2=3, prior="dc", dt=0.2),
     ]
     for m in models:
         c = clone(m)
