@@ -179,9 +179,10 @@ def draw_verification(out_dir: Path) -> Path | None:
             ax.set_ylabel(out.replace("C_", "$C_{") + "}$" if out.startswith("C_") else out)
             ax.set_title(case, fontsize=9)
             ax.set_xlabel("time (s)")
-    axes[0, 0].legend(fontsize=7, ncol=5, loc="lower left")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.suptitle(f"Unsteady ROM verification at 21.3 km, Mach 3 ({STAND_IN})", y=1.0)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.985))
+    fig.legend(handles, labels, loc="upper center", ncol=5, fontsize=8, bbox_to_anchor=(0.5, 0.99))
     return savefig(fig, Path(out_dir) / "fig_6_9_verification.png")
 
 

@@ -59,7 +59,7 @@ SOURCE = (
     "engineering-level stand-in for CFD (FUN3D RANS): AeroModel3D steady loads and "
     "UnsteadyLoads (local indicial aerodynamics, transient jet interaction)"
 )
-RUN_TIME = ("~1-2 min", "~20-30 min")
+RUN_TIME = ("~0.5 min (4 min at load 11)", "~10 min at load 11")
 CAPTIONS = {
     "fig_6_1_inputs.png": "Fig. 6.1 analogue: the clustered LHS design in the Table 6.2 inputs",
     "fig_6_2_pressure.png": "Fig. 6.2 analogue: truth vs leave-one-out ROM pressure at the "
