@@ -54,7 +54,7 @@ __all__ = [
 ]
 
 #: Name of the subfolder of a study's output folder that holds all caches.
-CACHE_DIR = "cache"
+CACHE_DIR = "cache"  # same as fsji_cases.studies.CACHE_DIR
 _CHECK_SUFFIX = ".sha256"
 _REUSED = [0]
 
@@ -68,7 +68,11 @@ class OutputInUseError(RuntimeError):
 
 
 def reused_count() -> int:
-    """Return the number of cached pieces reused by :class:`PieceStore` objects in this process."""
+    """Return the number of cached pieces reused by :class:`PieceStore` objects in this process.
+
+    A piece read back through the store object that wrote it (e.g. a sample shared
+    by two boxes of one run) is not counted: only work of an earlier run not redone.
+    """
     return _REUSED[0]
 
 
@@ -118,6 +122,7 @@ class PieceStore:
 
     def __init__(self, out_dir, settings, *, name: str = "pieces"):
         self.key = settings_key(settings)
+        self._saved: set[str] = set()  # written through this object: reading is no reuse
         self.root = Path(out_dir) / CACHE_DIR / f"{name}-{self.key}"
         self.root.mkdir(parents=True, exist_ok=True)
         stamp = self.root / "settings.json"
@@ -199,7 +204,7 @@ class PieceStore:
         except Exception as exc:  # noqa: BLE001 - any unreadable piece is recomputed
             self._invalid(name, f"unreadable ({type(exc).__name__}: {exc})")
             return None
-        if count:
+        if count and str(p) not in self._saved:
             _REUSED[0] += 1
         return obj
 
@@ -224,6 +229,7 @@ class PieceStore:
             atomic_write_bytes(p, obj)
         digest, size = _digest(p)
         atomic_write_text(c, f"{digest} {size}\n")
+        self._saved.add(str(p))
         return obj
 
     def get(self, name: str, make, **kwargs):

@@ -8,6 +8,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import fft as sfft
 from sklearn.utils.validation import check_is_fitted
+from threadpoolctl import threadpool_limits
 
 from ._base import SignalModel
 from ._perbin import (
@@ -128,6 +129,11 @@ class EffectiveDynamics(SignalModel):
       of the training length. :attr:`acausal_fraction_` tells how much of the
       first-order kernel the causal prediction drops.
 
+    The per-bin solves run with one BLAS thread, so a fit gives the same numbers
+    in any process (serial, worker pool, Dask), whatever the machine's thread
+    settings: the near-square systems amplify round-off, and a multi-threaded
+    BLAS sums in a thread-count dependent order.
+
     When a bin's system is not determined by the data, the fit says so with an
     :class:`IdentifiabilityWarning` that gives the numbers (unknowns,
     maneuvers, unexcited directions): never a silent extrapolation.
@@ -193,7 +199,11 @@ class EffectiveDynamics(SignalModel):
         Time step (for :attr:`frequencies_` and ``band_hz``).
     causal : bool, default True
         Default of :meth:`predict` (see above); ``predict(u, causal=...)``
-        overrides it for one call.
+        overrides it for one call. Use ``causal=False`` when the records to
+        predict are maneuvers of the training length (the padded-grid model of
+        Sec. 6.3.1): there the two-sided kernels are much more accurate (MSD of
+        Sec. 6.3, A0 = 1: EDV free-run RMSE 9e-6 two-sided vs 5e-4 causal), while
+        the causal part is the model for long records (Silverbox).
 
     Attributes
     ----------
@@ -440,7 +450,11 @@ class EffectiveDynamics(SignalModel):
         solver = PerBinSolver(
             X, Xe, terms, counts, ridge, self.order, g.n_freq, multi_pass=self.tail == "fit"
         )
-        passes = self._solve_passes(solver, y, g)
+        # one BLAS thread: the near-square per-bin systems amplify round-off, and the
+        # summation order of a multi-threaded BLAS depends on the thread count, so a fit in
+        # a serial run and in a worker process (one thread) would differ (MSD EDV: 2.9 %)
+        with threadpool_limits(limits=1, user_api="blas"):
+            passes = self._solve_passes(solver, y, g)
         self._warn_rank(solver, int(counts.max()))
         kern = reconstruct_kernels(terms, passes.coef, g.P, g.memory, g.n_out, g.n_in, self.order)
         self._store(kern, g, off, passes, dt, int(counts.max()))
@@ -461,17 +475,24 @@ class EffectiveDynamics(SignalModel):
             Wh = np.broadcast_to(sfft.fft(w)[: g.K, None], (g.n_man, g.K, 1))
         changes = []
         c = np.zeros(g.n_out)
+        fit_w = None
         scale = max(np.linalg.norm(y), 1e-300)
         for it in range(n_iter):
             Yh = sfft.fft(np.concatenate([y, tail], axis=1), axis=1)[:, : g.K]  # (N, K, n_out)
+            spec = None
             if Wh is None:
                 coef = solver.solve(Yh)
             else:
                 both = solver.solve(np.concatenate([Yh, Wh], axis=2))
-                c, coef = project_offset(solver.Xe, solver.terms, both, Yh, Wh, g.P)
+                c, coef, spec, fit_w = project_offset(
+                    solver.Xe, solver.terms, both, Yh, Wh, g.P, fit_w
+                )
             if it == n_iter - 1:
                 break
-            fitted = fitted_output(solver.Xe, solver.terms, coef, g.K, g.P)
+            if spec is None:
+                fitted = fitted_output(solver.Xe, solver.terms, coef, g.K, g.P)
+            else:
+                fitted = sfft.irfft(spec, g.P, axis=1)
             new_tail = fitted[:, g.n :]
             change = np.linalg.norm(new_tail - tail) / scale
             if g.warmup:
@@ -530,10 +551,11 @@ class EffectiveDynamics(SignalModel):
         self.n_inputs_, self.n_outputs_, self.n_steps_ = g.n_in, g.n_out, g.n
         neg = self.lags_.size // 2
         h2 = self.kernel2_two_sided_
-        self._qfactors = {
-            False: None if h2 is None else quadratic_factors(h2),
-            True: None if h2 is None else quadratic_factors(h2[neg:, neg:]),
-        }
+        with threadpool_limits(limits=1, user_api="blas"):
+            self._qfactors = {
+                False: None if h2 is None else quadratic_factors(h2),
+                True: None if h2 is None else quadratic_factors(h2[neg:, neg:]),
+            }
 
     # --------------------------------------------------------------- predict
     def _predict_one(self, u, causal=True):

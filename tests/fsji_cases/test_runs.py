@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fsji_cases.studies import STUDIES, available_studies
+from fsji_cases.studies import available_studies
 from fsji_cases.studies._resume import (
     OutputInUseError,
     PieceStore,
@@ -54,6 +54,9 @@ def test_store_round_trip_and_reuse_count(tmp_path):
     store.save("sub/s.json", {"v": [1, 2]})
     store.save("a.npz", {"x": np.arange(4.0)})
     before = reused_count()
+    pd.testing.assert_frame_equal(store.load("t.csv"), df)
+    assert reused_count() == before  # written through this store: not a reuse
+    store = PieceStore(tmp_path, {"n": 3})  # a new run opens its own store
     pd.testing.assert_frame_equal(store.load("t.csv"), df)
     assert store.load("sub/s.json") == {"v": [1, 2]}
     np.testing.assert_array_equal(store.load("a.npz")["x"], np.arange(4.0))
@@ -315,6 +318,14 @@ def test_cli_reports_reuse_figures_and_writes_the_index(tmp_path, capsys):
     assert "kriging: 4 tables, 1 figure (reused 6 cached pieces)" in again
     index = (tmp_path / "index.md").read_text()
     assert "## kriging" in index and "`fig_kriging_demo.png`" in index
+    assert "Last run: --quick" in index and "Not listed" not in index
+    # a file of an earlier version (or other settings) is not listed as a result
+    old = tmp_path / "kriging" / "kriging_demo.png"
+    old.write_bytes(b"old")
+    os.utime(old, (1e9, 1e9))
+    assert main(args) == 0
+    index = (tmp_path / "index.md").read_text()
+    assert "Not listed: 1 older files" in index and "| `kriging_demo.png`" not in index
     assert "Source of the numbers: analytic stand-in" in index
     assert "cache" not in {p.name for p in (tmp_path / "kriging").glob("*.csv")}
 
@@ -326,6 +337,8 @@ def test_index_numbers_and_claims(tmp_path):
     assert dissertation_number("fig_7_14_15_responses.png") == "Figs. 7.14-7.15"
     assert dissertation_number("table_7_2_flight_percent.csv") == "Table 7.2"
     assert dissertation_number("fig_kriging_demo.png") == ""
+    assert dissertation_number("table_6_4.csv") == "Table 6.4"
+    assert dissertation_number("fig_6_4_9_verification.png") == "Figs. 6.4-6.9"
     d = tmp_path / "stability"
     d.mkdir()
     pd.DataFrame(
@@ -339,22 +352,25 @@ def test_index_numbers_and_claims(tmp_path):
     assert "piece.csv" not in text
 
 
-def test_every_study_follows_the_protocol():
-    import importlib
+#: Studies on the whole protocol (the others have at least DESCRIPTION, run and draw).
+FULL_PROTOCOL = ("kriging", "msd", "flight", "ji", "stability")
 
+
+def test_every_study_follows_the_protocol():
     from fsji_cases.studies import figure_module, load_study
 
-    for name in STUDIES:
-        if importlib.util.find_spec(STUDIES[name]) is None:
-            continue
+    for name in available_studies():
         module = load_study(name)
-        for attr in ("DESCRIPTION", "SOURCE", "RUN_TIME", "CAPTIONS", "settings", "run"):
+        assert isinstance(module.DESCRIPTION, str) and callable(module.run), name
+        assert callable(figure_module(name).draw), name
+        if name not in FULL_PROTOCOL:
+            continue
+        for attr in ("SOURCE", "RUN_TIME", "CAPTIONS", "settings"):
             assert hasattr(module, attr), (name, attr)
         for quick in (True, False):
             st = module.settings(quick)
             with pytest.raises(AttributeError):  # frozen dataclass
                 setattr(st, next(iter(st.__dataclass_fields__)), None)
-        assert callable(figure_module(name).draw)
 
 
 def test_vehicle_factory_refuses_unknown_names():
@@ -363,3 +379,18 @@ def test_vehicle_factory_refuses_unknown_names():
     assert make_vehicle("finned").fins and not make_vehicle("baseline").fins
     with pytest.raises(ValueError, match="`vehicle` must be one of baseline, finned; got 'fined'"):
         vehicle_model("fined")
+
+
+def test_progress_in_a_log_ends_each_stage_with_a_line(capsys):
+    from fsji_cases.studies._progress import progress_bar
+
+    with progress_bar(3, "demo stage", unit="fit", every=0.0) as bar:
+        for _ in range(3):
+            bar.update(1)
+    err = capsys.readouterr().err.strip().splitlines()  # stderr is not a terminal here
+    assert err[-1].startswith("[fsji] demo stage: 3/3 fits in ")
+    assert "[fsji] demo stage: 1/3 fits" in err  # intermediate lines, no carriage returns
+    assert not any("\r" in line for line in err)
+    with progress_bar(0, "nothing to do"):
+        pass
+    assert capsys.readouterr().err == ""
