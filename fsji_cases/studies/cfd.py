@@ -41,7 +41,8 @@ from romkit.utils import atomic_to_csv
 
 DESCRIPTION = (
     "Issue 18: rhoCentralFoam (2-D / axisymmetric Euler, shipped results; --rerun needs "
-    "OpenFOAM) vs shock-expansion, tangent wedge and tangent cone; grid convergence"
+    "OpenFOAM) vs shock-expansion, tangent wedge and tangent cone; grid convergence; "
+    "slot-jet multi-fidelity on laminar CFD"
 )
 
 SOURCE = (
