@@ -43,6 +43,24 @@ numbered one of the dissertation is ``fig_<chapter>_<number>_<what>.png`` /
 
 Vehicle models are built with :func:`fsji_cases.studies._vehicles.vehicle_model`,
 which refuses unknown vehicle names.
+
+Adopting the protocol in a study (checklist)
+--------------------------------------------
+1. ``settings(quick)`` returns a frozen dataclass; nothing else the numbers
+   depend on is read inside ``run`` (tests override it with ``monkeypatch``).
+2. ``store = PieceStore(out_dir, settings(quick))``; every long loop is
+   ``executor_map(task, todo, executor, on_result=save)`` with ``todo`` the pieces
+   for which ``store.load(name)`` returned ``None`` and ``save`` calling
+   ``store.save(name, result)`` (in the parent, so that remote workers need no
+   shared disk). Never read a cached file with ``pd.read_csv`` directly.
+3. ``run`` writes the deliverable tables with ``atomic_to_csv`` into ``out_dir``
+   under the file-name scheme above and does not draw; ``paper_figures.<mod>.draw``
+   returns the paths it wrote.
+4. ``DESCRIPTION``, ``SOURCE``, ``RUN_TIME``, ``CAPTIONS`` feed ``fsji list``,
+   ``fsji reproduce --help`` and ``<out>/index.md``; a table with a ``holds``
+   column is listed there as the study's checked claims.
+5. Extra keyword options of ``run`` (e.g. ``rerun`` of ``cfd``) pass through
+   :func:`reproduce`.
 """
 
 from __future__ import annotations
@@ -53,6 +71,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+#: Subfolder of a study's output folder that holds caches (see ``_resume``), and the
+#: record of the last run in it.
+CACHE_DIR = "cache"
+LAST_RUN = "last_run.json"
+
 # study name -> module; the order is the order `fsji reproduce` (no name) runs them
 STUDIES: dict[str, str] = {
     "kriging": "fsji_cases.studies.kriging_demo",
@@ -62,6 +85,7 @@ STUDIES: dict[str, str] = {
     "stability": "fsji_cases.studies.stability",
     "rom": "fsji_cases.studies.rom",
     "cfd": "fsji_cases.studies.cfd",
+    "sensitivity": "fsji_cases.studies.sensitivity",
 }
 
 
@@ -140,14 +164,30 @@ def reproduce(name: str, out_dir, *, quick: bool = False, executor=None, **optio
     for the duration, so a second run into the same folder stops with a message.
     """
     from fsji_cases.studies._resume import reused_count, study_lock
+    from romkit.utils import atomic_write_json
 
     module = load_study(name)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with study_lock(out_dir):
+        started = time.time()
         before = reused_count()
         tables = module.run(out_dir, quick=quick, executor=executor, **options)
         figures = list(figure_module(name).draw(out_dir))
         reused = reused_count() - before
-    return StudyReport(name, out_dir, tables, figures, reused, time.perf_counter() - t0)
+        report = StudyReport(name, out_dir, tables, figures, reused, time.perf_counter() - t0)
+        # what the last run wrote: the results index lists only files written since
+        atomic_write_json(
+            out_dir / CACHE_DIR / LAST_RUN,
+            {
+                "study": name,
+                "quick": bool(quick),
+                "started": started,
+                "finished": time.time(),
+                "tables": len(tables),
+                "figures": len(figures),
+                "reused": reused,
+            },
+        )
+    return report
