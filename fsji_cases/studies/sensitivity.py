@@ -29,10 +29,15 @@ and figure written here says so.
 - ``frequency.csv`` / ``frequency_summary.csv`` (Sec. 5.4, finless): pitch, bending
   and jet-pulse histories at reduced frequencies 0.01, 0.1, 1 (Eq. 5.1) with the
   memory model and the quasi-steady model;
-- figures ``fig_5_2_step_linearity.png`` (Figs. 5.2-5.8), ``fig_8_3_step_responses.png``
-  (Figs. 8.3-8.9), ``fig_8_6_amplification.png`` (Figs. 8.6-8.9),
-  ``fig_5_9_sweeps.png`` (Figs. 5.9-5.16), ``fig_5_17_frequency.png`` (Figs.
-  5.17-5.21), drawn afterwards by :func:`paper_figures.sensitivity.draw`.
+- ``fig_5_20_21_jet_pulse_overlay.csv`` (Figs. 5.20-5.21): the jet-pulse half-period
+  responses, jet-on and inverted jet-off, normalized by the quasi-steady change
+  (:func:`jet_pulse_overlay`);
+- figures ``fig_5_2_8_step_linearity.png`` (Figs. 5.2-5.8),
+  ``fig_8_3_9_step_responses.png`` (Figs. 8.3-8.9), ``fig_8_6_9_amplification.png``
+  (Figs. 8.6-8.9), ``fig_5_9_16_sweeps.png`` (Figs. 5.9-5.16),
+  ``fig_5_17_19_frequency.png`` (Figs. 5.17-5.19) and
+  ``fig_5_20_21_jet_pulse_overlay.png`` (Figs. 5.20-5.21), drawn afterwards by
+  :func:`paper_figures.sensitivity.draw`.
 
 Pieces (one CSV per simulated case) are cached in a
 :class:`~fsji_cases.studies._resume.PieceStore` under ``cache/``.
@@ -49,7 +54,7 @@ response (surface + thrust) of each case, which is what the vehicle feels.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -68,20 +73,31 @@ DESCRIPTION = (
 SOURCE = "engineering-level unsteady model (stand-in for the dissertation's FUN3D RANS)"
 RUN_TIME = ("~1 min", "~2 min")
 CAPTIONS = {
-    "fig_5_2_*": "Table 5.3 double steps and coupled steps vs their linear approximation "
-    "(Figs. 5.2-5.8 analogs, finless)",
-    "fig_8_3_*": "Table 8.2 step responses, finless vs finned (Figs. 8.3-8.9 analogs)",
-    "fig_8_6_*": "JI amplification factors of lift and moment over time (Figs. 8.6-8.9)",
-    "fig_5_9_*": "Table 5.6 sweeps of the alpha and jet step responses (Figs. 5.9-5.16)",
-    "fig_5_17_*": "pitch, bending and jet pulses at k = 0.01, 0.1, 1 (Figs. 5.17-5.21)",
+    "fig_5_2_8_*": "Table 5.3 double steps and coupled steps vs their linear approximation "
+    "(finless, Mach 3, 70 kft)",
+    "fig_8_3_9_*": "Table 8.2 step responses, finless vs finned (Fig. 8.5, Mach contours, "
+    "not reproduced)",
+    "fig_8_6_9_*": "JI amplification factors K - 1 of lift and moment over time, finless vs "
+    "finned, Table 8.2 jet cases",
+    "fig_5_9_16_*": "Table 5.6 sweeps (altitude, Mach, initial alpha, initial jet pressure) of "
+    "the 8.8 deg alpha and 1.47 MPa jet step responses, finned",
+    "fig_5_17_19_*": "sinusoidal pitch and bending at k = 0.01, 0.1, 1, memory vs "
+    "quasi-steady, normalized by max |quasi-steady|",
+    "fig_5_20_21_*.png": "jet-pulse responses at k = 0.01, 0.1, 1: jet-on and inverted jet-off "
+    "half periods overlaid, one curve per cycle",
+    "fig_5_20_21_*.csv": "data of Figs. 5.20-5.21: normalized jet-on and inverted jet-off "
+    "half-period responses per k, cycle and model",
     "table_5_4_*": "relative error of 2 x single step vs double step, ours vs Table 5.4",
     "table_5_5_*": "relative error of superposed vs coupled steps, ours vs Table 5.5",
-    "table_8_2_*": "steady / min / max JI amplification per case, ours vs Sec. 8.2 text",
-    "step_responses.csv": "lift and moment histories of every Table 5.3 / 8.2 step case",
-    "amplification.csv": "K(t) of lift and moment for the Table 8.2 jet cases",
-    "sweeps.csv": "step-response histories of the Table 5.6 sweeps",
+    "table_8_2_*": "steady / min / max JI amplification per Table 8.2 case, ours vs Sec. 8.2 text",
+    "step_responses.csv": "lift and moment histories of every Table 5.3 / 8.2 step case "
+    "(data of Figs. 5.2-5.8, 8.3-8.9)",
+    "amplification.csv": "K(t) of lift and moment for the Table 8.2 jet cases (data of "
+    "Figs. 8.6-8.9)",
+    "sweeps.csv": "step-response histories of the Table 5.6 sweeps (data of Figs. 5.9-5.16)",
     "sweep_summary.csv": "steady and transient variation of each Table 5.6 sweep",
-    "frequency.csv": "histories of the frequency sweeps, memory and quasi-steady",
+    "frequency.csv": "histories of the frequency sweeps, memory and quasi-steady (data of "
+    "Figs. 5.17-5.21)",
     "frequency_summary.csv": "deviation from quasi-steady, peak ratio, jet rise time per k",
 }
 
@@ -122,6 +138,8 @@ TABLE_5_6 = {
     "jet0": (0.0, 10e6, "cosine"),
 }
 SWEEP_STEPS = {"alpha": 8.8, "jet": 1.47e6}
+#: Version of the cached pieces (2: jet pulses switch at exact sample counts).
+PIECES_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -252,8 +270,11 @@ def simulate_case(spec: dict, st: SensitivitySettings) -> pd.DataFrame:
         wave = np.sin(omega * t)
         alpha = np.radians(spec["alpha"]) * wave
         tip = spec["tip"] * wave
-        # the jet is off for the first half of each cycle (the history starts jet-off)
-        pulse = (np.mod(t, period) >= 0.5 * period) & (t < st.n_cycles * period)
+        # the jet is off for the first half of each cycle (the history starts jet-off);
+        # the phase is counted in samples (np.mod of the times misplaced switches by one)
+        i = np.arange(n)
+        spc = st.samples_per_cycle
+        pulse = (i % spc >= spc // 2) & (i < st.n_cycles * spc)
         jet = spec["jet"] * pulse.astype(float)
     u = pd.DataFrame(
         {
@@ -593,6 +614,77 @@ def frequency_summary(specs, res) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def jet_pulse_overlay(freq: pd.DataFrame) -> pd.DataFrame:
+    """Jet-on and inverted jet-off half-period responses, overlaid (Figs. 5.20-5.21).
+
+    Sec. 5.4: "the response to turning the jet off is inverted to overlay onto the
+    jet-on response"; the Figs. 5.20-5.21 captions: "the jet-off values have been
+    multiplied by a factor of -1 ... normalized by the maximum absolute value of the
+    quasi-steady solution ... multiple curves ... from each cycle".
+
+    For every jet switch of the ``input == "jet"`` histories of ``frequency.csv``
+    whose following half period lies inside the history, the change of ``CL_total``
+    and ``Cm_total`` from the last sample before the switch, times +1 after a jet-on
+    and -1 after a jet-off switch, divided by the maximum absolute quasi-steady
+    change (same ``k``), against ``tau`` = time since that last sample in periods T
+    (Eq. 5.2), 0 to 0.5. The reference jet-off level is zero here (symmetric finless
+    body at zero incidence), so this is the dissertation's normalization.
+
+    Parameters
+    ----------
+    freq : pandas.DataFrame
+        The ``frequency.csv`` table (columns ``input``, ``k``, ``memory``,
+        ``cycles``, ``input_jet``, ``CL_total``, ``Cm_total``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Long table: ``k``, ``model`` ("memory" / "quasi-steady"), ``cycle`` (1-based),
+        ``switch`` ("on" / "off-inverted"), ``tau``, ``CL``, ``Cm``, ``source``.
+    """
+    jets = freq[freq["input"] == "jet"]
+    rows = []
+    for k, kgroup in jets.groupby("k", sort=True):
+        mem_flag = kgroup["memory"].astype(str).str.lower().eq("true")
+        qs = kgroup[~mem_flag]
+        scale = {
+            c: float(np.abs(qs[c].to_numpy() - qs[c].iloc[0]).max()) or 1.0
+            for c in ("CL_total", "Cm_total")
+        }
+        for is_mem, d in ((True, kgroup[mem_flag]), (False, qs)):
+            if d.empty:
+                continue
+            cyc = d["cycles"].to_numpy()
+            half = int(round(0.5 / (cyc[1] - cyc[0])))
+            on = d["input_jet"].to_numpy() > 0
+            edges = np.flatnonzero(np.diff(on.astype(int))) + 1
+            for j, edge in enumerate(edges):
+                i0 = edge - 1  # last sample before the switch: tau = 0
+                nxt = edges[j + 1] if j + 1 < len(edges) else len(d)
+                if i0 + half >= nxt:
+                    continue  # the half period after this switch is cut short
+                sign = 1.0 if on[edge] else -1.0
+                sl = slice(i0, i0 + half + 1)
+                part = {"tau": cyc[sl] - cyc[i0]}
+                for c in ("CL_total", "Cm_total"):
+                    y = d[c].to_numpy()
+                    part[c.replace("_total", "")] = sign * (y[sl] - y[i0]) / scale[c]
+                rows.append(
+                    pd.DataFrame(part).assign(
+                        k=float(k),
+                        model="memory" if is_mem else "quasi-steady",
+                        cycle=int(math.floor(cyc[i0])) + 1,
+                        switch="on" if sign > 0 else "off-inverted",
+                    )
+                )
+    cols = ["k", "model", "cycle", "switch", "tau", "CL", "Cm"]
+    if not rows:
+        return pd.DataFrame(columns=[*cols, "source"])
+    out = pd.concat(rows, ignore_index=True)[cols]
+    out["source"] = SOURCE
+    return out
+
+
 # -------------------------------------------------------------------------------------
 # the study
 # -------------------------------------------------------------------------------------
@@ -601,7 +693,8 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     st = settings(quick)
-    store = PieceStore(out_dir, st)
+    # PIECES_VERSION: bumped when a piece's content changes for the same settings
+    store = PieceStore(out_dir, {"settings": asdict(st), "pieces": PIECES_VERSION})
     tables: dict[str, pd.DataFrame] = {}
 
     res = _run_cases(_ch5_cases() + _ch8_cases(), st, store, executor, "sensitivity: steps")
@@ -639,6 +732,7 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
         ignore_index=True,
     )
     tables["frequency_summary"] = frequency_summary(freq, fres)
+    tables["fig_5_20_21_jet_pulse_overlay"] = jet_pulse_overlay(tables["frequency"])
 
     for name, df in tables.items():
         atomic_to_csv(df, out_dir / f"{name}.csv")

@@ -10,6 +10,7 @@ from fsji_cases.studies import available_studies, sensitivity
 from fsji_cases.studies.sensitivity import (
     SensitivitySettings,
     amplification_history,
+    jet_pulse_overlay,
     relative_error,
     simulate_case,
     spacing,
@@ -121,9 +122,15 @@ def test_run_writes_tables_and_figures_and_resumes(tmp_path, monkeypatch):
     for name in (*names, "sweep_summary", "frequency_summary"):
         assert (tmp_path / f"{name}.csv").exists()
         assert len(tables[name]) > 0
-    assert len(report.figures) == 5
+    assert len(report.figures) == 6
     for png in report.figures:
         assert png.name.startswith("fig_") and png.stat().st_size > 1000
+    overlay = tables["fig_5_20_21_jet_pulse_overlay"]
+    assert (tmp_path / "fig_5_20_21_jet_pulse_overlay.csv").exists() and len(overlay) > 0
+    # TINY: one cycle of 16 samples, the cut-off at the last sample: only the jet-on half
+    assert set(overlay["switch"]) == {"on"} and set(overlay["model"]) == {"memory", "quasi-steady"}
+    qs = overlay[overlay["model"] == "quasi-steady"]
+    np.testing.assert_allclose(qs.groupby("cycle")["CL"].last(), 1.0)
     t54 = tables["table_5_4_linearity"].set_index("step_input")
     # a structural step is nearly linear on this model too
     assert t54.loc["Structural Deformation", "lift_RE_pct"] < 2.0
@@ -135,3 +142,70 @@ def test_run_writes_tables_and_figures_and_resumes(tmp_path, monkeypatch):
     assert [p.stat().st_mtime_ns for p in pieces] == mtimes
     key = "table_5_5_coupled_linearity"
     pd.testing.assert_frame_equal(again[key], tables[key])
+
+
+def _pulse_history(k, memory, spc=8, n_cycles=2, tau_on=0.0, tau_off=0.0):
+    """A jet-pulse history as in ``frequency.csv``: off / on halves, first-order response."""
+    n = n_cycles * spc + 1
+    i = np.arange(n)
+    jet = np.where((i % spc >= spc // 2) & (i < n_cycles * spc), 1e6, 0.0)
+    y = np.zeros(n)
+    for j in range(1, n):  # discrete first-order lag towards 0.2 (on) / 0 (off)
+        target, tau = (0.2, tau_on) if jet[j] > 0 else (0.0, tau_off)
+        a = 1.0 if tau == 0 else 1.0 - math.exp(-1.0 / tau)
+        y[j] = y[j - 1] + a * (target - y[j - 1])
+    return pd.DataFrame(
+        {
+            "input": "jet",
+            "k": k,
+            "memory": memory,
+            "cycles": i / spc,
+            "input_jet": jet,
+            "CL_total": y,
+            "Cm_total": -0.5 * y,
+        }
+    )
+
+
+def test_jet_pulse_overlay_inverts_the_jet_off_half_periods():
+    freq = pd.concat(
+        [
+            _pulse_history(1.0, False),
+            _pulse_history(1.0, True, tau_on=1.0, tau_off=2.0),
+            _pulse_history(1.0, True).assign(input="pitch"),  # other inputs are ignored
+        ],
+        ignore_index=True,
+    )
+    o = jet_pulse_overlay(freq)
+    # switches at samples 4 (on), 8 (off), 12 (on), 16 (off, last sample: no half after it)
+    halves = o.groupby(["model", "cycle", "switch"]).size()
+    assert halves.to_dict() == {
+        ("memory", 1, "off-inverted"): 5,
+        ("memory", 1, "on"): 5,
+        ("memory", 2, "on"): 5,
+        ("quasi-steady", 1, "off-inverted"): 5,
+        ("quasi-steady", 1, "on"): 5,
+        ("quasi-steady", 2, "on"): 5,
+    }
+    np.testing.assert_allclose(o.groupby(["model", "cycle", "switch"])["tau"].max(), 0.5)
+    qs = o[o["model"] == "quasi-steady"]
+    np.testing.assert_allclose(qs[qs["tau"] > 0]["CL"], 1.0)  # normalized, off inverted
+    np.testing.assert_allclose(qs[qs["tau"] > 0]["Cm"], -1.0)  # the sign of a change is kept
+    mem = o[(o["model"] == "memory") & (o["cycle"] == 1)].set_index(["switch", "tau"])
+    on, off = mem.loc["on", "CL"].to_numpy(), mem.loc["off-inverted", "CL"].to_numpy()
+    # from the last sample before each switch: on rises by 1 - e^-1 per sample (tau 1),
+    # the inverted off half falls back with tau 2 from where the on half ended
+    assert on[0] == off[0] == 0.0
+    assert on[1] == pytest.approx(1.0 - math.exp(-1.0))
+    assert off[1] == pytest.approx(on[-1] * (1.0 - math.exp(-0.5)))
+    assert (np.diff(off) > 0).all() and off[-1] < on[-1]
+    assert o["source"].str.contains("stand-in").all()
+
+
+def test_jet_pulses_switch_exactly_every_half_period():
+    spec = next(s for s in sensitivity._frequency_cases() if s["what"] == "jet" and not s["memory"])
+    st = SensitivitySettings(**{**TINY.__dict__, "n_cycles": 3, "samples_per_cycle": 100})
+    df = simulate_case(spec, st)
+    on = df["input_jet"].to_numpy() > 0
+    edges = np.flatnonzero(np.diff(on.astype(int))) + 1
+    np.testing.assert_array_equal(edges, [50, 100, 150, 200, 250, 300])
