@@ -88,6 +88,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--no-sklearn", action="store_true")
+    ap.add_argument("--problems", nargs="*", default=None, help="subset of the problem names")
     args = ap.parse_args(argv)
     import smt
 
@@ -103,6 +104,8 @@ def main(argv=None):
     )
     print("|---" * (3 + 2 * len(models) + 2 + ("sklearn GPR" in models)) + "|")
     for name, (f, xlim) in problems().items():
+        if args.problems and name not in args.problems:
+            continue
         d = xlim.shape[0]
         n = 12 * d
         res = {m: [] for m in models}
