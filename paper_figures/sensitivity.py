@@ -235,6 +235,8 @@ def draw_sweeps(sweeps: pd.DataFrame, path: Path):
         fig, axes = plt.subplots(4, 4, figsize=(10.0, 8.5), layout="constrained")
         for si, step in enumerate(("alpha", "jet")):
             what = "8.8 deg alpha step" if step == "alpha" else "1.47 MPa jet step"
+            swept = set(sweeps.loc[sweeps["step"] == step, "sweep"])
+            last = max((i for i, q in enumerate(_SWEEP_LABEL) if q in swept), default=-1)
             for pi, param in enumerate(_SWEEP_LABEL):
                 sub = sweeps[(sweeps["step"] == step) & (sweeps["sweep"] == param)]
                 vals = sorted(sub["sweep_value"].unique())
@@ -271,7 +273,7 @@ def draw_sweeps(sweeps: pd.DataFrame, path: Path):
                         )
                     ax.set_title(f"{num}, {what}: {'lift' if c == 0 else 'moment'}")
                     ax.set_ylabel(r"$\Delta$" + _COEFF[col] + " (-)")
-                    if pi == 3:
+                    if pi == last:  # the lowest panel with data carries the x label
                         ax.set_xlabel(_TSTAR)
                     if c == 1:
                         fig.colorbar(
@@ -342,7 +344,8 @@ def draw_jet_pulse_overlay(overlay: pd.DataFrame, path: Path):
     styles = {
         ("memory", "on"): ("C3", "-", "with memory: jet on"),
         ("memory", "off-inverted"): ("C0", "--", "with memory: jet off x (-1)"),
-        ("quasi-steady", "on"): ("k", ":", "quasi-steady (on and inverted off coincide)"),
+        ("quasi-steady", "on"): ("k", ":", "quasi-steady: jet on and jet off x (-1)"),
+        ("quasi-steady", "off-inverted"): ("k", ":", None),  # same curve, one legend entry
     }
     with plt.rc_context(_RC):
         fig, axes = plt.subplots(
