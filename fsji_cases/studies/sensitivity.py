@@ -82,7 +82,7 @@ CAPTIONS = {
     "fig_5_9_16_*": "Table 5.6 sweeps (altitude, Mach, initial alpha, initial jet pressure) of "
     "the 8.8 deg alpha and 1.47 MPa jet step responses, finned",
     "fig_5_17_19_*": "sinusoidal pitch and bending at k = 0.01, 0.1, 1, memory vs "
-    "quasi-steady, normalized by max |quasi-steady|",
+    "quasi-steady, normalized by the largest quasi-steady magnitude",
     "fig_5_20_21_*.png": "jet-pulse responses at k = 0.01, 0.1, 1: jet-on and inverted jet-off "
     "half periods overlaid, one curve per cycle",
     "fig_5_20_21_*.csv": "data of Figs. 5.20-5.21: normalized jet-on and inverted jet-off "
@@ -95,10 +95,11 @@ CAPTIONS = {
     "amplification.csv": "K(t) of lift and moment for the Table 8.2 jet cases (data of "
     "Figs. 8.6-8.9)",
     "sweeps.csv": "step-response histories of the Table 5.6 sweeps (data of Figs. 5.9-5.16)",
-    "sweep_summary.csv": "steady and transient variation of each Table 5.6 sweep",
+    "sweep_summary.csv": "steady and transient variation of each Table 5.6 sweep (Figs. 5.9-5.16)",
     "frequency.csv": "histories of the frequency sweeps, memory and quasi-steady (data of "
     "Figs. 5.17-5.21)",
-    "frequency_summary.csv": "deviation from quasi-steady, peak ratio, jet rise time per k",
+    "frequency_summary.csv": "deviation from quasi-steady, peak ratio, jet rise time per k "
+    "(Sec. 5.4, Figs. 5.17-5.21)",
 }
 
 #: Reference condition (Table 5.2, Sec. 8.2): Mach 3, 70 kft.

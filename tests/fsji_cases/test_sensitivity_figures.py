@@ -7,7 +7,7 @@ import pytest
 from matplotlib.text import Text
 
 from fsji_cases.studies import sensitivity
-from fsji_cases.studies._index import dissertation_number
+from fsji_cases.studies._index import _caption, dissertation_number
 from paper_figures import _style
 from paper_figures import sensitivity as figs
 
@@ -99,9 +99,9 @@ def test_every_figure_is_numbered_labelled_and_says_not_cfd(tables, saved):
         assert xlabels and all(unit.search(x) for x in xlabels), (name, xlabels)
 
 
-def test_overlay_figure_draws_every_half_period_and_says_so_when_empty(tables, saved):
+def test_overlay_figure_draws_every_half_period_and_says_so_when_empty(tables, saved, tmp_path):
     overlay = pd.read_csv(tables / "fig_5_20_21_jet_pulse_overlay.csv")
-    path = tables / "overlay.png"
+    path = tmp_path / "overlay.png"
     figs.draw_jet_pulse_overlay(overlay, path)
     info = saved["overlay.png"]
     panels = [ax for ax in info["axes"] if not ax["off"]]
@@ -115,18 +115,28 @@ def test_overlay_figure_draws_every_half_period_and_says_so_when_empty(tables, s
         ]
     ]
 
-    figs.draw_jet_pulse_overlay(overlay.iloc[:0], tables / "empty.png")
+    figs.draw_jet_pulse_overlay(overlay.iloc[:0], tmp_path / "empty.png")
     empty = saved["empty.png"]
     assert all(ax["off"] for ax in empty["axes"])
     assert any("no complete jet half period" in t for t in empty["texts"])
     assert empty["legends"] == []
 
 
-def test_sweep_panels_without_data_say_so(tables, saved):
+def test_sweep_panels_without_data_say_so(tables, saved, tmp_path):
     sweeps = pd.read_csv(tables / "sweeps.csv")
-    figs.draw_sweeps(sweeps, tables / "sweeps.png")
+    figs.draw_sweeps(sweeps, tmp_path / "sweeps.png")
     info = saved["sweeps.png"]
     sentences = [t for ax in info["axes"] if ax["off"] for t in ax["texts"]]
     # the fixture ran the Mach sweep only: the other three rows say so, per step, per panel
     assert len(sentences) == 3 * 2 * 2
     assert any("no altitude sweep in this run" in t for t in sentences)
+
+
+def test_every_file_of_the_study_has_a_caption_for_the_results_index(tables):
+    figs.draw(tables)
+    files = [p.name for p in tables.iterdir() if p.suffix in (".csv", ".png")]
+    assert len(files) == 10 + len(figs.FIGURES)
+    missing = [f for f in files if not _caption(sensitivity.CAPTIONS, f)]
+    assert not missing, missing
+    numbered = [f for f in files if f.startswith(("fig_", "table_"))]
+    assert all(dissertation_number(f) for f in numbered), numbered
