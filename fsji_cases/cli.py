@@ -60,6 +60,11 @@ def _build_parser() -> argparse.ArgumentParser:
         help=f"studies to run (default: all available: {', '.join(available_studies())})",
     )
     rep.add_argument("--quick", action="store_true", help="same code path on less data (minutes)")
+    rep.add_argument(
+        "--rerun",
+        action="store_true",
+        help="cfd study: run the OpenFOAM cases instead of drawing the shipped results",
+    )
     rep.add_argument("--out", default="results", type=Path, help="output folder (default: results)")
     rep.add_argument(
         "--workers", type=int, default=None, help="local worker processes (default: serial)"
