@@ -25,7 +25,7 @@ pressure ``p0`` and temperature ``T0`` (isentropic sonic exit, ``p_e = p0
 (2/(g+1))^(g/(g-1))``, ``T_e = 2 T0/(g+1)``, ``U_e = a_e``), or with
 ``jet_bc="total"`` OpenFOAM's ``totalPressure``/``totalTemperature`` conditions
 with a ``pressureInletOutletVelocity`` (the mass flow then follows from the
-solution).
+solution; this option is written but not exercised by the shipped cases).
 
 Gas: calorically perfect air (``hePsiThermo``, ``R = 287.05``, ``gamma`` given),
 inviscid (``mu = 0``, slip walls) or laminar with a constant viscosity (no-slip,
