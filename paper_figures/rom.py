@@ -1,4 +1,4 @@
-"""Figures of the FSJI ROM study (Figs. 6.1, 6.2, 6.3, 6.9 analogues), from its CSV tables.
+"""Figures of the FSJI ROM study (Figs. 6.1, 6.2, 6.3, 6.9 (a)-(f) analogues), from its CSV tables.
 
 Every figure says that the truth is the engineering-level stand-in for FUN3D.
 """
@@ -18,6 +18,7 @@ __all__ = [
     "draw_fig_6_1",
     "draw_fig_6_2",
     "draw_fig_6_3",
+    "draw_coupled_jet_step",
     "draw_verification",
 ]
 
@@ -186,9 +187,59 @@ def draw_verification(out_dir: Path) -> Path | None:
     return savefig(fig, Path(out_dir) / "fig_6_9_verification.png")
 
 
+def draw_coupled_jet_step(out_dir: Path) -> Path | None:
+    """Fig. 6.9 (e)-(f) analogue: the coupled 10 Hz vehicle after the jet step, three loads models.
+
+    The legend carries each ROM's L2 relative error from
+    ``coupled_jet_step_errors.csv``.
+    """
+    path = Path(out_dir) / "coupled_jet_step_signals.csv"
+    if not path.exists():
+        return None
+    plt = use_agg()
+    df = pd.read_csv(path)
+    err_path = Path(out_dir) / "coupled_jet_step_errors.csv"
+    err = pd.read_csv(err_path) if err_path.exists() else pd.DataFrame()
+    style = {
+        "truth": ("k", 1.6, "truth"),
+        "linear": ("C2--", 1.1, "linear convolution ROM"),
+        "unsteady": ("C3", 1.1, "unsteady ROM (NCF)"),
+    }
+    panels = (
+        ("jet_MPa", "attitude jet total pressure (MPa)", "(e) input: jet step"),
+        ("tip_deflection_mm", "nose tip deflection (mm)", "(e) structural response"),
+        ("normal_accel", "normal acceleration (m/s$^2$)", "(f) rigid-body response"),
+        ("Q_1", "first-bending gen. force $Q_1/(q S)$ (-)", "(f) loads driving the mode"),
+    )
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), squeeze=False)
+    for ax, (col, ylabel, title) in zip(axes.ravel(), panels, strict=True):
+        for model, (fmt, lw, label) in style.items():
+            g = df[df["model"] == model]
+            if g.empty or (col == "jet_MPa" and model != "truth"):
+                continue
+            if not err.empty and model != "truth" and col != "jet_MPa":
+                e = err[(err["model"] == model) & (err["response"] == col)]
+                if not e.empty:
+                    label = f"{label}, RE {float(e.re_pct.iloc[0]):.0f} %"
+            ax.plot(g.t, g[col], fmt, lw=lw, label=label if col != "jet_MPa" else "input")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title, fontsize=9)
+        if col != "jet_MPa":
+            ax.legend(fontsize=7, loc="best")
+    fig.suptitle(
+        "Fig. 6.9 (e)-(f) analogue: 10 Hz vehicle after a 0.1 MPa jet step, 21.3 km, "
+        f"Mach 3, coupled\n({STAND_IN})",
+        y=0.995,
+    )
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    return savefig(fig, Path(out_dir) / "fig_6_9ef_coupled_jet_step.png")
+
+
 def draw(out_dir) -> list[Path]:
     """Draw every figure whose table exists in ``out_dir``."""
     out_dir = Path(out_dir)
     paths = [draw_fig_6_1(out_dir), draw_fig_6_2(out_dir), draw_error_vs_n(out_dir)]
-    paths += [p for p in (draw_fig_6_3(out_dir), draw_verification(out_dir)) if p is not None]
+    more = (draw_fig_6_3(out_dir), draw_verification(out_dir), draw_coupled_jet_step(out_dir))
+    paths += [p for p in more if p is not None]
     return paths

@@ -204,3 +204,82 @@ def test_log_pq_transform_round_trip_and_rom_with_transform():
     m = loads_rom.SteadyLoadsROM(field, field_transform=(fwd, inv)).fit(Xd, Y)
     np.testing.assert_allclose(m.predict_fields(Xd), Y, atol=1e-6)  # interpolates
     np.testing.assert_allclose(m.predict_loads(Xd[:4]), m.predict_fields(Xd[:4]) @ L.T)
+
+
+def test_held_loads_map_truth_coefficients_to_the_flight_simulator_loads():
+    # the coupled flight turns the truth's coefficients into the simulator's loads;
+    # the 2-D AeroModel (the simulator's own loads model) gives them directly
+    from fsji_cases.vehicle.aero import AeroModel
+    from fsji_cases.vehicle.atmosphere import atmosphere
+
+    veh, modes, aero = rom._truth_model(20, 8)
+    a2 = AeroModel(veh, modes, n_x=20, n_phi=8)
+    atm = atmosphere(21300.0)
+    for alpha, eta in ((0.03, 0.0), (0.0, 1e-3)):
+        ref = a2.loads(3.0, float(atm.pressure), float(atm.temperature), alpha, 0.0, [eta], [0.0])
+        ld = aero.loads(21300.0, 3.0, alpha, 0.0, eta=np.array([eta]))
+        held = rom._HeldLoads()
+        held.set(rom._truth_loads(ld, aero.s_ref_), ld.dynamic_pressure * aero.s_ref_, aero.l_ref_)
+        assert held.loads() is held
+        for name in ("normal_force", "axial_force", "pitch_moment"):
+            assert getattr(held, name) == pytest.approx(getattr(ref, name), rel=1e-9)
+        np.testing.assert_allclose(held.generalized_forces, ref.generalized_forces, rtol=1e-9)
+
+
+def test_step_response_model_on_a_window_longer_than_its_kernel_is_exact():
+    # the coupled flight evaluates the ROMs on the last n_kernel + 1 samples only
+    from romkit.dynamics import StepResponseModel
+
+    rng = np.random.default_rng(3)
+    H = np.cumsum(rng.normal(size=(12, 2, 3)), axis=0)
+    m = StepResponseModel(H, dt=1e-4, y0=np.array([0.5, -1.0]), input_ref=np.zeros(3)).fit()
+    u = rng.normal(size=(80, 3))
+    full = m.predict(u)
+    for k in (20, 50, 79):
+        np.testing.assert_allclose(m.predict(u[k - 12 : k + 1])[-1], full[k], rtol=1e-10)
+    assert not np.allclose(m.predict(u[79 - 5 : 80])[-1], full[79])  # a shorter one is not
+
+
+def test_coupled_jet_step_flies_the_truth_loads():
+    from dataclasses import replace
+
+    s = replace(rom.settings(True), n_x=20, n_phi=8, jet_step_time=0.002)
+    df = rom.coupled_jet_step("truth", s)
+    assert len(df) == 21 and df.t.iloc[-1] == pytest.approx(0.002)
+    np.testing.assert_array_equal(df.jet_MPa.to_numpy(), [0.0] + [rom.JET_STEP_MPA] * 20)
+    assert df.C_Z.iloc[0] == pytest.approx(0.0, abs=1e-12)  # at rest before the step
+    veh, _, aero = rom._truth_model(20, 8)
+    # no gravity, alpha ~ 0: the normal acceleration is the (held) normal force over the mass
+    q_s = 0.7 * rom._pressure(21.3) * 3.0**2 * aero.s_ref_
+    late = df.iloc[5:]
+    np.testing.assert_allclose(late.normal_accel, -late.C_Z * q_s / veh.mass, rtol=1e-3)
+    assert np.all(np.abs(late.normal_accel) > 0)
+    # the first mode is driven by its generalized force
+    assert np.sign(df.eta_1.iloc[-1]) == np.sign(df.Q_1.iloc[-1]) != 0
+    np.testing.assert_allclose(df.tip_pct, 100.0 * df.tip_deflection / veh.length)
+    with pytest.raises(ValueError, match="`model`"):
+        rom.coupled_jet_step("cfd", s)
+
+
+def test_coupled_errors_and_jet_step_claim():
+    t = np.linspace(0.0, 0.1, 11)
+    r = {"tip_deflection_mm": np.sin(t), "eta_1": 2 * np.sin(t), "normal_accel": 1.0 + t}
+
+    def frame(model, scale):
+        return pd.DataFrame(
+            {"model": model, "t": t} | {k: scale.get(k, 1.0) * v for k, v in r.items()}
+        )
+
+    sig = pd.concat(
+        [frame("truth", {}), frame("linear", {"tip_deflection_mm": 2.0, "eta_1": 2.0}),
+         frame("unsteady", {"normal_accel": 1.1})],
+        ignore_index=True,
+    )  # fmt: skip
+    e = rom.coupled_errors(sig).set_index(["model", "response"]).re_pct
+    assert e[("linear", "tip_deflection_mm")] == pytest.approx(100.0)
+    assert e[("linear", "normal_accel")] == pytest.approx(0.0, abs=1e-12)
+    assert e[("unsteady", "normal_accel")] == pytest.approx(10.0)
+    claim = rom.jet_step_claim(rom.coupled_errors(sig))
+    assert claim["holds"] is False and "normal_accel 10 %" in claim["ours"]
+    sig.loc[sig.model == "unsteady", "normal_accel"] *= 2.0
+    assert rom.jet_step_claim(rom.coupled_errors(sig))["holds"] is True
