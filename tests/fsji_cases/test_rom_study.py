@@ -283,3 +283,27 @@ def test_coupled_errors_and_jet_step_claim():
     assert claim["holds"] is False and "normal_accel 10 %" in claim["ours"]
     sig.loc[sig.model == "unsteady", "normal_accel"] *= 2.0
     assert rom.jet_step_claim(rom.coupled_errors(sig))["holds"] is True
+
+
+def test_coupled_jet_step_figure_is_drawn_from_the_saved_tables(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from paper_figures import rom as fig
+
+    assert fig.draw_coupled_jet_step(tmp_path) is None  # nothing to draw yet
+    t = np.linspace(0.0, 0.01, 11)
+    sig = pd.concat(
+        [
+            pd.DataFrame(
+                {"model": m, "t": t, "jet_MPa": 0.1, "tip_deflection_mm": k * t**2, "eta_1": k * t}
+                | {"normal_accel": k + t, "Q_1": 1e-4 * k}
+            )
+            for m, k in (("truth", 1.0), ("linear", 2.0), ("unsteady", 1.1))
+        ],
+        ignore_index=True,
+    )
+    sig.to_csv(tmp_path / "coupled_jet_step_signals.csv", index=False)
+    rom.coupled_errors(sig).to_csv(tmp_path / "coupled_jet_step_errors.csv", index=False)
+    path = fig.draw_coupled_jet_step(tmp_path)
+    assert path.name == "fig_6_9ef_coupled_jet_step.png" and path.stat().st_size > 10_000
