@@ -36,10 +36,15 @@ def dissertation_number(file_name: str) -> str:
     return f"{word} {chapter}.{first}"
 
 
+def _cell(text) -> str:
+    """``text`` safe inside a Markdown table cell (``|`` escaped, one line)."""
+    return " ".join(str(text).split()).replace("|", "\\|")
+
+
 def _caption(captions: dict, rel: str) -> str:
     for pattern, text in captions.items():
         if fnmatch.fnmatch(rel, pattern):
-            return text
+            return _cell(text)
     return ""
 
 
@@ -79,7 +84,7 @@ def _claims(folder: Path, tables: list[Path]) -> list[str]:
         lines.append(f"| {' / '.join(what)} | ours | {col} |")
         lines.append("|---|---|---|")
         for _, row in df.iterrows():
-            desc = " / ".join(str(row[c]) for c in what).replace("|", "/")
+            desc = _cell(" / ".join(str(row[c]) for c in what))
             val = row[ours] if ours else ""
             if isinstance(val, float):
                 val = f"{val:.4g}"

@@ -394,3 +394,19 @@ def test_progress_in_a_log_ends_each_stage_with_a_line(capsys):
     with progress_bar(0, "nothing to do"):
         pass
     assert capsys.readouterr().err == ""
+
+
+def test_index_escapes_pipes_in_captions_and_claims(tmp_path):
+    from fsji_cases.studies import _index
+
+    assert _index._cell("max |quasi-steady|\n value") == "max \\|quasi-steady\\| value"
+    d = tmp_path / "stability"
+    d.mkdir()
+    pd.DataFrame({"claim": ["|x| small"], "ours": ["1"], "holds": [True]}).to_csv(
+        d / "claims.csv", index=False
+    )
+    text = _index.write_index(tmp_path).read_text()
+    row = next(line for line in text.splitlines() if "small" in line)
+    assert "\\|x\\| small" in row
+    # an unescaped pipe would add table columns
+    assert row.replace("\\|", "").count("|") == 4
