@@ -66,7 +66,7 @@ SOURCE = (
     "engineering-level stand-in for CFD (FUN3D RANS): AeroModel3D steady loads and "
     "UnsteadyLoads (local indicial aerodynamics, transient jet interaction)"
 )
-RUN_TIME = ("~0.5 min (4 min at load 11)", "~10 min at load 11")
+RUN_TIME = ("~1 min (5 min at load 11)", "~15 min at load 11 (5 min of it the coupled flight)")
 CAPTIONS = {
     "fig_6_1_inputs.png": "Fig. 6.1 analogue: the clustered LHS design in the Table 6.2 inputs",
     "fig_6_2_pressure.png": "Fig. 6.2 analogue: truth vs leave-one-out ROM pressure at the "
