@@ -232,7 +232,7 @@ def draw_coupled_jet_step(out_dir: Path) -> Path | None:
         f"Mach 3, coupled\n({STAND_IN})",
         y=0.995,
     )
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
     return savefig(fig, Path(out_dir) / "fig_6_9ef_coupled_jet_step.png")
 
 
