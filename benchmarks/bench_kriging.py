@@ -132,6 +132,11 @@ def threads_scan(sizes=(200, 500, 1000, 2000), d=5, repeats=3):
                 with threadpool_limits(limits=label, user_api="blas"):
                     _, t = timed(fit)
             times[label] = min(times.get(label, np.inf), t)
+            # each timing as it comes: a run cut off by a time limit still reports them
+            print(
+                f"  n = {n}: {label} {'' if label == 'default' else 'thread(s) '}{t:.2f} s",
+                flush=True,
+            )
         best = min(times[1], times[n_max])
         print(
             f"| {n} | {d} | {times['default']:.2f} | {times[1]:.2f} | {times[n_max]:.2f} "

@@ -8,6 +8,12 @@ explicit design space decomposition, leave-one-out validation with bootstrap
 confidence intervals, and versioned pickle-free model files (:func:`save`,
 :func:`load`).
 
+The warning classes users filter are public here too: :class:`ThetaBoundWarning`
+(a fitted Kriging theta ended on a bound), :class:`IllConditionedWarning` (nugget
+raised, or a predicted variance dominated by rounding) and
+:class:`ModelVersionWarning` (a model file from another romkit version);
+:class:`romkit.dynamics.IdentifiabilityWarning` lives with the dynamic models.
+
 The public names are listed statically in ``__all__`` (and imported under
 ``TYPE_CHECKING`` for type checkers and IDEs). The light modules (``utils``,
 ``sampling``, persistence) are imported explicitly; the estimators and the
@@ -26,12 +32,14 @@ __version__ = "0.1.0"
 
 __all__ = [
     "CoKriging",
+    "IllConditionedWarning",
     "Kriging",
     "ModelVersionWarning",
     "MultiFidelityPOD",
     "PODBasis",
     "PODSurrogate",
     "SMTRegressor",
+    "ThetaBoundWarning",
     "datasets",
     "dynamics",
     "load",
@@ -45,6 +53,7 @@ __all__ = [
 if _typing.TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from romkit import datasets, dynamics, stability, validation
     from romkit._cokriging import CoKriging
+    from romkit._gp import IllConditionedWarning, ThetaBoundWarning
     from romkit._kriging import Kriging
     from romkit._pod import MultiFidelityPOD, PODBasis, PODSurrogate
     from romkit._smt import SMTRegressor
@@ -52,7 +61,9 @@ if _typing.TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
 # heavy public name -> the module that defines it (loaded on first access)
 _LAZY = {
     "CoKriging": "romkit._cokriging",
+    "IllConditionedWarning": "romkit._gp",
     "Kriging": "romkit._kriging",
+    "ThetaBoundWarning": "romkit._gp",
     "MultiFidelityPOD": "romkit._pod",
     "PODBasis": "romkit._pod",
     "PODSurrogate": "romkit._pod",

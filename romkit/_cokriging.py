@@ -41,7 +41,7 @@ from sklearn.utils.validation import check_is_fitted
 from romkit import _gp
 from romkit._gp import IllConditionedWarning, n_trend_terms, trend_powers
 from romkit._kriging import Kriging
-from romkit.utils import check_array
+from romkit.utils import Interval, Options, check_array, validate_params
 
 __all__ = ["CoKriging"]
 
@@ -157,12 +157,20 @@ class CoKriging(RegressorMixin, BaseEstimator):
         self.shared_theta = shared_theta
 
     # ------------------------------------------------------------------
+    #: declarative constraints of the scalar hyperparameters (checked in ``fit``)
+    _PARAMETER_CONSTRAINTS = {
+        "rho": [Options(_RHO_MODES)],
+        "poly": [None, Interval(int, 0, 3)],
+        "poly_diff": [None, Interval(int, 0, 3)],
+        "corr": [Options(_gp.CORRS)],
+        "nugget": [None, Interval(float, 0, None, closed="left")],
+        "n_starts": [Interval(int, 1, None)],
+        "random_state": _gp.RANDOM_STATE,
+        "shared_theta": ["boolean"],
+    }
+
     def _settings(self):
-        if self.rho not in _RHO_MODES:
-            raise ValueError(
-                f"The 'rho' parameter of CoKriging must be one of {_RHO_MODES}. "
-                f"Got {self.rho!r} instead."
-            )
+        validate_params(self.get_params(deep=False), self._PARAMETER_CONSTRAINTS, owner="CoKriging")
         fast = self.rho == "fast"
         poly = (3 if fast else 0) if self.poly is None else self.poly
         default_diff = {"fast": 3, "ls": 1, "mle": 0}[self.rho]
@@ -230,8 +238,6 @@ class CoKriging(RegressorMixin, BaseEstimator):
                 f"`y_cheap` and `y_exp` must have the same output width; got shapes {yc.shape} "
                 f"and {ye.shape}."
             )
-        if not isinstance(self.shared_theta, bool | np.bool_):
-            raise ValueError(f"`shared_theta` must be True or False; got {self.shared_theta!r}.")
         if not self.shared_theta and ye.ndim == 2:
             single = clone(self).set_params(shared_theta=True)
             self.estimators_ = [

@@ -30,11 +30,13 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg
+from scipy import linalg, sparse
 from scipy.linalg import blas, lapack
 from scipy.optimize import minimize
 from scipy.spatial.distance import cdist
 from sklearn.utils import check_random_state
+
+from romkit._param_validation import Interval, check_scalar
 
 __all__ = [
     "CORRS",
@@ -207,16 +209,62 @@ def trend_matrix(Xn: np.ndarray, powers: np.ndarray) -> np.ndarray:
 
 def check_poly(value, name: str, owner: str) -> int:
     """Validate a trend order: an int in {0, 1, 2, 3} (shared by Kriging and CoKriging)."""
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, int | np.integer)
-        or value not in (0, 1, 2, 3)
-    ):
+    return check_scalar(value, name, Interval(int, 0, 3), owner=owner)
+
+
+#: constraint of the ``random_state`` of Kriging and CoKriging (seed of the extra starts)
+RANDOM_STATE = [None, Interval(int, 0, 2**32 - 1), np.random.RandomState, np.random.Generator]
+
+
+def as_generator(random_state):
+    """Return the random generator of a validated ``random_state`` (:data:`RANDOM_STATE`).
+
+    Seeds and ``None`` go through scikit-learn's ``check_random_state`` (a
+    ``RandomState``, so seeded fits keep their starting points); a numpy
+    ``Generator`` is used as given.
+    """
+    if isinstance(random_state, np.random.Generator):
+        return random_state
+    return check_random_state(random_state)
+
+
+def check_numeric(value, name: str):
+    """Raise a ValueError naming ``name`` when ``value`` holds entries that are not numbers.
+
+    numpy's own message (``could not convert string to float: 'a'``) names no
+    argument. Sparse matrices and values numpy cannot convert at all (a
+    TypeError, e.g. a dict entry) are left to scikit-learn's validation, whose
+    messages its estimator checks expect.
+
+    Parameters
+    ----------
+    value : array_like
+    name : str
+        Argument name for the message.
+
+    Returns
+    -------
+    tuple or None
+        Shape of the converted array (``None`` when the conversion was left to
+        scikit-learn).
+    """
+    if sparse.issparse(value):
+        return None
+    try:
+        return np.asarray(value, dtype=float).shape
+    except ValueError as exc:
+        raise ValueError(f"`{name}` must be a numeric array; {exc}.") from None
+    except TypeError:
+        return None
+
+
+def check_same_rows(shape_x, shape_y, name_x: str = "X", name_y: str = "y") -> None:
+    """Raise a ValueError when two checked inputs have different numbers of rows."""
+    if shape_x and shape_y and shape_x[0] != shape_y[0]:
         raise ValueError(
-            f"The '{name}' parameter of {owner} must be an int in {{0, 1, 2, 3}}. "
-            f"Got {value!r} instead."
+            f"`{name_y}` must have one row per row of `{name_x}`; got {shape_y[0]} rows of "
+            f"`{name_y}` and {shape_x[0]} of `{name_x}`."
         )
-    return int(value)
 
 
 def mean_std(A: np.ndarray, *, unit_if_zero: bool = False):
@@ -444,7 +492,7 @@ def maximize_likelihood(
                 scan.append((fit.loglik, th))
         theta0 = max(scan, key=lambda t: t[0])[1] if scan else np.sqrt(lo * hi)
     start0 = np.clip(theta0, lo, hi)
-    rng = check_random_state(random_state)
+    rng = as_generator(random_state)
     starts = [start0]
     llo = np.maximum(np.log(lo), np.log(start0) - np.log(10.0))
     lhi = np.minimum(np.log(hi), np.log(start0) + np.log(10.0))

@@ -32,7 +32,7 @@ from romkit._gp import (
     n_trend_terms,
     trend_powers,
 )
-from romkit.utils import check_array, check_positive
+from romkit.utils import Interval, Options, check_array, validate_params
 
 __all__ = [
     "EXPECTED_FAILED_CHECKS",
@@ -209,45 +209,32 @@ class Kriging(RegressorMixin, BaseEstimator):
         return tags
 
     # ------------------------------------------------------------------
+    #: declarative constraints of the scalar hyperparameters (checked in ``fit``)
+    _PARAMETER_CONSTRAINTS = {
+        "poly": [Interval(int, 0, 3)],
+        "corr": [Options(_gp.CORRS)],
+        "optimize": ["boolean"],
+        "normalize": ["boolean"],
+        "nugget": [None, Interval(float, 0, None, closed="left")],
+        "n_starts": [Interval(int, 1, None)],
+        "random_state": _gp.RANDOM_STATE,
+        "output_variance": [Options(("pooled", "separate"))],
+    }
+
     def _check_params(self, d: int):
-        _gp.check_poly(self.poly, "poly", "Kriging")
-        for name in ("optimize", "normalize"):
-            if not isinstance(getattr(self, name), bool | np.bool_):
-                raise ValueError(
-                    f"The '{name}' parameter of Kriging must be True or False. "
-                    f"Got {getattr(self, name)!r} instead."
-                )
-        if self.corr not in _gp.CORRS:
-            raise ValueError(
-                f"The 'corr' parameter of Kriging must be one of {_gp.CORRS}. "
-                f"Got {self.corr!r} instead."
-            )
-        if self.output_variance not in ("separate", "pooled"):
-            raise ValueError(
-                "The 'output_variance' parameter of Kriging must be one of "
-                f"('separate', 'pooled'). Got {self.output_variance!r} instead."
-            )
-        if (
-            not isinstance(self.n_starts, int | np.integer)
-            or isinstance(self.n_starts, bool)
-            or self.n_starts < 1
-        ):
-            raise ValueError(
-                f"The 'n_starts' parameter of Kriging must be an int >= 1. "
-                f"Got {self.n_starts!r} instead."
-            )
+        validate_params(self.get_params(deep=False), self._PARAMETER_CONSTRAINTS, owner="Kriging")
         try:
             lo, hi = self.theta_bounds
         except (TypeError, ValueError):
             raise ValueError(
-                "The 'theta_bounds' parameter of Kriging must be a pair (low, high). "
+                "The `theta_bounds` parameter of Kriging must be a pair (low, high). "
                 f"Got {self.theta_bounds!r} instead."
             ) from None
         lo = self._broadcast(lo, "theta_bounds[0]", d)
         hi = self._broadcast(hi, "theta_bounds[1]", d)
         if np.any(lo <= 0) or np.any(hi < lo):
             raise ValueError(
-                "The 'theta_bounds' parameter of Kriging must satisfy "
+                "The `theta_bounds` parameter of Kriging must satisfy "
                 "0 < low <= high. "
                 f"Got {self.theta_bounds!r} instead."
             )
@@ -256,15 +243,13 @@ class Kriging(RegressorMixin, BaseEstimator):
             theta0 = self._broadcast(self.theta0, "theta0", d)
             if np.any(theta0 <= 0):
                 raise ValueError(
-                    f"The 'theta0' parameter of Kriging must be > 0. Got {self.theta0!r} instead."
+                    f"The `theta0` parameter of Kriging must be > 0. Got {self.theta0!r} instead."
                 )
         elif not self.optimize:
             raise ValueError(
-                "The 'theta0' parameter of Kriging must be given when optimize=False. "
+                "The `theta0` parameter of Kriging must be given when optimize=False. "
                 "Got None instead."
             )
-        if self.nugget is not None:
-            check_positive(self.nugget, "nugget", strict=False)
         return theta0, lo, hi
 
     @staticmethod
@@ -294,21 +279,17 @@ class Kriging(RegressorMixin, BaseEstimator):
         -------
         self : Kriging
         """
-        try:
-            X, y = validate_data(
-                self,
-                X,
-                y,
-                multi_output=True,
-                y_numeric=True,
-                dtype=np.float64,
-                ensure_min_samples=2,
-                allow_nd=True,
-            )
-        except ValueError as exc:
-            if "inconsistent numbers of samples" in str(exc):
-                raise ValueError(f"`y` must have one row per row of `X`: {exc}") from None
-            raise
+        _gp.check_same_rows(_gp.check_numeric(X, "X"), _gp.check_numeric(y, "y"))
+        X, y = validate_data(
+            self,
+            X,
+            y,
+            multi_output=True,
+            y_numeric=True,
+            dtype=np.float64,
+            ensure_min_samples=2,
+            allow_nd=True,
+        )
         if X.ndim != 2:
             raise ValueError(
                 f"`X` must be 2-D (n_samples, n_features); got an array of shape {X.shape}."
@@ -482,6 +463,7 @@ class Kriging(RegressorMixin, BaseEstimator):
             Only when ``return_std`` is True.
         """
         check_is_fitted(self, "theta_")
+        _gp.check_numeric(X, "X")
         X = validate_data(self, X, reset=False, dtype=np.float64)
         Xn = (X - self._x_mean) / self._x_std
         n = self._Xn.shape[0]

@@ -24,14 +24,13 @@ scaling ``S`` only.
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, TransformerMixin, clone
 from sklearn.utils.metaestimators import available_if
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from romkit.utils import check_array
+from romkit._gp import check_numeric, check_same_rows
+from romkit.utils import Interval, Options, check_array, check_scalar, validate_params
 
 __all__ = ["ModeGroups", "MultiFidelityPOD", "PODBasis", "PODSurrogate", "group_modes"]
 
@@ -127,6 +126,13 @@ class PODBasis(TransformerMixin, BaseEstimator):
         self.energy = energy
         self.center = center
 
+    #: declarative constraints of the hyperparameters (checked in ``fit``)
+    _PARAMETER_CONSTRAINTS = {
+        "n_components": [None, Interval(int, 1, None)],
+        "energy": [None, Interval(float, 0, 1, closed="right")],
+        "center": ["boolean"],
+    }
+
     def fit(self, P, y=None):
         """Compute the SVD of the snapshot matrix ``P`` (snapshots as rows).
 
@@ -139,14 +145,14 @@ class PODBasis(TransformerMixin, BaseEstimator):
         -------
         self
         """
+        validate_params(self.get_params(deep=False), self._PARAMETER_CONSTRAINTS, owner="PODBasis")
+        check_numeric(P, "P")
         P = validate_data(self, P, dtype=np.float64)
         if self.n_components is not None and self.energy is not None:
             raise ValueError(
                 "Give at most one of `n_components` and `energy`; got "
                 f"n_components={self.n_components!r} and energy={self.energy!r}."
             )
-        if not isinstance(self.center, bool | np.bool_):
-            raise ValueError(f"`center` must be True or False; got {self.center!r}.")
         if self.center and P.shape[0] < 2:
             raise ValueError(
                 "PODBasis(center=True) needs at least 2 snapshots (rows of `P`); "
@@ -154,16 +160,12 @@ class PODBasis(TransformerMixin, BaseEstimator):
             )
         kmax = min(P.shape)
         k = self.n_components
-        if k is not None and (
-            not isinstance(k, numbers.Integral) or isinstance(k, bool) or not 1 <= k <= kmax
-        ):
+        if k is not None and k > kmax:
             raise ValueError(
                 f"`n_components` must be an integer in [1, min(n_snapshots, n_points)] = "
                 f"[1, {kmax}]; got {k!r}."
             )
         e = self.energy
-        if e is not None and (not isinstance(e, numbers.Real) or not 0.0 < float(e) <= 1.0):
-            raise ValueError(f"`energy` must be a fraction in (0, 1]; got {e!r}.")
         self.mean_ = P.mean(axis=0) if self.center else np.zeros(P.shape[1])
         _, s, vt = np.linalg.svd(P - self.mean_, full_matrices=False)
         if s[0] == 0.0:
@@ -203,6 +205,7 @@ class PODBasis(TransformerMixin, BaseEstimator):
         ndarray of shape (n, n_components_)
         """
         check_is_fitted(self)
+        check_numeric(P, "P")
         P = validate_data(self, P, reset=False, dtype=np.float64)
         return (P - self.mean_) @ self.components_.T
 
@@ -248,6 +251,7 @@ class PODBasis(TransformerMixin, BaseEstimator):
             rank than ``n_components_``), since ``S^-1`` does not exist.
         """
         check_is_fitted(self)
+        check_numeric(P, "P")
         P = validate_data(self, P, reset=False, dtype=np.float64)
         s = self.singular_values_
         tol = s[0] * max(self.components_.shape) * np.finfo(float).eps
@@ -326,14 +330,9 @@ GROUP_VARIANCE_RATIO = 3.0
 
 
 def _check_mode_groups(value, owner):
-    if value in ("auto", "separate"):
-        return value
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise ValueError(
-            f"The 'mode_groups' parameter of {owner} must be 'auto', 'separate' or an int >= 1. "
-            f"Got {value!r} instead."
-        )
-    return int(value)
+    return check_scalar(
+        value, "mode_groups", [Options(("auto", "separate")), Interval(int, 1, None)], owner=owner
+    )
 
 
 def group_modes(amplitudes, mode_groups="auto") -> list[np.ndarray]:
@@ -521,6 +520,7 @@ class PODSurrogate(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
         -------
         self
         """
+        check_same_rows(check_numeric(X, "X"), check_numeric(Y, "Y"), "X", "Y")
         X, Y = validate_data(
             self, X, Y, multi_output=True, y_numeric=True, dtype=np.float64, ensure_min_samples=2
         )
@@ -570,6 +570,7 @@ class PODSurrogate(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator):
             Modes beyond ``n_modes_regressed_`` are zero.
         """
         check_is_fitted(self)
+        check_numeric(X, "X")
         X = validate_data(self, X, reset=False, dtype=np.float64)
         return self._pad_amplitudes(self.regressor_.predict(X))
 

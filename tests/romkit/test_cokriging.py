@@ -159,7 +159,7 @@ def test_bad_input():
         CoKriging(rho="fast", poly_diff=0).fit(
             XC, (XC[:, 0] - 0.5) ** 2, np.array([[0.2], [0.8]]), np.array([1.0, 2.0])
         )
-    with pytest.raises(ValueError, match="'rho'"):
+    with pytest.raises(ValueError, match="`rho` parameter of CoKriging"):
         CoKriging(rho="cosine").fit(XC, yc, XE, ye)
     with pytest.raises(ValueError, match="same number of columns"):
         CoKriging(rho="ls").fit(XC, yc, np.column_stack([XE, XE]), ye)
@@ -176,13 +176,50 @@ def test_bad_input():
         m.predict(np.zeros((3, 2)))
 
 
+@pytest.mark.parametrize(
+    ("params", "match"),
+    [
+        # issue 14 sec. 3: numpy's SeedSequence error named no argument
+        (dict(random_state=1.5), r"`random_state` parameter of CoKriging .*got 1\.5"),
+        (dict(random_state="1"), "`random_state` parameter of CoKriging"),
+        (dict(n_starts=0), "`n_starts` parameter of CoKriging"),
+        (dict(corr="cubic"), "`corr` parameter of CoKriging"),
+        (dict(nugget=-1.0), "`nugget` parameter of CoKriging"),
+        (dict(shared_theta="no"), "`shared_theta` parameter of CoKriging"),
+    ],
+)
+def test_bad_hyperparameters_name_the_parameter(params, match):
+    yc, ye = f_cheap(XC[:, 0]), f_exp(XE[:, 0])
+    with pytest.raises(ValueError, match=match):
+        CoKriging(**params).fit(XC, yc, XE, ye)
+
+
+def test_strings_in_inputs_name_the_argument():
+    yc, ye = f_cheap(XC[:, 0]), f_exp(XE[:, 0])
+    args = {"X_cheap": XC, "y_cheap": yc, "X_exp": XE, "y_exp": ye}
+    for name in args:
+        bad = dict(args)
+        bad[name] = np.asarray(args[name], dtype=object).copy()
+        bad[name].flat[1] = "a"
+        with pytest.raises(ValueError, match=rf"`{name}` must be numeric.*'a'"):
+            CoKriging(rho="ls").fit(**bad)
+    m = CoKriging(rho="ls").fit(**args)
+    with pytest.raises(ValueError, match="`X` must be numeric"):
+        m.predict([["a"]])
+    P = np.column_stack([XE[:, 0], XE[:, 0] ** 2, np.sin(XE[:, 0])])
+    Pc = np.column_stack([XC[:, 0], XC[:, 0] ** 2, np.sin(XC[:, 0])]).astype(object)
+    Pc[2, 1] = "a"
+    with pytest.raises(ValueError, match=r"`P_cheap` must be numeric.*'a'"):
+        MultiFidelityPOD(cokriging=CoKriging(rho="ls")).fit(XC, Pc, XE, P)
+
+
 def test_bad_trend_orders_and_unfitted_raise():
     from sklearn.exceptions import NotFittedError
 
     yc, ye = f_cheap(XC[:, 0]), f_exp(XE[:, 0])
-    with pytest.raises(ValueError, match="'poly_diff' parameter of CoKriging"):
+    with pytest.raises(ValueError, match="`poly_diff` parameter of CoKriging"):
         CoKriging(rho="ls", poly_diff=4).fit(XC, yc, XE, ye)
-    with pytest.raises(ValueError, match="'poly' parameter of CoKriging"):
+    with pytest.raises(ValueError, match="`poly` parameter of CoKriging"):
         CoKriging(rho="ls", poly=True).fit(XC, yc, XE, ye)
     for est, calls in (
         (CoKriging(), ("predict", "loo_predict")),

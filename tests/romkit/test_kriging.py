@@ -274,14 +274,44 @@ def test_non_finite_input_raises(bad):
 
 def test_bad_shapes_raise():
     X, y = _ok()
-    with pytest.raises(ValueError, match=r"`y` must have one row per row of `X`.*\[12, 11\]"):
+    with pytest.raises(ValueError, match=r"`y` must have one row per row of `X`; got 11 rows"):
         Kriging().fit(X, y[:-1])
+    with pytest.raises(ValueError, match=r"`y` must have one row per row of `X`; got 12 rows"):
+        Kriging().fit(X[:-1], y.reshape(-1, 1))
     with pytest.raises(ValueError, match="`X` must be 2-D"):
         Kriging().fit(X[:, :, None], y)
     with pytest.raises(ValueError, match="2D array"):
         Kriging().fit(X[:, 0], y)
     with pytest.raises(ValueError, match="X has 3 features"):
         Kriging().fit(X, y).predict(np.ones((2, 3)))
+
+
+def test_strings_in_inputs_name_the_argument():
+    # issue 14 sec. 3: numpy's "could not convert string to float" named no argument
+    X, y = _ok()
+    Xs = X.astype(object)
+    Xs[3, 1] = "a"
+    with pytest.raises(ValueError, match=r"`X` must be a numeric array; could not convert.*'a'"):
+        Kriging().fit(Xs, y)
+    ys = y.astype(object)
+    ys[2] = "b"
+    with pytest.raises(ValueError, match=r"`y` must be a numeric array; could not convert.*'b'"):
+        Kriging().fit(X, ys)
+    k = Kriging().fit(X, y)
+    with pytest.raises(ValueError, match="`X` must be a numeric array"):
+        k.predict([["0.1", "x"]])
+    # numeric strings and object arrays of numbers still convert, as in scikit-learn
+    np.testing.assert_allclose(k.predict(X.astype(str)[:3]), k.predict(X[:3]))
+
+
+def test_random_state_seed_generator_and_randomstate_are_accepted():
+    X, y = _ok()
+    a = Kriging(random_state=5).fit(X, y)
+    b = Kriging(random_state=np.random.RandomState(5)).fit(X, y)
+    np.testing.assert_array_equal(a.theta_, b.theta_)  # a seed is a RandomState seed
+    c = Kriging(random_state=np.random.default_rng(5)).fit(X, y)
+    assert len(c.optimization_runs_) == 3
+    assert np.all(np.isfinite(c.predict(X)))
 
 
 def test_too_few_samples_duplicates_constant_output_raise():
@@ -319,19 +349,24 @@ def test_normalization_is_scale_free_at_extreme_magnitudes(data2d, scale):
 @pytest.mark.parametrize(
     ("params", "match"),
     [
-        (dict(poly=4), "'poly'"),
-        (dict(poly=1.0), "'poly'"),
-        (dict(corr="cubic"), "'corr'"),
-        (dict(n_starts=0), "'n_starts'"),
-        (dict(theta_bounds=(2.0, 1.0)), "'theta_bounds'"),
-        (dict(theta_bounds=1.0), "'theta_bounds'"),
+        (dict(poly=4), "`poly` parameter of Kriging must be an int in the range"),
+        (dict(poly=1.0), "`poly`"),
+        (dict(corr="cubic"), "`corr` parameter of Kriging must be a str among"),
+        (dict(n_starts=0), "`n_starts`"),
+        (dict(theta_bounds=(2.0, 1.0)), "`theta_bounds`"),
+        (dict(theta_bounds=1.0), "`theta_bounds`"),
         (dict(theta0=[1.0, 2.0, 3.0]), "`theta0`"),
-        (dict(theta0=-1.0), "'theta0'"),
-        (dict(optimize=False), "'theta0'"),
-        (dict(optimize="no", theta0=1.0), "'optimize'"),
-        (dict(normalize=None), "'normalize'"),
+        (dict(theta0=-1.0), "`theta0`"),
+        (dict(optimize=False), "`theta0`"),
+        (dict(optimize="no", theta0=1.0), "`optimize`"),
+        (dict(normalize=None), "`normalize`"),
         (dict(nugget=-1.0), "`nugget`"),
-        (dict(output_variance="mean"), "'output_variance'"),
+        (dict(nugget="1e-6"), "`nugget`"),
+        (dict(output_variance="mean"), "`output_variance`"),
+        # issue 14 sec. 3: numpy's SeedSequence error named no argument
+        (dict(random_state=1.5), r"`random_state` parameter of Kriging .*got 1\.5"),
+        (dict(random_state=-1), "`random_state`"),
+        (dict(random_state="0"), "`random_state`"),
     ],
 )
 def test_bad_parameters_raise(params, match):

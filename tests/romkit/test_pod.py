@@ -144,7 +144,7 @@ def test_surrogate_predicts_fields_and_integrals():
 
 def test_surrogate_bad_input():
     X, Y = _linear_field_problem()
-    with pytest.raises(ValueError, match="inconsistent numbers of samples"):
+    with pytest.raises(ValueError, match="`Y` must have one row per row of `X`; got 15 rows"):
         PODSurrogate(regressor=LinearRegression()).fit(X[:-1], Y)
     with pytest.raises(ValueError, match="functionals"):
         PODSurrogate(regressor=LinearRegression(), functionals=np.ones((2, 3))).fit(X, Y)
@@ -153,6 +153,42 @@ def test_surrogate_bad_input():
         sur.predict_integrated(X)
     with pytest.raises(ValueError, match="features"):
         sur.predict(np.zeros((2, 5)))
+
+
+def test_strings_in_inputs_name_the_argument():
+    # issue 14 sec. 3: numpy's "could not convert string to float" named no argument
+    X, Y = _linear_field_problem()
+    Xs, Ys = X.astype(object), Y.astype(object)
+    Xs[0, 1], Ys[4, 7] = "a", "b"
+    with pytest.raises(ValueError, match=r"`X` must be a numeric array; could not.*'a'"):
+        PODSurrogate(regressor=LinearRegression()).fit(Xs, Y)
+    with pytest.raises(ValueError, match=r"`Y` must be a numeric array; could not.*'b'"):
+        PODSurrogate(regressor=LinearRegression()).fit(X, Ys)
+    sur = PODSurrogate(regressor=LinearRegression()).fit(X, Y)
+    with pytest.raises(ValueError, match="`X` must be a numeric array"):
+        sur.predict(Xs[:2])
+    with pytest.raises(ValueError, match=r"`P` must be a numeric array; could not.*'b'"):
+        PODBasis().fit(Ys)
+    b = PODBasis().fit(Y)
+    with pytest.raises(ValueError, match="`P` must be a numeric array"):
+        b.transform(Ys)
+    with pytest.raises(ValueError, match="`P` must be a numeric array"):
+        b.project(Ys)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"n_components": 2.5}, "`n_components` parameter of PODBasis"),
+        ({"n_components": "3"}, "`n_components`"),
+        ({"energy": "0.9"}, r"`energy` parameter of PODBasis must be None or a float.*\(0, 1\]"),
+        ({"energy": 0.0}, "`energy`"),
+        ({"center": 1}, "`center` parameter of PODBasis must be a bool"),
+    ],
+)
+def test_bad_basis_parameters_name_the_parameter(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        PODBasis(**kwargs).fit(_snapshots())
 
 
 def test_surrogate_closed_form_loo_matches_refit_at_fixed_theta():
@@ -264,7 +300,7 @@ def test_bad_mode_groups_raise():
     X = np.random.default_rng(0).uniform(size=(6, 2))
     P = np.column_stack([X.sum(axis=1), X[:, 0] ** 2, np.sin(X[:, 1])])
     for bad in (0, -1, "all", 1.5, True):
-        with pytest.raises(ValueError, match="'mode_groups' parameter of PODSurrogate"):
+        with pytest.raises(ValueError, match="`mode_groups` parameter of PODSurrogate"):
             PODSurrogate(mode_groups=bad).fit(X, P)
-    with pytest.raises(ValueError, match="'mode_groups' parameter of MultiFidelityPOD"):
+    with pytest.raises(ValueError, match="`mode_groups` parameter of MultiFidelityPOD"):
         MultiFidelityPOD(cokriging=CoKriging(rho="ls"), mode_groups=0).fit(X, P, X, P)

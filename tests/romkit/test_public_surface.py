@@ -15,12 +15,14 @@ ROOT = Path(romkit.__file__).parent
 
 EXPECTED_TOP_LEVEL = [
     "CoKriging",
+    "IllConditionedWarning",
     "Kriging",
     "ModelVersionWarning",
     "MultiFidelityPOD",
     "PODBasis",
     "PODSurrogate",
     "SMTRegressor",
+    "ThetaBoundWarning",
     "datasets",
     "dynamics",
     "load",
@@ -97,3 +99,35 @@ def test_import_is_light_and_lazy_names_resolve():
 def test_unknown_name_is_an_attribute_error():
     with pytest.raises(AttributeError, match="has no attribute 'annotations'"):
         romkit.annotations  # noqa: B018
+
+
+def test_warning_classes_are_public_and_lazy():
+    """Users filter these by class; they must not need the private ``romkit._gp``."""
+    code = (
+        "import sys, warnings, romkit\n"
+        "assert 'sklearn' not in sys.modules\n"
+        "from romkit import IllConditionedWarning, ThetaBoundWarning\n"
+        "import romkit._gp as gp, romkit._kriging as k\n"
+        "assert ThetaBoundWarning is gp.ThetaBoundWarning is k.ThetaBoundWarning\n"
+        "assert IllConditionedWarning is gp.IllConditionedWarning\n"
+        "assert issubclass(ThetaBoundWarning, UserWarning)\n"
+        "assert issubclass(IllConditionedWarning, RuntimeWarning)\n"
+        "warnings.simplefilter('ignore', romkit.ThetaBoundWarning)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_filtering_the_public_warning_silences_the_fit():
+    import warnings
+
+    import numpy as np
+
+    X = np.linspace(0, 1, 8)[:, None]
+    y = np.sin(3 * X[:, 0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.simplefilter("ignore", romkit.ThetaBoundWarning)
+        romkit.Kriging(theta_bounds=(5.0, 100.0)).fit(X, y)  # theta ends on the lower bound
+    with pytest.warns(romkit.ThetaBoundWarning):
+        romkit.Kriging(theta_bounds=(5.0, 100.0)).fit(X, y)
