@@ -94,8 +94,8 @@ class CoKriging(RegressorMixin, BaseEstimator):
         Passed to both Kriging levels (``None``: automatic, as Kriging).
     n_starts : int, default 3
         Optimizer starts per level.
-    random_state : int or None, default 0
-        Seed of the extra starts.
+    random_state : int, RandomState, Generator or None, default 0
+        Seed (an int in [0, 2**32 - 1]) or generator of the extra starts.
     shared_theta : bool, default True
         Multi-output ``y``: ``True`` fits one correlation model per level for
         all outputs (as DACE and the dissertation; one factorization per

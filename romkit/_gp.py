@@ -62,8 +62,10 @@ MAX_NUGGET = 1e-1  # R + 0.1 I is always numerically positive definite
 _SQRT5 = math.sqrt(5.0)
 #: isotropic scan points per decade of the theta bounds (9 points over 1e-3 .. 1e2)
 SCAN_PER_DECADE = 1.6
-#: below this many samples a fit runs with one BLAS thread (see blas_threads)
-THREADED_MIN_SAMPLES = 1200
+#: below this many samples a fit runs with one BLAS thread (see blas_threads); measured
+#: crossover on 2 cores (benchmarks/README.md): one thread 1.35x faster at n = 1500, two
+#: threads 1.4x faster at n = 2000, log-interpolated ratio 1 at ~1750
+THREADED_MIN_SAMPLES = 1750
 
 
 class IllConditionedWarning(RuntimeWarning):

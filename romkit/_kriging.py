@@ -113,8 +113,8 @@ class Kriging(RegressorMixin, BaseEstimator):
         Number of L-BFGS-B runs: the first from ``theta0`` (or the scan),
         the others from log-uniform points drawn with ``random_state`` within
         the bounds and within a factor 10 of the first start, per feature.
-    random_state : int, RandomState or None, default 0
-        Seed of the extra starting points.
+    random_state : int, RandomState, Generator or None, default 0
+        Seed (an int in [0, 2**32 - 1]) or generator of the extra starting points.
 
     Attributes
     ----------
@@ -170,11 +170,12 @@ class Kriging(RegressorMixin, BaseEstimator):
     :class:`ThetaBoundWarning`; a correlation matrix whose conditioning makes
     the predicted variance meaningless gives an :class:`IllConditionedWarning`.
 
-    Threads: fits below 1200 samples run with one BLAS thread
+    Threads: fits below 1750 samples run with one BLAS thread
     (threadpoolctl), larger ones with the library default. On a 2-core
     machine a second OpenBLAS thread made ``Kriging(poly=2).fit`` at n = 500,
-    d = 5 2.5x slower (3.0 s against 1.2 s, issue 15); the crossover was
-    measured with ``benchmarks/bench_kriging.py --threads-scan``
+    d = 5 2.5x slower (3.0 s against 1.2 s, issue 15) and still 1.35x slower
+    at n = 1500, while at n = 2000 two threads were 1.4x faster; the
+    crossover was measured with ``benchmarks/bench_kriging.py --threads-scan``
     (benchmarks/README.md).
     """
 
