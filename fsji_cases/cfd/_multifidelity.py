@@ -49,7 +49,7 @@ def _fit_predict(method, Xc, Pc, Xe, Pe, Xt):
 
     with warnings.catch_warnings():
         # 7-point designs: theta often ends on a bound (said in the docstring)
-        from romkit._gp import ThetaBoundWarning
+        from romkit import ThetaBoundWarning
 
         warnings.simplefilter("ignore", ThetaBoundWarning)
         return _fit_predict_inner(
