@@ -10,7 +10,7 @@ from scipy import fft as sfft
 from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
-from ._base import SignalModel
+from ._base import SignalModel, _is_count
 from ._perbin import (
     PerBinSolver,
     project_offset,
@@ -34,16 +34,6 @@ _STRUCTURAL_DEFICIENCY = 1
 
 class IdentifiabilityWarning(UserWarning):
     """The data do not determine every kernel coefficient of a per-bin system."""
-
-
-def _is_int(value) -> bool:
-    """Tell whether ``value`` is an integer-valued real number (``3``, ``3.0``), not a bool."""
-    if isinstance(value, bool | np.bool_):
-        return False
-    try:
-        return bool(np.isfinite(value)) and int(value) == value
-    except (TypeError, ValueError):
-        return False
 
 
 class _Grid(NamedTuple):
@@ -320,7 +310,7 @@ class EffectiveDynamics(SignalModel):
                 f"give `n_freq` or `band_hz`, not both; got n_freq={self.n_freq!r}, "
                 f"band_hz={self.band_hz!r}."
             )
-        if self.tail == "fit" and (not _is_int(self.n_iter) or self.n_iter < 1):
+        if self.tail == "fit" and (not _is_count(self.n_iter) or self.n_iter < 1):
             raise ValueError(f"`n_iter` must be a positive integer; got {self.n_iter!r}.")
         return ridge
 
@@ -338,12 +328,12 @@ class EffectiveDynamics(SignalModel):
         if n < 2:
             raise ValueError(f"maneuvers need at least 2 steps; got {n}.")
         memory = n if self.memory is None else self.memory
-        if not _is_int(memory) or not 1 <= memory <= n:
+        if not _is_count(memory) or not 1 <= memory <= n:
             raise ValueError(
                 f"`memory` must be an integer in [1, {n}] (the maneuver length); "
                 f"got {self.memory!r}."
             )
-        if not _is_int(self.warmup) or not 0 <= self.warmup < n:
+        if not _is_count(self.warmup) or not 0 <= self.warmup < n:
             raise ValueError(f"`warmup` must be an integer in [0, {n - 1}]; got {self.warmup!r}.")
         if self.warmup and self.tail != "fit":
             raise ValueError(
@@ -352,7 +342,7 @@ class EffectiveDynamics(SignalModel):
             )
         P = 2 * n
         n_freq = self.n_freq
-        if n_freq is not None and (not _is_int(n_freq) or n_freq < 0):
+        if n_freq is not None and (not _is_count(n_freq) or n_freq < 0):
             raise ValueError(f"`n_freq` must be a non-negative integer; got {self.n_freq!r}.")
         if self.band_hz is not None:
             try:
