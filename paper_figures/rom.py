@@ -97,7 +97,7 @@ def draw_error_vs_n(out_dir: Path) -> Path:
     """LOO median (95 % CI) of the p/q MAE and scaled load errors against the design size."""
     plt = use_agg()
     t = pd.read_csv(Path(out_dir) / "table_6_4_steady_loo.csv")
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(8, 4.5))
     curves = [("p/q", "relative", "p/q MAE")]
     curves += [
         (q, "scaled", rf"$|\Delta C_{{{q[2:]}}}|$ / rms" if q.startswith("C_") else f"|d{q}| / rms")
@@ -117,10 +117,13 @@ def draw_error_vs_n(out_dir: Path) -> Path:
         )
     ax.set_xscale("log")
     ax.set_yscale("log")
+    sizes = sorted(set(t.n))
+    ax.set_xticks(sizes, [f"{int(n)}" for n in sizes])  # the design sizes, plain numbers
+    ax.xaxis.set_minor_formatter(plt.NullFormatter())
     ax.set_xlabel("number of training samples n")
-    ax.set_ylabel("LOO median error (95 % CI)")
+    ax.set_ylabel("LOO median error, 95 % CI (-)")
     ax.set_title(f"Steady ROM error vs design size ({STAND_IN})", fontsize=10)
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     return savefig(fig, Path(out_dir) / "fig_steady_error_vs_n.png")
 
