@@ -52,6 +52,8 @@ from romkit.utils import atomic_to_csv, atomic_write_json, check_positive
 R_AIR = 287.05
 _R_UNIVERSAL = 8314.47
 _WEDGE_HALF_ANGLE_DEG = 2.5
+#: WallCase options added after the shipped database: omitted from the key at default.
+_LATE_DEFAULTS = {"flow_angle": 0.0, "sample_interval": None}
 
 
 @dataclass(frozen=True)
@@ -118,6 +120,15 @@ class WallCase:
     min_block_cells : int, default 4
     block_density : tuple of float, optional
         Relative cell density of each block along x (default uniform).
+    flow_angle : float, default 0
+        Direction of the free stream (degrees) turned *towards* the wall (``u = U
+        cos(a)``, ``v = -U sin(a)``; negative turns it away), applied to the inflow
+        boundaries and to the initial field. Over a flat wall at rest in uniform
+        flow along x, a case with ``flow_angle`` is the indicial problem of a step
+        in incidence (:mod:`fsji_cases.cfd._indicial`).
+    sample_interval : float, optional
+        Also sample the wall (and jet) surface every ``sample_interval`` seconds of
+        physical time (``postProcessing/wallHistory``, read by :func:`read_history`).
     """
 
     name: str
@@ -144,6 +155,8 @@ class WallCase:
     jet_bc: str = "sonic"
     min_block_cells: int = 4
     block_density: tuple = ()
+    flow_angle: float = 0.0
+    sample_interval: float | None = None
     tags: dict = field(default_factory=dict, compare=False, hash=False)
 
     def __post_init__(self):
@@ -183,6 +196,10 @@ class WallCase:
                 f"`block_density` needs one entry per block ({len(self.breaks) + 1}); "
                 f"got {len(self.block_density)}."
             )
+        if not (math.isfinite(self.flow_angle) and abs(self.flow_angle) < 60.0):
+            raise ValueError(f"`flow_angle` must be in (-60, 60) degrees; got {self.flow_angle!r}.")
+        if self.sample_interval is not None:
+            check_positive(self.sample_interval, "sample_interval")
         if int(self.n_x) < 2 or int(self.n_y) < 2:
             raise ValueError(f"`n_x`, `n_y` must be >= 2; got {self.n_x!r}, {self.n_y!r}.")
 
@@ -216,10 +233,24 @@ class WallCase:
         n = np.maximum(self.min_block_cells, np.round(self.n_x * lens / lens.sum())).astype(int)
         return [int(v) for v in n]
 
+    @property
+    def free_stream_velocity(self) -> list[float]:
+        """Free-stream velocity vector (m/s), turned towards the wall by ``flow_angle``."""
+        a = math.radians(self.flow_angle)
+        return [self.velocity * math.cos(a), -self.velocity * math.sin(a), 0.0]
+
     def settings(self) -> dict:
-        """Everything the result depends on (JSON-able)."""
+        """Everything the result depends on (JSON-able).
+
+        Options added after the shipped database was computed (``flow_angle``,
+        ``sample_interval``) are left out while at their defaults, so the keys of
+        the shipped cases do not change.
+        """
         d = asdict(self)
         d.pop("tags")
+        for name, default in _LATE_DEFAULTS.items():
+            if d.get(name) == default:
+                d.pop(name)
         d["x"] = [float(v) for v in self.x]
         d["y"] = [float(v) for v in self.y]
         return d
@@ -234,7 +265,7 @@ class WallCase:
 def _header_fields(case: WallCase):
     """Boundary conditions of p, T, U per patch."""
     g = case.gamma
-    u_inf = [case.velocity, 0.0, 0.0]
+    u_inf = case.free_stream_velocity
     fixed = lambda v: {"type": "fixedValue", "value": v}  # noqa: E731
     viscous = case.mu > 0
     p = {
@@ -419,20 +450,25 @@ def write_case(case: WallCase, case_dir) -> Path:
     }.items():
         ctrl[k] = v
     sampled = ["wall"] + (["jet"] if case.jet is not None else [])
-    ctrl["functions"] = {
-        "wallSurface": {
-            "type": "surfaces",
-            "libs": ["libsampling.so"],
-            "writeControl": "writeTime",
-            "surfaceFormat": "raw",
-            "fields": ["p", "T"],
-            "interpolationScheme": "cellPoint",
-            "surfaces": [
-                (name, {"type": "patch", "patches": [name], "interpolate": False})
-                for name in sampled
-            ],
-        }
+    surfaces = {
+        "type": "surfaces",
+        "libs": ["libsampling.so"],
+        "writeControl": "writeTime",
+        "surfaceFormat": "raw",
+        "fields": ["p", "T"],
+        "interpolationScheme": "cellPoint",
+        "surfaces": [
+            (name, {"type": "patch", "patches": [name], "interpolate": False}) for name in sampled
+        ],
     }
+    functions = {"wallSurface": surfaces}
+    if case.sample_interval is not None:
+        functions["wallHistory"] = {
+            **surfaces,
+            "writeControl": "adjustableRunTime",
+            "writeInterval": float(case.sample_interval),
+        }
+    ctrl["functions"] = functions
     sch = FoamFile(case_dir / "system" / "fvSchemes")
     sch["fluxScheme"] = "Kurganov"
     sch["ddtSchemes"] = {"default": "Euler"}
@@ -488,7 +524,7 @@ def write_case(case: WallCase, case_dir) -> Path:
     for name, dims, internal, bc in (
         ("p", [1, -1, -2, 0, 0, 0, 0], case.p_inf, p_bc),
         ("T", [0, 0, 0, 1, 0, 0, 0], case.T_inf, t_bc),
-        ("U", [0, 1, -1, 0, 0, 0, 0], [case.velocity, 0.0, 0.0], u_bc),
+        ("U", [0, 1, -1, 0, 0, 0, 0], case.free_stream_velocity, u_bc),
     ):
         f = foamlib.FoamFieldFile(case_dir / "0" / name)
         f.dimensions = foamlib.DimensionSet(*dims)
@@ -541,6 +577,44 @@ def read_surface(case: WallCase, case_dir, patch: str = "wall") -> pd.DataFrame:
     return df
 
 
+def read_history(case: WallCase, case_dir, patch: str = "wall") -> pd.DataFrame:
+    """Wall pressure history of a case run with ``sample_interval`` (long format).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``time`` (s), ``x`` (m), ``p`` (Pa), ``T`` (K), ``p_ratio``
+        (``p/p_inf``), one row per sampled time and wall face, sorted by time then x.
+    """
+    root = Path(case_dir) / "postProcessing" / "wallHistory"
+    if case.sample_interval is None or not root.is_dir():
+        raise RuntimeError(
+            f"No wall history under {root}: the case needs `sample_interval` and must have run."
+        )
+    frames = []
+    for tdir in sorted((d for d in root.iterdir() if d.is_dir()), key=lambda d: float(d.name)):
+        pf, tf = tdir / f"p_{patch}.raw", tdir / f"T_{patch}.raw"
+        if not (pf.is_file() and tf.is_file()):
+            continue
+        pth, tt = _read_raw(pf), _read_raw(tf)
+        order = np.argsort(pth[:, 0])
+        frames.append(
+            pd.DataFrame(
+                {
+                    "time": float(tdir.name),
+                    "x": pth[order, 0],
+                    "p": pth[order, 3],
+                    "T": tt[order, 3],
+                }
+            )
+        )
+    if not frames:
+        raise RuntimeError(f"No sampled {patch!r} surfaces under {root}.")
+    df = pd.concat(frames, ignore_index=True)
+    df["p_ratio"] = df["p"] / case.p_inf
+    return df
+
+
 @dataclass
 class CaseResult:
     """Result of one case: wall table and metadata (cells, steps, CPU seconds, version)."""
@@ -549,6 +623,7 @@ class CaseResult:
     wall: pd.DataFrame
     meta: dict
     jet: pd.DataFrame | None = None
+    history: pd.DataFrame | None = None
 
 
 def run_case(case: WallCase, root, *, nice: int = 19, keep_fields: bool = False) -> CaseResult:
@@ -577,17 +652,20 @@ def run_case(case: WallCase, root, *, nice: int = 19, keep_fields: bool = False)
     meta_path = root / f"{case.name}.json"
     wall_path = root / f"{case.name}.wall.csv"
     jet_path = root / f"{case.name}.jet.csv"
+    hist_path = root / f"{case.name}.history.csv"
     if meta_path.exists() and wall_path.exists():
         meta = json.loads(meta_path.read_text())
-        if meta.get("key") == case.key():
+        if meta.get("key") == case.key() and (case.sample_interval is None or hist_path.exists()):
             jet = pd.read_csv(jet_path) if jet_path.exists() else None
-            return CaseResult(case, pd.read_csv(wall_path), meta, jet)
+            hist = pd.read_csv(hist_path) if hist_path.exists() else None
+            return CaseResult(case, pd.read_csv(wall_path), meta, jet, hist)
     case_dir = root / case.name
     write_case(case, case_dir)
     mesh_log = _foam.run_tool(case_dir, ["blockMesh"], "log.blockMesh", nice=nice)
     log = _foam.run_tool(case_dir, ["rhoCentralFoam"], "log.rhoCentralFoam", nice=nice)
     wall = read_surface(case, case_dir)
     jet = read_surface(case, case_dir, "jet") if case.jet is not None else None
+    hist = read_history(case, case_dir) if case.sample_interval is not None else None
     meta = {
         "name": case.name,
         "key": case.key(),
@@ -603,11 +681,13 @@ def run_case(case: WallCase, root, *, nice: int = 19, keep_fields: bool = False)
     }
     if jet is not None:
         atomic_to_csv(jet, jet_path)
+    if hist is not None:
+        atomic_to_csv(hist, hist_path)
     atomic_to_csv(wall, wall_path)
     atomic_write_json(meta_path, meta)
     if not keep_fields:
         shutil.rmtree(case_dir, ignore_errors=True)
-    return CaseResult(case, wall, meta, jet)
+    return CaseResult(case, wall, meta, jet, hist)
 
 
 def run_cases(cases, root, executor=None, *, nice: int = 19) -> list[CaseResult]:
