@@ -192,4 +192,151 @@ def draw(out_dir: str | Path) -> list[Path]:
                 pd.read_csv(out_dir / "cfd_mf_errors.csv"),
             )
         )
+    paths += draw_jetswitch(out_dir)  # jet switched on / off, total-pressure jet BC
+    return paths
+
+
+# ------------------------------------------------------------------ jet switched on / off
+def _switch_label(row) -> str:
+    return f"Mach {row['mach']:g}, PR {row['pr']:g}, slot {1e3 * row['width']:g} mm"
+
+
+def _switch_rows(cases: pd.DataFrame) -> pd.DataFrame:
+    """Switch cases on the main grid (the grid check left out), design point, then on/off."""
+    nx = cases["n_x"].min()
+    c = cases[cases["n_x"] == nx].copy()
+    c["order"] = c["switch"].map({"on": 0, "off": 1})
+    return c.sort_values(["pr", "mach", "width", "order"])
+
+
+def _jetswitch_xt(out_dir: Path, xt: pd.DataFrame, cases: pd.DataFrame):
+    plt = use_agg()
+    rows = _switch_rows(cases)
+    fig, axes = plt.subplots(
+        len(rows), 3, figsize=(12, 2.6 * len(rows) + 0.8), constrained_layout=True, squeeze=False
+    )
+    cols = (
+        ("p_cfd", "CFD (2-D laminar)"),
+        ("p_a", "(a) memory law on the CFD's end states"),
+        ("p_b", "(b) full cheap model"),
+    )
+    vmin, vmax = 0.4, 2.6
+    mesh = None
+    for i, (_, row) in enumerate(rows.iterrows()):
+        d = xt[xt["case"] == row["case"]]
+        th = np.sort(d["time"].unique())
+        xh = np.sort(d["x_rel"].unique())
+        for j, (col, title) in enumerate(cols):
+            ax = axes[i, j]
+            z = d.pivot(index="time", columns="x_rel", values=col).loc[th, xh].to_numpy()
+            mesh = ax.pcolormesh(
+                1e3 * xh, 1e3 * th, z, shading="nearest", cmap="RdBu_r", vmin=vmin, vmax=vmax
+            )
+            ax.axvline(0.0, color="k", lw=0.6, ls=":")
+            ax.set_title(f"{title}\n{_switch_label(row)}, jet {row['switch']}", fontsize=8)
+            ax.set_xlabel("x - x_jet (mm)")
+            ax.set_ylabel("time after the switch (ms)")
+    fig.colorbar(mesh, ax=axes, label="wall p / p_inf", shrink=0.6)
+    fig.suptitle(
+        "Slot jet switched on and off: wall pressure maps\n"
+        + _LABEL.format(kind="2-D planar laminar"),
+        fontsize=9,
+    )
+    return savefig(fig, out_dir / "fig_cfd_jetswitch_xt.png")
+
+
+def _jetswitch_forces(out_dir: Path, forces: pd.DataFrame, cases: pd.DataFrame):
+    plt = use_agg()
+    main = _switch_rows(cases)
+    points = main.drop_duplicates(["mach", "pr", "width"])
+    fig, axes = plt.subplots(
+        len(points),
+        2,
+        figsize=(11, 3.6 * len(points) + 0.6),
+        constrained_layout=True,
+        squeeze=False,
+    )
+    styles = {"cfd": ("k", 1.6), "a": ("tab:blue", 1.2), "b": ("tab:red", 1.0)}
+    names = {
+        "cfd": "CFD",
+        "a": "(a) memory law, CFD end states",
+        "b": "(b) full cheap model",
+    }
+    for i, (_, pt) in enumerate(points.iterrows()):
+        same = cases[
+            (cases["mach"] == pt["mach"])
+            & (cases["pr"] == pt["pr"])
+            & (cases["width"] == pt["width"])
+        ]
+        for j, side in enumerate(("up", "down")):
+            ax = axes[i, j]
+            for _, row in same.iterrows():
+                sign = 1.0 if row["switch"] == "on" else -1.0
+                fine = row["n_x"] != pt["n_x"]
+                srcs = ("cfd",) if fine else ("cfd", "a", "b")
+                for src in srcs:
+                    d = forces[(forces["case"] == row["case"]) & (forces["source"] == src)]
+                    t = d["time"].to_numpy()
+                    f = d[f"F_{side}"].to_numpy()
+                    col, lw = styles[src]
+                    if fine:
+                        col, lw = "tab:green", 1.0
+                    ls = "-" if row["switch"] == "on" else "--"
+                    lab = f"{names[src]}, " + ("jet on" if sign > 0 else "jet off, inverted")
+                    if fine:
+                        lab = f"CFD fine grid {row['n_x']}x{row['n_y']}, jet on"
+                    ax.plot(1e3 * t[1:], sign * (f[1:] - f[0]), ls, color=col, lw=lw, label=lab)
+            ax.set_xscale("log")
+            ax.set_xlabel("time after the switch (ms, log scale)")
+            where = "ahead of the slot" if side == "up" else "behind the slot"
+            ax.set_ylabel(f"change of JI force {where} (N/m)")
+            ax.set_title(f"{_switch_label(pt)}: {where}", fontsize=8)
+            ax.axhline(0.0, color="0.6", lw=0.5)
+            ax.legend(fontsize=6.5)
+    fig.suptitle(
+        "Slot jet switched on and off: JI force per span since the switch\n"
+        + _LABEL.format(kind="2-D planar laminar"),
+        fontsize=9,
+    )
+    return savefig(fig, out_dir / "fig_cfd_jetswitch_forces.png")
+
+
+def _jet_total(out_dir: Path, total: pd.DataFrame):
+    plt = use_agg()
+    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+    for _name, d in total.groupby("case", sort=False):
+        r = d.iloc[0]
+        ax.plot(1e3 * d["x_rel"], d["p_sonic"], "k-", lw=1.5, label="sonic exit (shipped case)")
+        ax.plot(1e3 * d["x_rel"], d["p_total"], "C1--", lw=1.5, label="jet_bc='total'")
+        ax.set_title(
+            f"{_switch_label(r)}: mass flow total / sonic = "
+            f"{r['mdot_total'] / r['mdot_sonic']:.3f}, exit Mach {r['exit_mach_total']:.2f}",
+            fontsize=8,
+        )
+    ax.set_xlabel("x - x_jet (mm)")
+    ax.set_ylabel("wall p / p_inf")
+    ax.legend(fontsize=7)
+    fig.suptitle(
+        "Slot jet: OpenFOAM totalPressure / totalTemperature jet BC vs the sonic exit\n"
+        + _LABEL.format(kind="2-D planar laminar"),
+        fontsize=9,
+    )
+    return savefig(fig, out_dir / "fig_cfd_jet_total.png")
+
+
+def draw_jetswitch(out_dir: str | Path) -> list[Path]:
+    """Draw the jet-switch figures when their tables are in ``out_dir``; returns the paths."""
+    out_dir = Path(out_dir)
+    paths = []
+    if (out_dir / "cfd_jetswitch_xt.csv").exists():
+        cases = pd.read_csv(out_dir / "cfd_jetswitch_cases.csv")
+        paths.append(_jetswitch_xt(out_dir, pd.read_csv(out_dir / "cfd_jetswitch_xt.csv"), cases))
+        forces = pd.read_csv(out_dir / "cfd_jetswitch_forces.csv")
+        paths.append(_jetswitch_forces(out_dir, forces, cases))
+    tot = out_dir / "cfd_jetswitch_total.csv"
+    if tot.exists() and tot.stat().st_size > 1:
+        try:
+            paths.append(_jet_total(out_dir, pd.read_csv(tot)))
+        except pd.errors.EmptyDataError:
+            pass
     return paths

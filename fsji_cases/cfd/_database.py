@@ -56,6 +56,12 @@ TABLES = (
     "axisym_surface",
     "axisym_loads",
     "slotjet_profiles",
+    # jet switched on / off and the total-pressure jet BC (fsji_cases.cfd._jetswitch)
+    "jetswitch_cases",
+    "jetswitch_states",
+    "jetswitch_forces",
+    "jetswitch_history",
+    "jetswitch_total",
 )
 
 
@@ -94,7 +100,12 @@ def run_database(root, executor=None, *, quick: bool = False) -> dict[str, list[
         for c in cases:
             unique.setdefault(c.name, c)
     done = {r.case.name: r for r in run_cases(list(unique.values()), root, executor)}
-    return {g: [done[c.name] for c in cases] for g, cases in groups.items()}
+    out = {g: [done[c.name] for c in cases] for g, cases in groups.items()}
+    # jet switched on / off and the total-pressure jet BC: their own runner
+    from fsji_cases.cfd._jetswitch import run_jetswitch_database
+
+    out.update(run_jetswitch_database(root, executor, quick=quick))
+    return out
 
 
 # ------------------------------------------------------------------ tables
@@ -159,8 +170,12 @@ def _case_row(r: CaseResult) -> dict:
 
 def build_tables(results: dict[str, list[CaseResult]]) -> dict[str, pd.DataFrame]:
     """Compact tables of a finished database (what ships in ``fsji_cases/cfd/data``)."""
+    from fsji_cases.cfd import _jetswitch
     from fsji_cases.vehicle import AeroModel, Vehicle
 
+    # jet switch / total-BC groups: tables of their own (not CaseResult lists)
+    jetswitch_tables = _jetswitch.build_jetswitch_tables(results)
+    results = {k: v for k, v in results.items() if k not in _jetswitch.GROUPS}
     allres = {r.case.name: r for rs in results.values() for r in rs}
     tables = {"cases": pd.DataFrame([_case_row(r) for r in allres.values()])}
 
@@ -237,6 +252,7 @@ def build_tables(results: dict[str, list[CaseResult]]) -> dict[str, pd.DataFrame
             )
         )
     tables["slotjet_profiles"] = pd.concat(prof, ignore_index=True) if prof else pd.DataFrame()
+    tables.update(jetswitch_tables)
     return tables
 
 

@@ -26,7 +26,12 @@ Tables written into ``out_dir``:
 - ``cfd_slotjet_profiles.csv``: the laminar slot-jet CFD wall profiles with the
   semi-empirical model's; ``cfd_mf_errors.csv``, ``cfd_mf_ci.csv`` (Table 4.2
   layout), ``cfd_mf_loo_profiles.csv``: leave-one-out comparison of the cheap model,
-  expensive-only Kriging and the fused multi-fidelity POD (Fig. 4.7 analog).
+  expensive-only Kriging and the fused multi-fidelity POD (Fig. 4.7 analog);
+- ``cfd_jetswitch_cases``, ``cfd_jetswitch_metrics``, ``cfd_jetswitch_symmetry``,
+  ``cfd_jetswitch_forces``, ``cfd_jetswitch_xt``: the laminar slot jet switched on
+  and off against the transient JI model (memory law on the CFD's own end states,
+  and the full cheap model); ``cfd_jetswitch_total``: the ``jet_bc="total"`` jet
+  against the sonic exit.
 """
 
 from __future__ import annotations
@@ -63,6 +68,18 @@ CAPTIONS = {
     "the cheap model, expensive-only POD-Kriging and fused MF-POD; median errors with CIs",
     "cfd_mf_ci.csv": "median LOO errors with bootstrap 95 % CIs per method (Table 4.2 layout)",
     "cfd_*.csv": "data behind the CFD figures (see fsji_cases.studies.cfd)",
+    # jet switched on / off (fsji_cases.cfd._jetswitch)
+    "fig_cfd_jetswitch_xt.png": "laminar slot jet switched on and off (2-D, not 3-D RANS): "
+    "x-t maps of wall p/p_inf, CFD vs the transient JI memory law on the CFD's end states "
+    "(a) and the full cheap model (b)",
+    "fig_cfd_jetswitch_forces.png": "slot jet switched on and off: upstream / downstream JI "
+    "force per span after the switch, CFD vs models (a), (b); the off response inverted",
+    "fig_cfd_jet_total.png": "slot jet with OpenFOAM's total-pressure / total-temperature jet "
+    "BC vs the sonic exit: wall p/p_inf, exit Mach number and jet mass flow",
+    "cfd_jetswitch_metrics.csv": "per switch case and source (CFD, model a, model b): force "
+    "changes, 63 / 90 % times, x-t RMS error, arrival times, fitted upstream_time_factor",
+    "cfd_jetswitch_symmetry.csv": "CFD on-response vs inverted off-response per design point",
+    "cfd_jetswitch_total.csv": "jet_bc='total' vs sonic exit: profiles, mass flow, exit state",
 }
 
 
@@ -153,6 +170,16 @@ def multifidelity_tables(profiles: pd.DataFrame, *, quick: bool = False) -> dict
     return {"cfd_mf_errors": errors, "cfd_mf_ci": ci_table(errors), "cfd_mf_loo_profiles": preds}
 
 
+def jetswitch_tables(raw: dict[str, pd.DataFrame]) -> dict[str, pd.DataFrame]:
+    """Slot jet switched on / off against the transient JI model, and the total-pressure BC.
+
+    See :func:`fsji_cases.cfd._jetswitch.study_tables` (``cfd_jetswitch_*``).
+    """
+    from fsji_cases.cfd._jetswitch import study_tables
+
+    return study_tables(raw)
+
+
 def _tables(quick: bool, executor, rerun: bool, out_dir: Path) -> dict[str, pd.DataFrame]:
     from fsji_cases.cfd import _database as db
 
@@ -201,6 +228,7 @@ def run(out_dir: Path, *, quick: bool = False, executor=None, rerun: bool = Fals
         "cfd_slotjet_profiles": raw["slotjet_profiles"],
     }
     tables.update(multifidelity_tables(raw["slotjet_profiles"], quick=quick))
+    tables.update(jetswitch_tables(raw))
     for name, df in tables.items():
         atomic_to_csv(df, out_dir / f"{name}.csv", index=False)
     return tables
