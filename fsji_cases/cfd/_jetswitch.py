@@ -796,9 +796,12 @@ def switch_metrics(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
     the change); ``rms_rel`` (RMS over the x-t window of the history stations of
     ``p_model - p_cfd`` over the RMS of the CFD's change, window: switch to the
     CFD's settling time ``t_settle``, after which every station stays within 10 %
-    of the largest change); ``t_settle``; arrival times ``t_arr_<mm>`` (50 % of
+    of the largest change); ``t_settle``; ``peak_<s>``, ``t_peak_<s>``: the largest
+    change of the force since the switch and its time (an overshoot when
+    ``|peak| > |dF|``); arrival times ``t_arr_<mm>`` (50 % of
     the change) at :data:`ARRIVAL_STATIONS` and ``t_up_<mm>`` at
-    :data:`UPSTREAM_STATIONS`; and for the CFD rows ``fit_factor``.
+    :data:`UPSTREAM_STATIONS`; and for the CFD rows ``fit_factor``
+    (:func:`fit_upstream_time_factor`) and ``u_up_eff = x_s / t90_up`` (m/s).
     """
     cases = tables["jetswitch_cases"]
     out = []
@@ -834,6 +837,9 @@ def switch_metrics(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
                 rec[f"dF_{side}"] = float(F[-1] - F[0])
                 rec[f"t63_{side}"] = _crossing(t, f, 0.63)
                 rec[f"t90_{side}"] = _crossing(t, f, 0.90)
+                k = int(np.argmax(np.abs(F - F[0])))
+                rec[f"peak_{side}"] = float(F[k] - F[0])
+                rec[f"t_peak_{side}"] = float(t[k])
             P = fields_h[src]
             rec["rms_rel"] = float(
                 np.sqrt(np.mean((P[win] - Ph[win]) ** 2)) / np.sqrt(np.mean(dph**2))
@@ -844,6 +850,8 @@ def switch_metrics(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
                 rec[f"t_up_{-1e3 * xs:.0f}mm"] = _station_time(th, P, xh, xs)
             if src == "cfd":
                 rec["fit_factor"] = fit_upstream_time_factor(row, st, fo)
+                # speed at which the upstream region grows to x_s (90 % of its force)
+                rec["u_up_eff"] = row["x_s_cfd"] / rec["t90_up"]
             out.append(rec)
     return pd.DataFrame(out)
 

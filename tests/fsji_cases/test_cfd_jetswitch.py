@@ -1,0 +1,129 @@
+"""Slot jet switched on and off (issue 18 sec. 2): cases, memory-law comparison, shipped data.
+
+The shipped tables are read with pandas alone; the tiny solver cases run only when
+OpenFOAM and foamlib are installed (skipped with the reason otherwise).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from fsji_cases.cfd import load_shipped, slot_jet_case
+from fsji_cases.cfd import _jetswitch as js
+from fsji_cases.cfd._foam import foam_available
+from fsji_cases.cfd._slotjet import X_REL
+
+NEED_FOAM = pytest.mark.skipif(
+    not foam_available(),
+    reason="OpenFOAM (rhoCentralFoam, blockMesh) and foamlib not installed: "
+    "apt-get install openfoam; pip install 'fsji-romkit[cfd]'",
+)
+
+
+def _base(**kw):
+    return slot_jet_case(3.0, 5.0, 1e-3, n_x=30, n_y=12, flow_throughs=1.0, **kw)
+
+
+# ------------------------------------------------------------------ case definitions
+def test_switch_case_rejects_bad_input():
+    base = _base()
+    with pytest.raises(ValueError, match="`switch`"):
+        js.JetSwitchCase(base, "pulse")
+    with pytest.raises(ValueError, match="`base` must be a WallCase"):
+        js.JetSwitchCase("case", "on")
+    with pytest.raises(ValueError, match="jet patch"):
+        js.JetSwitchCase(dataclasses.replace(base, jet=None, jet_block=None), "on")
+    with pytest.raises(ValueError, match="sample_interval"):
+        js.JetSwitchCase(dataclasses.replace(base, sample_interval=1e-6), "on")
+    with pytest.raises(ValueError, match="transient_flow_throughs"):
+        js.JetSwitchCase(base, "on", transient_flow_throughs=0.0)
+    with pytest.raises(ValueError, match="shorter"):
+        js.JetSwitchCase(base, "on", transient_flow_throughs=1.0, sample_interval=2.0)
+    with pytest.raises(ValueError, match="JetSwitchCase"):
+        js.run_jetswitch(base, "unused")
+
+
+def test_switch_case_key_name_and_times():
+    base = _base()
+    on, off = js.JetSwitchCase(base, "on"), js.JetSwitchCase(base, "off")
+    assert on.key() != off.key() and on.name.endswith("_switch_on")
+    assert on.switch_time == pytest.approx(base.end_time)
+    assert on.transient_time == pytest.approx(10.0 * 0.1 / base.velocity)
+    assert json.loads(json.dumps(on.settings()))["base"]["mach"] == 3.0
+
+
+def test_shipped_case_set_definition():
+    groups = js.jetswitch_cases()
+    sw = groups["switch"]
+    assert [c.switch for c in sw] == ["on", "off", "on", "off", "on"]
+    assert {(c.base.n_x, c.base.n_y) for c in sw} == {js.SWITCH_GRID, js.FINE_GRID}
+    (total,) = groups["total"]
+    assert total.jet_bc == "total"
+    # the total-BC design point is one of the shipped multi-fidelity cases
+    prof = load_shipped()["slotjet_profiles"]
+    assert np.isclose(prof["mach"], total.mach).any() and np.isclose(prof["pr"], total.tags["pr"]).any()
+
+
+# ------------------------------------------------------------------ memory law and metrics
+def test_memory_law_limits_and_built_in_symmetry():
+    x = X_REL
+    pb = np.ones_like(x)
+    pa = 1.0 + np.exp(-(((x + 0.01) / 0.005) ** 2))
+    t = np.linspace(0.0, 2e-4, 21)
+    on = js.model_fields(t, x, pb, pa, 0.02, 890.0)
+    off = js.model_fields(t, x, pa, pb, 0.02, 890.0)
+    np.testing.assert_allclose(on[-1], pa)  # settled: the end state exactly
+    np.testing.assert_allclose(on + off, np.broadcast_to(pb + pa, on.shape))  # off = -on
+    far = x < -0.01
+    np.testing.assert_allclose(on[0, far], pb[far])  # nothing ahead at the switch
+    # a slower upstream law (larger factor) is less established at the same time
+    slow = js.model_fields(t, x, pb, pa, 0.02, 890.0, upstream_time_factor=20.0)
+    up = js.jet_force(x, slow, 1.0, "up")
+    assert np.all(up <= js.jet_force(x, on, 1.0, "up") + 1e-12)
+
+
+def test_separation_onset_and_force():
+    x = np.linspace(-0.05, 0.03, 81)
+    p = np.where(x < -0.02, 1.0, 2.0)
+    assert js.separation_onset(x, p) == pytest.approx(0.02, abs=1e-3)
+    assert np.isnan(js.separation_onset(x, np.ones_like(x)))
+    f = js.jet_force(x, p, 5000.0, "up")
+    # stations x < 0 end 1 mm ahead of the slot centre, those x > 0 start 1 mm behind it
+    assert f == pytest.approx(5000.0 * 0.019, abs=5000.0 * 0.0011)
+    assert js.jet_force(x, p, 5000.0, "down") == pytest.approx(5000.0 * 0.029, rel=1e-9)
+    with pytest.raises(ValueError, match="side"):
+        js.jet_force(x, p, 1.0, "left")
+
+
+# ------------------------------------------------------------------ one tiny solver run
+@NEED_FOAM
+def test_tiny_switch_on_runs_flips_the_jet_and_is_not_rerun(tmp_path):
+    case = js.JetSwitchCase(_base(), "on", transient_flow_throughs=1.0, sample_interval=0.1)
+    assert case.base.n_cells == 360
+    res = js.run_jetswitch(case, tmp_path)
+    h = res.history
+    times = np.sort(h["time"].unique())
+    assert times[0] == 0.0 and times.size >= 10
+    assert times[-1] == pytest.approx(case.transient_time, rel=0.02)
+    first, last = (h[h["time"] == t] for t in (times[0], times[-1]))
+    # the jet patch was a wall before the switch (plain plate) and blows after it
+    assert first["p_ratio"].max() < 1.3 < last["p_ratio"].max()
+    again = js.run_jetswitch(case, tmp_path)
+    assert again.meta == res.meta
+    assert not (tmp_path / case.name).exists()
+    tabs = js.switch_tables([res])
+    assert set(tabs["jetswitch_history"]["x_rel"]) == set(np.round(js.HISTORY_X_REL, 12)) or len(
+        tabs["jetswitch_history"]["x_rel"].unique()
+    ) == len(js.HISTORY_X_REL)
+
+
+@NEED_FOAM
+def test_tiny_sonic_jet_mass_flow_is_the_isentropic_value(tmp_path):
+    case = _base(name="tiny_sonic")
+    _, flow = js.run_jet_flow_case(case, tmp_path)
+    assert flow["mdot_per_depth"] == pytest.approx(js.sonic_mass_flow(case), rel=1e-6)
+    assert flow["exit_mach_mean"] == pytest.approx(1.0, abs=1e-6)
