@@ -19,7 +19,7 @@ _LABEL = "rhoCentralFoam, {kind}, this project's grid (not the dissertation's 3-
 def _planar(out_dir: Path, surf: pd.DataFrame, profile: str, title: str, path: str):
     plt = use_agg()
     d = surf[(surf["group"] == "planar") & (surf["profile"] == profile)]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.0), constrained_layout=True)
     from matplotlib.lines import Line2D
 
     styles = [("-", 1.6, "CFD", "p_ratio"), ("--", 1.0, "2-D shock-expansion", "p_se")]
@@ -41,7 +41,10 @@ def _planar(out_dir: Path, surf: pd.DataFrame, profile: str, title: str, path: s
         ax.set_ylabel("wall p / p_inf")
         ax.set_title(f"{side} surface, Mach 3")
         ax.set_yscale("log")
-        ax.legend(handles=handles, fontsize=7)
+        # outside the axes: inside, it hid the flat upper curves
+        ax.legend(
+            handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2
+        )
     fig.suptitle(f"{title}\n" + _LABEL.format(kind="2-D planar Euler"), fontsize=9)
     return savefig(fig, out_dir / path)
 

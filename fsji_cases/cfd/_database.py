@@ -41,6 +41,11 @@ PLANAR_SET = (
     ("ogive", 30.0, "leeward"),
 )
 PLANAR_MACH = 3.0
+#: Planar surfaces that need a longer run than the default 3 flow-through times: the
+#: 30-deg windward wedge (4 deg below detachment) has slow post-shock flow (M ~ 1.4),
+#: and after 3 passages its aft half was still 6 % low and moving (measured: 3 / 6
+#: passages give an aft-half mean of 5.954 / 6.342 against the exact 6.356).
+PLANAR_FLOW_THROUGHS = {("wedge", 20.0, "windward"): 6.0}
 #: Axisymmetric baseline vehicle at alpha = 0: Mach numbers (Table 6.1 range 2-4).
 AXISYM_MACH = (2.0, 3.0, 4.0)
 #: Grid-convergence case: the planar ogive windward at alpha = 0, grids n x n/2.
@@ -70,7 +75,16 @@ def database_cases(quick: bool = False) -> dict[str, list[WallCase]]:
     """
     nx = 60 if quick else 120
     planar = [
-        planar_profile_case(p, a, s, PLANAR_MACH, n_x=nx, n_y=nx // 2) for p, a, s in PLANAR_SET
+        planar_profile_case(
+            p,
+            a,
+            s,
+            PLANAR_MACH,
+            n_x=nx,
+            n_y=nx // 2,
+            flow_throughs=PLANAR_FLOW_THROUGHS.get((p, a, s), 3.0),
+        )
+        for p, a, s in PLANAR_SET
     ]
     grids = tuple(n // 2 for n in GRID_NX) if quick else GRID_NX
     grid = [

@@ -132,9 +132,6 @@ def test_shipped_planar_wedge_matches_the_exact_oblique_shock(shipped):
     for _, d in w.groupby("case"):
         core = d[d["x"] > 0.1]
         theta = np.radians(core["theta_deg"].iloc[0])
-        if theta > np.radians(25.0):
-            # 30 deg (4 deg below detachment) is a documented miss: not converged aft
-            continue
         checked += 1
         exact = (
             gd.oblique_shock_pressure_ratio(3.0, theta)
@@ -142,7 +139,10 @@ def test_shipped_planar_wedge_matches_the_exact_oblique_shock(shipped):
             else gd.expansion_pressure_ratio(3.0, -theta)[0]
         )
         assert core["p_ratio"].mean() == pytest.approx(float(exact), rel=0.005)
-    assert checked == 5
+        # the aft half too: the 30-deg case (4 deg below detachment) needed 6 passages
+        aft = core[core["x"] > 0.5 * d["x"].max()]
+        assert aft["p_ratio"].mean() == pytest.approx(float(exact), rel=0.005)
+    assert checked == 6
 
 
 def test_shipped_axial_force_is_the_panel_integral_of_the_shipped_surface(shipped):
