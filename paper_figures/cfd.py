@@ -223,7 +223,10 @@ def _jetswitch_xt(out_dir: Path, xt: pd.DataFrame, cases: pd.DataFrame):
         ("p_a", "(a) memory law on the CFD's end states"),
         ("p_b", "(b) full cheap model"),
     )
-    vmin, vmax = 0.4, 2.6
+    from matplotlib.colors import TwoSlopeNorm
+
+    norm = TwoSlopeNorm(vcenter=1.0, vmin=0.4, vmax=2.6)
+    t_max = 0.5e-3  # s: the CFD's changes are over by then (record: cfd_jetswitch_xt.csv)
     mesh = None
     for i, (_, row) in enumerate(rows.iterrows()):
         d = xt[xt["case"] == row["case"]]
@@ -232,9 +235,8 @@ def _jetswitch_xt(out_dir: Path, xt: pd.DataFrame, cases: pd.DataFrame):
         for j, (col, title) in enumerate(cols):
             ax = axes[i, j]
             z = d.pivot(index="time", columns="x_rel", values=col).loc[th, xh].to_numpy()
-            mesh = ax.pcolormesh(
-                1e3 * xh, 1e3 * th, z, shading="nearest", cmap="RdBu_r", vmin=vmin, vmax=vmax
-            )
+            mesh = ax.pcolormesh(1e3 * xh, 1e3 * th, z, shading="nearest", cmap="RdBu_r", norm=norm)
+            ax.set_ylim(0.0, 1e3 * min(t_max, th[-1]))
             ax.axvline(0.0, color="k", lw=0.6, ls=":")
             ax.set_title(f"{title}\n{_switch_label(row)}, jet {row['switch']}", fontsize=8)
             ax.set_xlabel("x - x_jet (mm)")
@@ -295,7 +297,12 @@ def _jetswitch_forces(out_dir: Path, forces: pd.DataFrame, cases: pd.DataFrame):
             ax.set_ylabel(f"change of JI force {where} (N/m)")
             ax.set_title(f"{_switch_label(pt)}: {where}", fontsize=8)
             ax.axhline(0.0, color="0.6", lw=0.5)
-            ax.legend(fontsize=6.5)
+    handles, labels = {}, []
+    for ax in axes.ravel():
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(lab, h)
+    labels = list(handles)
+    fig.legend([handles[k] for k in labels], labels, loc="outside lower center", ncol=3, fontsize=7)
     fig.suptitle(
         "Slot jet switched on and off: JI force per span since the switch\n"
         + _LABEL.format(kind="2-D planar laminar"),

@@ -799,7 +799,9 @@ def switch_metrics(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
     of the largest change); ``t_settle``; ``peak_<s>``, ``t_peak_<s>``: the largest
     change of the force since the switch and its time (an overshoot when
     ``|peak| > |dF|``); arrival times ``t_arr_<mm>`` (50 % of
-    the change) at :data:`ARRIVAL_STATIONS` and ``t_up_<mm>`` at
+    the change) and ``t_min_<mm>`` (time of the lowest p/p_inf of the record: the
+    passage of a low-pressure front) at :data:`ARRIVAL_STATIONS` with
+    ``u_min_front`` (m/s, slope of station vs ``t_min``; CFD rows only), and ``t_up_<mm>`` at
     :data:`UPSTREAM_STATIONS`; and for the CFD rows ``fit_factor``
     (:func:`fit_upstream_time_factor`) and ``u_up_eff = x_s / t90_up`` (m/s).
     """
@@ -844,8 +846,16 @@ def switch_metrics(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
             rec["rms_rel"] = float(
                 np.sqrt(np.mean((P[win] - Ph[win]) ** 2)) / np.sqrt(np.mean(dph**2))
             )
+            t_min = []
             for xs in ARRIVAL_STATIONS:
                 rec[f"t_arr_{1e3 * xs:.0f}mm"] = _station_time(th, P, xh, xs)
+                j = int(np.argmin(np.abs(xh - xs)))
+                t_min.append(float(th[int(np.argmin(P[:, j]))]))
+                rec[f"t_min_{1e3 * xs:.0f}mm"] = t_min[-1]
+            # speed of the lowest-pressure front over the stations (slope of x vs t_min)
+            tm = np.asarray(t_min)
+            ok = src == "cfd" and np.ptp(tm) > 0  # the models have no travelling minimum
+            rec["u_min_front"] = float(np.polyfit(tm, ARRIVAL_STATIONS, 1)[0]) if ok else np.nan
             for xs in UPSTREAM_STATIONS:
                 rec[f"t_up_{-1e3 * xs:.0f}mm"] = _station_time(th, P, xh, xs)
             if src == "cfd":

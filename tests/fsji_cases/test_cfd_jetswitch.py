@@ -12,8 +12,8 @@ import json
 import numpy as np
 import pytest
 
-from fsji_cases.cfd import load_shipped, slot_jet_case
 from fsji_cases.cfd import _jetswitch as js
+from fsji_cases.cfd import load_shipped, slot_jet_case
 from fsji_cases.cfd._foam import foam_available
 from fsji_cases.cfd._slotjet import X_REL
 
@@ -65,7 +65,8 @@ def test_shipped_case_set_definition():
     assert total.jet_bc == "total"
     # the total-BC design point is one of the shipped multi-fidelity cases
     prof = load_shipped()["slotjet_profiles"]
-    assert np.isclose(prof["mach"], total.mach).any() and np.isclose(prof["pr"], total.tags["pr"]).any()
+    assert np.isclose(prof["mach"], total.mach).any()
+    assert np.isclose(prof["pr"], total.tags["pr"]).any()
 
 
 # ------------------------------------------------------------------ memory law and metrics
@@ -116,9 +117,11 @@ def test_tiny_switch_on_runs_flips_the_jet_and_is_not_rerun(tmp_path):
     assert again.meta == res.meta
     assert not (tmp_path / case.name).exists()
     tabs = js.switch_tables([res])
-    assert set(tabs["jetswitch_history"]["x_rel"]) == set(np.round(js.HISTORY_X_REL, 12)) or len(
-        tabs["jetswitch_history"]["x_rel"].unique()
-    ) == len(js.HISTORY_X_REL)
+    np.testing.assert_allclose(
+        np.sort(tabs["jetswitch_history"]["x_rel"].unique()), js.HISTORY_X_REL
+    )
+    f = tabs["jetswitch_forces"]
+    assert f["F_up"].iloc[-1] > f["F_up"].iloc[0] + 1.0  # N/m: the upstream JI force built up
 
 
 @NEED_FOAM
