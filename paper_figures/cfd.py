@@ -201,7 +201,7 @@ def draw(out_dir: str | Path) -> list[Path]:
 
 # ------------------------------------------------------------------ jet switched on / off
 def _switch_label(row) -> str:
-    return f"Mach {row['mach']:g}, PR {row['pr']:g}, slot {1e3 * row['width']:g} mm"
+    return f"Mach {row['mach']:.3g}, PR {row['pr']:.3g}, slot {1e3 * row['width']:.3g} mm"
 
 
 def _switch_rows(cases: pd.DataFrame) -> pd.DataFrame:

@@ -13,7 +13,9 @@ laminar) solution on this project's grids, never the dissertation's 3-D RANS.
   engineering references (``_validation``);
 - :func:`slot_jet_case`, :func:`model_profile`: the flat-plate slot jet (``_slotjet``);
 - :func:`database_cases`, :func:`run_database`, :func:`build_tables`,
-  :func:`load_shipped`, :func:`observed_order`: the shipped database (``_database``).
+  :func:`load_shipped`, :func:`observed_order`: the shipped database (``_database``);
+- :class:`JetSwitchCase`, :func:`run_jetswitch`, :func:`run_jetswitches`: the slot jet
+  switched on / off against the transient JI model (``_jetswitch``).
 """
 
 from fsji_cases.cfd._cases import (
@@ -35,6 +37,7 @@ from fsji_cases.cfd._database import (
     save_tables,
 )
 from fsji_cases.cfd._foam import INSTALL_HINT, FoamNotFoundError, foam_available, foam_environment
+from fsji_cases.cfd._jetswitch import JetSwitchCase, run_jetswitch, run_jetswitches
 from fsji_cases.cfd._slotjet import model_profile, slot_jet_case
 from fsji_cases.cfd._validation import (
     ogive_outline,
@@ -49,6 +52,7 @@ __all__ = [
     "CaseResult",
     "FoamNotFoundError",
     "JetSlot",
+    "JetSwitchCase",
     "WallCase",
     "build_tables",
     "database_cases",
@@ -65,6 +69,8 @@ __all__ = [
     "run_case",
     "run_cases",
     "run_database",
+    "run_jetswitch",
+    "run_jetswitches",
     "save_tables",
     "shock_expansion_2d",
     "slot_jet_case",

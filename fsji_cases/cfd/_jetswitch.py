@@ -464,8 +464,8 @@ def run_jetswitch_database(root, executor=None, *, quick: bool = False, nice: in
 
 
 # ------------------------------------------------------------------ compact tables
-#: Stations of the shipped x-t histories (every second X_REL station: 2 mm).
-HISTORY_X_REL = X_REL[::2]
+#: Stations of the shipped x-t histories (every second X_REL station: even mm, 2 mm apart).
+HISTORY_X_REL = X_REL[1::2]
 #: Shipped history times: every sample over the first HISTORY_DENSE passages,
 #: every HISTORY_STRIDE-th sample after that.
 HISTORY_DENSE, HISTORY_STRIDE = 2.0, 4
@@ -506,12 +506,14 @@ def jet_force(x_rel, p_ratio, p_inf, side: str) -> np.ndarray:
     p_ratio : ndarray
         ``p/p_inf`` on the stations, last axis (any leading axes, e.g. time).
     side : {"up", "down"}
-        Stations ``x_rel < 0`` (ahead of the slot centre) or ``x_rel > 0``.
+        Stations ``x_rel < 0`` (ahead of the slot centre) or ``x_rel > 0``; a station
+        at the centre itself (within 1 nm) is on neither side.
     """
     x = np.asarray(x_rel, dtype=float)
     if side not in ("up", "down"):
         raise ValueError(f"`side` must be 'up' or 'down'; got {side!r}.")
-    keep = x < 0 if side == "up" else x > 0
+    tol = 1e-9  # the slot-centre station (round-off of linspace) belongs to neither side
+    keep = x < -tol if side == "up" else x > tol
     p = np.asarray(p_ratio, dtype=float)[..., keep]
     return p_inf * np.trapezoid(p - 1.0, x[keep], axis=-1)
 
@@ -756,8 +758,9 @@ def _sources(case_row, states: pd.DataFrame, times, *, factor: float = 2.0) -> d
 
 
 #: Downstream / upstream stations (m from the slot centre) of the arrival times.
-ARRIVAL_STATIONS = (0.005, 0.010, 0.020, 0.030)
-UPSTREAM_STATIONS = (-0.005, -0.010, -0.015, -0.020)
+#: (Stations of :data:`HISTORY_X_REL`.)
+ARRIVAL_STATIONS = (0.004, 0.010, 0.020, 0.030)
+UPSTREAM_STATIONS = (-0.006, -0.010, -0.016, -0.020)
 
 
 def _station_time(times, P, x_rel, xs, level=0.5) -> float:
@@ -798,7 +801,8 @@ def switch_metrics(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
     CFD's settling time ``t_settle``, after which every station stays within 10 %
     of the largest change); ``t_settle``; ``peak_<s>``, ``t_peak_<s>``: the largest
     change of the force since the switch and its time (an overshoot when
-    ``|peak| > |dF|``); arrival times ``t_arr_<mm>`` (50 % of
+    ``|peak| > |dF|``); ``drift_<s>``: change over the last quarter of the record
+    over ``dF`` (steadiness); arrival times ``t_arr_<mm>`` (50 % of
     the change) and ``t_min_<mm>`` (time of the lowest p/p_inf of the record: the
     passage of a low-pressure front) at :data:`ARRIVAL_STATIONS` with
     ``u_min_front`` (m/s, slope of station vs ``t_min``; CFD rows only), and ``t_up_<mm>`` at
@@ -839,6 +843,8 @@ def switch_metrics(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
                 rec[f"dF_{side}"] = float(F[-1] - F[0])
                 rec[f"t63_{side}"] = _crossing(t, f, 0.63)
                 rec[f"t90_{side}"] = _crossing(t, f, 0.90)
+                late = t >= 0.75 * t[-1]  # drift over the last quarter of the record
+                rec[f"drift_{side}"] = float((F[-1] - F[late][0]) / (F[-1] - F[0]))
                 k = int(np.argmax(np.abs(F - F[0])))
                 rec[f"peak_{side}"] = float(F[k] - F[0])
                 rec[f"t_peak_{side}"] = float(t[k])
@@ -870,7 +876,7 @@ def symmetry_table(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
     """On-response vs inverted off-response of the CFD at each design point and grid.
 
     The change of the upstream / downstream force since the switch, the off case's
-    inverted, both over the on case's total change ``|dF_on|``, compared on the
+    inverted, both over the on case's total change ``dF_on``, compared on the
     common times: RMS and max difference, the two 63 % times (first crossing of
     0.63 on that scale), the total changes ``dF_on_<s>``, ``dF_off_<s>`` (N/m),
     and the end states (jet-on steady state of the on case vs the initial state of
@@ -890,7 +896,7 @@ def symmetry_table(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
         rec = {"mach": m, "pr": pr, "width": w, "n_x": nx, "t_common": float(t_end)}
         for side in ("up", "down"):
             f_on, f_off = (fo[s][f"F_{side}"].to_numpy() for s in ("on", "off"))
-            scale = abs(f_on[-1] - f_on[0])
+            scale = f_on[-1] - f_on[0]
             fon = np.interp(t, fo["on"]["time"], (f_on - f_on[0]) / scale)
             foff = np.interp(t, fo["off"]["time"], -(f_off - f_off[0]) / scale)
             rec[f"dF_on_{side}"] = float(f_on[-1] - f_on[0])

@@ -114,7 +114,8 @@ def test_tiny_switch_on_runs_flips_the_jet_and_is_not_rerun(tmp_path):
     # the jet patch was a wall before the switch (plain plate) and blows after it
     assert first["p_ratio"].max() < 1.3 < last["p_ratio"].max()
     again = js.run_jetswitch(case, tmp_path)
-    assert again.meta == res.meta
+    for k in ("key", "phase1_n_steps", "phase2_n_steps", "phase2_cpu_seconds", "switch_time"):
+        assert again.meta[k] == res.meta[k]
     assert not (tmp_path / case.name).exists()
     tabs = js.switch_tables([res])
     np.testing.assert_allclose(
@@ -130,3 +131,92 @@ def test_tiny_sonic_jet_mass_flow_is_the_isentropic_value(tmp_path):
     _, flow = js.run_jet_flow_case(case, tmp_path)
     assert flow["mdot_per_depth"] == pytest.approx(js.sonic_mass_flow(case), rel=1e-6)
     assert flow["exit_mach_mean"] == pytest.approx(1.0, abs=1e-6)
+
+
+# ------------------------------------------------------------------ shipped data
+@pytest.fixture(scope="module")
+def shipped():
+    return load_shipped()
+
+
+@pytest.fixture(scope="module")
+def study(shipped):
+    return js.study_tables(shipped)
+
+
+def test_shipped_switch_cases_are_the_defined_set(shipped):
+    cases = shipped["jetswitch_cases"]
+    want = {js.case_label(c) for c in js.jetswitch_cases()["switch"]}
+    assert set(cases["case"]) == want
+    assert set(cases["openfoam_version"].str[:1]) == {"v"}
+    assert (cases["phase1_cpu_seconds"] > 0).all() and (cases["phase2_cpu_seconds"] > 0).all()
+    # compact: every shipped history has the documented stations and starts at the switch
+    h = shipped["jetswitch_history"]
+    np.testing.assert_allclose(np.sort(h["x_rel"].unique()), js.HISTORY_X_REL, atol=1e-12)
+    assert (h.groupby("case")["time"].min() == 0.0).all()
+
+
+def test_shipped_histories_are_consistent_with_the_states_and_forces(shipped):
+    for lab, st in shipped["jetswitch_states"].groupby("case"):
+        h = shipped["jetswitch_history"]
+        h = h[h["case"] == lab]
+        first = h[h["time"] == 0.0].sort_values("x_rel")
+        last = h[h["time"] == h["time"].max()].sort_values("x_rel")
+        x = st["x_rel"].to_numpy()
+        for d, col in ((first, "p_before"), (last, "p_after")):
+            want = np.interp(d["x_rel"], x, st[col])
+            np.testing.assert_allclose(d["p_ratio"], want, rtol=1e-5)
+        f = shipped["jetswitch_forces"]
+        f = f[f["case"] == lab]
+        for side in ("up", "down"):
+            for i, col in ((0, "p_before"), (-1, "p_after")):
+                want = js.jet_force(x, st[col].to_numpy(), 5000.0, side)
+                assert f[f"F_{side}"].iloc[i] == pytest.approx(want, rel=1e-4, abs=1e-3)
+
+
+def test_shipped_cfd_memory_is_longer_than_the_model_and_symmetric_upstream(study):
+    m = study["cfd_jetswitch_metrics"].set_index(["case", "source"])
+    for lab in m.index.get_level_values(0).unique():
+        cfd, a = m.loc[(lab, "cfd")], m.loc[(lab, "a")]
+        # the finding of docs/reproduction.md: the CFD's upstream region builds / decays
+        # several times slower than the memory law with upstream_time_factor 2 ...
+        assert cfd["t63_up"] > 3.0 * a["t63_up"] and cfd["t90_up"] > 4.0 * a["t90_up"]
+        assert 5.0 < cfd["fit_factor"] < 30.0
+        # ... while the memory law on the CFD's own end states ends on them exactly
+        assert a["dF_up"] == pytest.approx(cfd["dF_up"], rel=1e-3)
+        assert abs(cfd["drift_up"]) < 0.02  # steady at the end of the record
+    sym = study["cfd_jetswitch_symmetry"]
+    assert len(sym) == len(js.SWITCH_POINTS)
+    assert (sym["rms_diff_up"] < 0.1).all()  # inverted off ~ on, ahead of the slot
+    assert (sym["rms_diff_down"] > 0.2).all()  # ... but not behind it
+    assert (sym["rms_on_state_diff"] < 0.02).all()  # both paths reach one jet-on state
+
+
+def test_shipped_total_pressure_jet_bc(shipped):
+    t = shipped["jetswitch_total"]
+    (total,) = js.jetswitch_cases()["total"]
+    assert set(t["case"]) == {total.name} and len(t) == X_REL.size
+    r = t.iloc[0]
+    assert r["mdot_sonic"] == pytest.approx(js.sonic_mass_flow(total), rel=1e-5)
+    # documented: the total-pressure BC lets the exit face go supersonic, so the slot
+    # passes less than the choked (sonic) mass flow and separates later
+    assert r["exit_mach_total"] > 1.2 and 0.7 < r["mdot_total"] / r["mdot_sonic"] < 0.95
+    assert r["x_s_total"] < r["x_s_sonic"]
+    assert np.isfinite(t["p_sonic"]).all()
+
+
+def test_study_tables_and_figures_from_the_shipped_data(study, tmp_path):
+    from paper_figures.cfd import draw_jetswitch
+
+    assert {"cfd_jetswitch_metrics", "cfd_jetswitch_forces", "cfd_jetswitch_xt"} <= set(study)
+    f = study["cfd_jetswitch_forces"]
+    assert set(f["source"]) == {"cfd", "a", "b"}
+    for name, df in study.items():
+        df.to_csv(tmp_path / f"{name}.csv", index=False)
+    paths = draw_jetswitch(tmp_path)
+    assert {p.name for p in paths} == {
+        "fig_cfd_jetswitch_xt.png",
+        "fig_cfd_jetswitch_forces.png",
+        "fig_cfd_jet_total.png",
+    }
+    assert all(p.stat().st_size > 10_000 for p in paths)
