@@ -161,6 +161,105 @@ def _mf(out_dir: Path, preds: pd.DataFrame, ci: pd.DataFrame, errors: pd.DataFra
     return savefig(fig, out_dir / "fig_cfd_slotjet_multifidelity.png")
 
 
+# ------------------------------------------------------------------ Transient 1: step in incidence
+_IND_STYLES = (("cfd", "-", 1.6, "CFD"), ("linear", "--", 1.0, "linear exact (Lomax/Chang)"))
+_IND_STYLES += (("model", ":", 1.6, "local indicial model (UnsteadyLoads)"),)
+
+
+def _indicial_lift(out_dir: Path, lift: pd.DataFrame, summary: pd.DataFrame):
+    """c_n(s)/c_n(inf) for the Mach numbers (1 and 5 deg) and the M2 amplitudes."""
+    plt = use_agg()
+    from matplotlib.lines import Line2D
+
+    n_base = int(summary["n_x"].mode().iloc[0])  # the shipped grid: the one most cases use
+    base_cases = set(summary.loc[summary["n_x"] == n_base, "case"])
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4), constrained_layout=True)
+    panels = [
+        ("windward, step of 1 deg", [(m, 1.0) for m in sorted(summary["mach"].unique())]),
+        ("windward, step of 5 deg", [(m, 5.0) for m in sorted(summary["mach"].unique())]),
+        ("Mach 2, amplitude (leeward < 0)", [(2.0, a) for a in (-10.0, -5.0, 5.0, 10.0)]),
+    ]
+    for ax, (title, sel) in zip(axes, panels, strict=True):
+        handles = []
+        for i, (m, a) in enumerate(sel):
+            row = summary[(summary["mach"] == m) & (summary["dalpha_deg"] == a)]
+            row = row[row["case"].isin(base_cases)]
+            if row.empty:
+                continue
+            d = lift[lift["case"] == row["case"].iloc[0]]
+            col = f"C{i}"
+            for k, ls, lw, _ in _IND_STYLES:
+                ax.plot(d["s"], d[f"cn_norm_{k}"], ls, color=col, lw=lw)
+            ax.axvline(m / (m - 1.0), color=col, lw=0.6, alpha=0.6)
+            label = f"M {m:g}" if title.startswith("windward") else f"{a:+g} deg"
+            handles.append(Line2D([], [], color=col, lw=2, label=label))
+        if title.startswith("Mach 2"):
+            for _, row in summary[summary["n_x"] != n_base].iterrows():
+                d = lift[lift["case"] == row["case"]]
+                ax.plot(d["s"], d["cn_norm_cfd"], "-", color="k", lw=0.8)
+                handles.append(
+                    Line2D(
+                        [],
+                        [],
+                        color="k",
+                        lw=0.8,
+                        label=f"CFD {row['dalpha_deg']:+g} deg, "
+                        f"{int(row['n_x'])} cells (grid check)",
+                    )
+                )
+        handles += [
+            Line2D([], [], color="k", ls=ls, lw=lw, label=lab) for _, ls, lw, lab in _IND_STYLES
+        ]
+        handles.append(
+            Line2D([], [], color="grey", lw=0.6, label="s = M/(M-1): linear theory settled")
+        )
+        ax.set_xlabel("chords travelled s = U t / c")
+        ax.set_ylabel("c_n(s) / c_n(final) of the surface")
+        ax.set_title(title, fontsize=9)
+        ax.legend(handles=handles, fontsize=6.5, loc="lower right")
+    fig.suptitle(
+        "Flat plate given a step in incidence at t = 0 (frame change): normal force of one surface"
+        "\n" + _LABEL.format(kind="2-D planar Euler"),
+        fontsize=9,
+    )
+    return savefig(fig, out_dir / "fig_cfd_indicial_lift.png")
+
+
+def _indicial_stations(out_dir: Path, hist: pd.DataFrame, cases: pd.DataFrame):
+    """p(t) at the stations, Mach 2: 5 and 10 deg windward and leeward."""
+    plt = use_agg()
+    from matplotlib.lines import Line2D
+
+    n_base = int(cases["n_x"].mode().iloc[0])  # the shipped grid: the one most cases use
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), constrained_layout=True)
+    for ax, a in zip(axes.ravel(), (5.0, -5.0, 10.0, -10.0), strict=True):
+        c = cases[(cases["mach"] == 2.0) & (cases["dalpha_deg"] == a) & (cases["n_x"] == n_base)]
+        if c.empty:
+            ax.set_axis_off()
+            continue
+        d = hist[hist["case"] == c["case"].iloc[0]]
+        handles = []
+        for i, (st, s) in enumerate(d.groupby("station")):
+            col = f"C{i}"
+            for k, ls, lw, _ in _IND_STYLES:
+                ax.plot(1e6 * s["time"], s[f"p_{k}"], ls, color=col, lw=lw)
+            handles.append(Line2D([], [], color=col, lw=2, label=f"x/c = {st:g}"))
+        handles += [
+            Line2D([], [], color="k", ls=ls, lw=lw, label=lab) for _, ls, lw, lab in _IND_STYLES
+        ]
+        side = "windward" if a > 0 else "leeward"
+        ax.set_title(f"Mach 2, step of {a:+g} deg ({side})", fontsize=9)
+        ax.set_xlabel("time since the step t (us)")
+        ax.set_ylabel("wall p / p_inf")
+        ax.legend(handles=handles, fontsize=6.5, loc="best", ncol=2)
+    fig.suptitle(
+        "Flat plate given a step in incidence: wall pressure at stations (chord 0.1 m)"
+        "\n" + _LABEL.format(kind="2-D planar Euler"),
+        fontsize=9,
+    )
+    return savefig(fig, out_dir / "fig_cfd_indicial_stations.png")
+
+
 def draw(out_dir: str | Path) -> list[Path]:
     """Draw every CFD figure from the tables in ``out_dir``; returns the PNG paths."""
     out_dir = Path(out_dir)
@@ -190,6 +289,18 @@ def draw(out_dir: str | Path) -> list[Path]:
                 pd.read_csv(out_dir / "cfd_mf_loo_profiles.csv"),
                 pd.read_csv(out_dir / "cfd_mf_ci.csv"),
                 pd.read_csv(out_dir / "cfd_mf_errors.csv"),
+            )
+        )
+    if (out_dir / "cfd_indicial_lift.csv").exists():  # Transient 1: step in incidence
+        summary = pd.read_csv(out_dir / "cfd_indicial_summary.csv")
+        paths.append(
+            _indicial_lift(out_dir, pd.read_csv(out_dir / "cfd_indicial_lift.csv"), summary)
+        )
+        paths.append(
+            _indicial_stations(
+                out_dir,
+                pd.read_csv(out_dir / "cfd_indicial_history.csv"),
+                pd.read_csv(out_dir / "cfd_indicial_cases.csv"),
             )
         )
     return paths

@@ -56,6 +56,10 @@ TABLES = (
     "axisym_surface",
     "axisym_loads",
     "slotjet_profiles",
+    # Transient 1: step in incidence (fsji_cases.cfd._indicial)
+    "indicial_history",
+    "indicial_lift",
+    "indicial_cases",
 )
 
 
@@ -83,7 +87,12 @@ def database_cases(quick: bool = False) -> dict[str, list[WallCase]]:
         slot_jet_case(m, pr, w, n_x=sj_nx, n_y=sj_ny, flow_throughs=SLOTJET_FLOW_THROUGHS)
         for m, pr, w in design(SLOTJET_N, SLOTJET_SEED)
     ]
-    return {"planar": planar, "grid": grid, "axisym": axisym, "slotjet": slotjet}
+    groups = {"planar": planar, "grid": grid, "axisym": axisym, "slotjet": slotjet}
+    # Transient 1: flat plate given a step in incidence (frame change), fsji_cases.cfd._indicial
+    from fsji_cases.cfd._indicial import indicial_cases
+
+    groups["indicial"] = indicial_cases(quick)
+    return groups
 
 
 def run_database(root, executor=None, *, quick: bool = False) -> dict[str, list[CaseResult]]:
@@ -237,6 +246,10 @@ def build_tables(results: dict[str, list[CaseResult]]) -> dict[str, pd.DataFrame
             )
         )
     tables["slotjet_profiles"] = pd.concat(prof, ignore_index=True) if prof else pd.DataFrame()
+    # Transient 1: step in incidence (station histories, c_n histories, case rows)
+    from fsji_cases.cfd._indicial import build_indicial_tables
+
+    tables.update(build_indicial_tables(results.get("indicial", [])))
     return tables
 
 

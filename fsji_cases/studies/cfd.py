@@ -153,6 +153,36 @@ def multifidelity_tables(profiles: pd.DataFrame, *, quick: bool = False) -> dict
     return {"cfd_mf_errors": errors, "cfd_mf_ci": ci_table(errors), "cfd_mf_loo_profiles": preds}
 
 
+# ------------------------------------------------------------------ Transient 1: step in incidence
+def indicial_tables(raw: dict) -> dict[str, pd.DataFrame]:
+    """Study tables of the flat plate given a step in incidence (:mod:`fsji_cases.cfd._indicial`).
+
+    ``cfd_indicial_history`` (wall p/p_inf at stations vs time: CFD, linear exact,
+    model), ``cfd_indicial_lift`` (c_n vs chords travelled, also normalized by each
+    curve's own final value: ``cn_norm_*``), ``cfd_indicial_summary``
+    (:func:`fsji_cases.cfd._indicial.indicial_summary`) and ``cfd_indicial_cases``.
+    Empty when the shipped data hold no indicial cases.
+    """
+    from fsji_cases.cfd._indicial import indicial_summary
+
+    hist = raw.get("indicial_history")
+    if hist is None or hist.empty:
+        return {}
+    lift, cases = raw["indicial_lift"], raw["indicial_cases"]
+    summary = indicial_summary(hist, lift, cases)
+    finals = [f"cn_final_{k}" for k in ("cfd", "linear", "model")]
+    lift = lift.merge(summary[["case", *finals]], on="case", how="left")
+    for k in ("cfd", "linear", "model"):
+        lift[f"cn_norm_{k}"] = lift[f"cn_{k}"] / lift[f"cn_final_{k}"]
+    lift = lift.drop(columns=finals)
+    return {
+        "cfd_indicial_history": hist,
+        "cfd_indicial_lift": lift,
+        "cfd_indicial_summary": summary,
+        "cfd_indicial_cases": cases,
+    }
+
+
 def _tables(quick: bool, executor, rerun: bool, out_dir: Path) -> dict[str, pd.DataFrame]:
     from fsji_cases.cfd import _database as db
 
@@ -201,6 +231,7 @@ def run(out_dir: Path, *, quick: bool = False, executor=None, rerun: bool = Fals
         "cfd_slotjet_profiles": raw["slotjet_profiles"],
     }
     tables.update(multifidelity_tables(raw["slotjet_profiles"], quick=quick))
+    tables.update(indicial_tables(raw))  # Transient 1: step in incidence
     for name, df in tables.items():
         atomic_to_csv(df, out_dir / f"{name}.csv", index=False)
     return tables

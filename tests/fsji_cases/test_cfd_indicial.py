@@ -1,0 +1,165 @@
+"""Transient 1 of issue 18: flat plate given a step in incidence, CFD vs the local indicial model.
+
+The shipped tables are read with pandas alone; the one tiny solver case runs only
+when OpenFOAM and foamlib are installed (skipped with the reason otherwise).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fsji_cases.cfd import _indicial as ind
+from fsji_cases.cfd import load_shipped
+from fsji_cases.cfd._foam import foam_available
+from fsji_cases.vehicle import _gasdynamics as gd
+from fsji_cases.vehicle.unsteady import flat_plate_indicial_lift, indicial_pressure_ratio
+
+NEED_FOAM = pytest.mark.skipif(
+    not foam_available(),
+    reason="OpenFOAM (rhoCentralFoam, blockMesh) and foamlib not installed: "
+    "apt-get install openfoam; pip install 'fsji-romkit[cfd]'",
+)
+A_INF = math.sqrt(1.4 * 287.05 * ind.T_INF)
+
+
+# ------------------------------------------------------------------ model side
+@pytest.mark.parametrize("mach", [1.5, 2.0, 3.0])
+def test_model_reduces_to_the_linear_solution_for_a_tiny_step(mach):
+    da = 1e-3  # deg
+    x = np.linspace(0.001, 0.1, 23)[:, None]
+    t = np.linspace(0.0, 1.5 * 0.1 / (A_INF * (mach - 1.0)), 41)[None, :]
+    lin = ind.linear_pressure(x, t, mach, da) - 1.0
+    mod = ind.model_pressure(x, t, mach, da) - 1.0
+    scale = 1.4 * mach * math.sin(math.radians(da))
+    np.testing.assert_allclose(mod / scale, lin / scale, atol=2e-4)
+    # and the linear solution is rho a w0 R
+    np.testing.assert_allclose(lin / scale, indicial_pressure_ratio(x, t, mach, A_INF), rtol=1e-9)
+
+
+@pytest.mark.parametrize(("mach", "da"), [(2.0, 5.0), (2.0, 10.0), (3.0, 5.0), (2.0, -10.0)])
+def test_model_ends_at_the_steady_kernel_and_starts_at_piston_theory(mach, da):
+    x = np.array([0.01, 0.05, 0.1])
+    late = ind.model_pressure(x, 1.01 * x / (A_INF * (mach - 1.0)), mach, da)
+    np.testing.assert_allclose(late, ind.final_pressure(mach, da), rtol=1e-12)
+    # t = 0+: third-order piston theory about the free stream, w = U sin(dalpha)
+    mp = mach * math.sin(math.radians(da))
+    p3 = 1.0 + 1.4 * mp + 0.25 * 1.4 * 2.4 * mp**2 + 1.4 * 2.4 / 12.0 * mp**3
+    np.testing.assert_allclose(ind.model_pressure(x, 0.0, mach, da), p3, rtol=1e-12)
+    # the exact 1-D piston: isentropic simple wave (expansion) = piston theory to
+    # third order; shock (compression): to second order (the shock's entropy rise
+    # changes the cubic coefficient from g(g+1)/12 to g(g+1)^2/32)
+    tol = (0.03 * mp**3 if mp > 0 else 0.0) + 0.1 * mp**4
+    assert ind.piston_exact(mach, da) == pytest.approx(p3, abs=tol)
+
+
+def test_piston_exact_is_the_moving_shock_and_the_simple_wave():
+    # shock ahead of a piston: the normal-shock relations at the shock Mach number
+    for mp in (0.05, 0.3, 0.8):
+        p = ind.piston_exact(1.0 / math.sin(math.radians(30.0)), math.degrees(math.asin(mp / 2.0)))
+        ms = math.sqrt(1.0 + 1.2 * (p - 1.0) / 1.4)  # shock Mach number from p2/p1
+        up = 2.0 / 2.4 * (ms - 1.0 / ms)  # piston speed / a behind a moving shock
+        assert up == pytest.approx(mp, rel=1e-10)
+    assert ind.piston_exact(2.0, -10.0) == pytest.approx(
+        (1.0 - 0.2 * 2.0 * math.sin(math.radians(10.0))) ** 7, rel=1e-12
+    )
+
+
+def test_model_panel_matches_unsteady_loads_simulate_for_a_vehicle_panel():
+    import pandas as pd
+
+    from fsji_cases.vehicle import Vehicle
+    from fsji_cases.vehicle.aero3d import AeroModel3D, flow_direction
+    from fsji_cases.vehicle.atmosphere import atmosphere
+    from fsji_cases.vehicle.unsteady import UnsteadyLoads
+
+    model = AeroModel3D(Vehicle.baseline(), n_x=30, n_phi=8)
+    sim = UnsteadyLoads(model, jet_transient=None)
+    n, k, dt, alt, mach = 200, 10, 2e-5, 21300.0, 3.0
+    u = pd.DataFrame(
+        {
+            "time": np.arange(n) * dt,
+            "altitude": alt,
+            "mach": mach,
+            "alpha": np.where(np.arange(n) >= k, 0.05, 0.0),
+        }
+    )
+    _, p_over_q = sim.simulate(u, return_pressures=True)
+    atm = atmosphere(alt)
+    a_inf = math.sqrt(1.4 * 287.05 * float(atm.temperature))
+    q_over_p = 0.5 * 1.4 * mach**2
+    n0 = model.mesh_.normals
+    s0 = -(flow_direction(0.0, 0.0, model.angles) @ n0.T)
+    s1 = -(flow_direction(0.05, 0.0, model.angles) @ n0.T)
+    body = np.flatnonzero(model.mesh_.component == "body")
+    # a windward mid-body panel, a leeward one and one on the nose
+    picks = [
+        body[np.argmax(np.where(model.mesh_.x[body] > 4.0, s1[body] - s0[body], -1))],
+        body[np.argmin(np.where(model.mesh_.x[body] > 4.0, s1[body] - s0[body], 1))],
+        body[np.argmax(np.where(model.mesh_.x[body] < 0.8, s1[body] - s0[body], -1))],
+    ]
+    t = (np.arange(n - k)) * dt
+    for i in picks:
+        mine = ind.panel_step_pressure(
+            sim._x[i], t, mach, float(s0[i]), float(s1[i]), model=model, a_inf=a_inf
+        )
+        assert np.ptp(mine) > 1e-3  # a real transient on this panel
+        np.testing.assert_allclose(p_over_q[k:, i] * q_over_p, mine, rtol=1e-9)
+        # before the step: the steady kernel at s0 (the model's own steady state)
+        p0, _ = model._pressure_at(mach, 1.4, np.array([s0[i]]), 1.0, a_inf, True)
+        np.testing.assert_allclose(p_over_q[:k, i] * q_over_p, p0[0], rtol=1e-12)
+
+
+def test_linear_lift_on_the_faces_is_the_flat_plate_indicial_lift():
+    mach, da = 2.0, 1.0
+    xs = (np.arange(400) + 0.5) * 0.1 / 400
+    s = np.linspace(0.0, 3.0, 31)
+    t = s * 0.1 / (mach * A_INF)
+    p = ind.linear_pressure(xs[None, :], t[:, None], mach, da)
+    cn = ind._cn(xs, p - 1.0, 0.1, mach)
+    # one surface of the two-surface C_L / alpha, with sin(dalpha) for alpha
+    want = math.sin(math.radians(da)) * flat_plate_indicial_lift(s, mach, n=400) / 2.0
+    np.testing.assert_allclose(cn, want, rtol=1e-10)
+
+
+# ------------------------------------------------------------------ case builder
+def test_indicial_case_is_the_turned_free_stream_over_a_flat_plate():
+    c = ind.indicial_case(2.0, 5.0, n_x=40, n_y=12)
+    assert c.flow_angle == 5.0 and c.y == (0.0, 0.0) and c.x == (0.0, ind.CHORD)
+    assert c.free_stream_velocity[1] < 0  # towards the wall: windward
+    top = math.degrees(math.atan(c.top_slope))
+    beta = math.degrees(float(gd.oblique_shock_beta(2.0, math.radians(5.0))))
+    assert top == pytest.approx(beta - 5.0 + ind.TOP_MARGIN_DEG)
+    assert c.end_time >= 2.0 * ind.CHORD / (c.velocity - c.speed_of_sound) * (1 - 1e-12)
+    assert c.end_time / c.sample_interval == pytest.approx(ind.N_SAMPLES)
+    lee = ind.indicial_case(2.0, -5.0, n_x=40, n_y=12)
+    assert lee.tags["side"] == "leeward" and lee.free_stream_velocity[1] > 0
+    assert math.degrees(math.atan(lee.top_slope)) == pytest.approx(30.0 + 5.0 + 8.0)
+    assert c.key() != lee.key()
+    names = [k.name for k in ind.indicial_cases()]
+    assert len(names) == len(set(names)) == len(ind.INDICIAL_SET) + 1
+
+
+@pytest.mark.parametrize(
+    ("args", "kwargs", "match"),
+    [
+        ((0.9, 5.0), {}, "mach"),
+        ((2.0, 0.0), {}, "dalpha_deg"),
+        ((2.0, 25.0), {}, "dalpha_deg"),
+        ((1.5, 15.0), {}, "detaches"),
+        ((2.0, 5.0), {"record": 0.5}, "record"),
+        ((2.0, 5.0), {"n_samples": 3}, "n_samples"),
+    ],
+)
+def test_indicial_case_rejects_bad_input(args, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        ind.indicial_case(*args, **kwargs)
+
+
+def test_panel_step_pressure_rejects_bad_input():
+    with pytest.raises(ValueError, match="s1"):
+        ind.panel_step_pressure(0.1, 0.0, 2.0, 0.0, 1.5)
+    with pytest.raises(ValueError, match="`t`"):
+        ind.panel_step_pressure(0.1, -1e-6, 2.0, 0.0, 0.1)
