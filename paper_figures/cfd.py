@@ -166,6 +166,14 @@ _IND_STYLES = (("cfd", "-", 1.6, "CFD"), ("linear", "--", 1.0, "linear exact (Lo
 _IND_STYLES += (("model", ":", 1.6, "local indicial model (UnsteadyLoads)"),)
 
 
+def _startup_s(row) -> float:
+    """Chords travelled during the CFD's start-up (as in ``indicial_summary``)."""
+    from fsji_cases.cfd._indicial import STARTUP_FRACTION
+
+    m = float(row["mach"])
+    return STARTUP_FRACTION * 0.95 * m / (m + 1.0)
+
+
 def _indicial_lift(out_dir: Path, lift: pd.DataFrame, summary: pd.DataFrame):
     """c_n(s)/c_n(inf) for the Mach numbers (1 and 5 deg) and the M2 amplitudes."""
     plt = use_agg()
@@ -181,6 +189,7 @@ def _indicial_lift(out_dir: Path, lift: pd.DataFrame, summary: pd.DataFrame):
     ]
     for ax, (title, sel) in zip(axes, panels, strict=True):
         handles = []
+        low = 1.0
         for i, (m, a) in enumerate(sel):
             row = summary[(summary["mach"] == m) & (summary["dalpha_deg"] == a)]
             row = row[row["case"].isin(base_cases)]
@@ -188,21 +197,29 @@ def _indicial_lift(out_dir: Path, lift: pd.DataFrame, summary: pd.DataFrame):
                 continue
             d = lift[lift["case"] == row["case"].iloc[0]]
             col = f"C{i}"
+            start = d["s"] < _startup_s(row.iloc[0])
             for k, ls, lw, _ in _IND_STYLES:
-                ax.plot(d["s"], d[f"cn_norm_{k}"], ls, color=col, lw=lw)
+                ax.plot(d.loc[~start, "s"], d.loc[~start, f"cn_norm_{k}"], ls, color=col, lw=lw)
+                low = min(low, float(d.loc[~start, f"cn_norm_{k}"].min()))
+            # the CFD's numerical start-up (impulsive start on the first cells): thin
+            ax.plot(
+                d.loc[start, "s"], d.loc[start, "cn_norm_cfd"], "-", color=col, lw=0.5, alpha=0.5
+            )
             ax.axvline(m / (m - 1.0), color=col, lw=0.6, alpha=0.6)
             label = f"M {m:g}" if title.startswith("windward") else f"{a:+g} deg"
             handles.append(Line2D([], [], color=col, lw=2, label=label))
         if title.startswith("Mach 2"):
             for _, row in summary[summary["n_x"] != n_base].iterrows():
                 d = lift[lift["case"] == row["case"]]
-                ax.plot(d["s"], d["cn_norm_cfd"], "-", color="k", lw=0.8)
+                d = d[d["s"] >= _startup_s(row)]
+                ax.plot(d["s"], d["cn_norm_cfd"], "-.", color="k", lw=0.9)
                 handles.append(
                     Line2D(
                         [],
                         [],
                         color="k",
-                        lw=0.8,
+                        ls="-.",
+                        lw=0.9,
                         label=f"CFD {row['dalpha_deg']:+g} deg, "
                         f"{int(row['n_x'])} cells (grid check)",
                     )
@@ -213,6 +230,7 @@ def _indicial_lift(out_dir: Path, lift: pd.DataFrame, summary: pd.DataFrame):
         handles.append(
             Line2D([], [], color="grey", lw=0.6, label="s = M/(M-1): linear theory settled")
         )
+        ax.set_ylim(low - 0.1 * (1.0 - low), 1.0 + 0.15 * (1.0 - low))  # start-up spike clipped
         ax.set_xlabel("chords travelled s = U t / c")
         ax.set_ylabel("c_n(s) / c_n(final) of the surface")
         ax.set_title(title, fontsize=9)
@@ -230,6 +248,8 @@ def _indicial_stations(out_dir: Path, hist: pd.DataFrame, cases: pd.DataFrame):
     plt = use_agg()
     from matplotlib.lines import Line2D
 
+    from fsji_cases.cfd._indicial import RMS_MIN_STATION
+
     n_base = int(cases["n_x"].mode().iloc[0])  # the shipped grid: the one most cases use
     fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), constrained_layout=True)
     for ax, a in zip(axes.ravel(), (5.0, -5.0, 10.0, -10.0), strict=True):
@@ -239,6 +259,7 @@ def _indicial_stations(out_dir: Path, hist: pd.DataFrame, cases: pd.DataFrame):
             continue
         d = hist[hist["case"] == c["case"].iloc[0]]
         handles = []
+        d = d[d["station"] >= RMS_MIN_STATION]  # x/c = 0.1: in the table (LE-shock wiggles)
         for i, (st, s) in enumerate(d.groupby("station")):
             col = f"C{i}"
             for k, ls, lw, _ in _IND_STYLES:

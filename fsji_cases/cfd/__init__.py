@@ -12,6 +12,9 @@ laminar) solution on this project's grids, never the dissertation's 3-D RANS.
   :func:`shock_expansion_2d`, :func:`panel_kernel_ratio`: validation cases and the
   engineering references (``_validation``);
 - :func:`slot_jet_case`, :func:`model_profile`: the flat-plate slot jet (``_slotjet``);
+- :func:`indicial_case`, :func:`indicial_cases`: Transient 1, the flat plate given a
+  step in incidence by a frame change, with the linear exact solution and the local
+  indicial model (``_indicial``);
 - :func:`database_cases`, :func:`run_database`, :func:`build_tables`,
   :func:`load_shipped`, :func:`observed_order`: the shipped database (``_database``).
 """
@@ -35,6 +38,7 @@ from fsji_cases.cfd._database import (
     save_tables,
 )
 from fsji_cases.cfd._foam import INSTALL_HINT, FoamNotFoundError, foam_available, foam_environment
+from fsji_cases.cfd._indicial import indicial_case, indicial_cases
 from fsji_cases.cfd._slotjet import model_profile, slot_jet_case
 from fsji_cases.cfd._validation import (
     ogive_outline,
@@ -54,6 +58,8 @@ __all__ = [
     "database_cases",
     "foam_available",
     "foam_environment",
+    "indicial_case",
+    "indicial_cases",
     "load_shipped",
     "model_profile",
     "observed_order",

@@ -342,6 +342,25 @@ def model_pressure(x, t, mach, dalpha_deg, *, model=None, a_inf=None, gamma=1.4)
     )
 
 
+def weighted_pressure(x, t, mach, dalpha_deg, *, model=None, a_inf=None, gamma=1.4):
+    """Diagnostic (not the model): the model's end values blended by the linear weight.
+
+    ``p = p_0+ + A(x, t) (p_final - p_0+)`` with the model's own ``t = 0+`` value
+    (third-order piston theory) and final value (steady kernel) and the same
+    indicial weight ``A``: what the local indicial model would give if the
+    nonlinear kernels entered only through the two limits and the memory were
+    linear in between. Used to tell the model's nonlinear composition (steady
+    state at ``s_eff`` plus piston theory about it) from its linear memory.
+    """
+    from fsji_cases.vehicle.unsteady import indicial_weight
+
+    a = _speed_of_sound(gamma=gamma) if a_inf is None else float(a_inf)
+    x, t = np.broadcast_arrays(np.asarray(x, float), np.asarray(t, float))
+    p0 = model_pressure(0.0 * x, 0.0 * t, mach, dalpha_deg, model=model, a_inf=a, gamma=gamma)
+    pf = final_pressure(mach, dalpha_deg, gamma)
+    return p0 + indicial_weight(x, t, mach, a) * (pf - p0)
+
+
 def piston_exact(mach, dalpha_deg, gamma=1.4) -> float:
     """Exact 1-D piston ``p/p_inf`` for the normal velocity ``U sin(dalpha)`` (the t = 0+ value).
 
@@ -491,20 +510,25 @@ FINAL_WINDOW = 0.1
 #: Stations (x/c) entering the RMS errors (the first one sits in the wiggles of
 #: the captured leading-edge shock, it is shown but left out of the norms).
 RMS_MIN_STATION = 0.2
+#: The impulsive start is captured over the first wall cells: the c_n error norm
+#: and the 90 % times start at this fraction of the aft station's arrival time.
+STARTUP_FRACTION = 0.4
 
 
-def first_crossing(s, y, level: float) -> float:
-    """First ``s`` at which ``y`` reaches ``level`` (linear interpolation; NaN if never).
+def last_crossing(s, y, level: float) -> float:
+    """Last ``s`` at which ``y`` rises through ``level`` (linear interpolation).
 
-    ``y(s[0]) >= level`` returns ``s[0]``.
+    The last upward crossing, so that the numerical start-up spike of the CFD does
+    not count. 0 if ``y >= level`` throughout (reached at ``t = 0+``), NaN if ``y``
+    ends below ``level``.
     """
     s, y = np.asarray(s, float), np.asarray(y, float)
-    above = np.flatnonzero(y >= level)
-    if above.size == 0:
+    if y.size == 0 or y[-1] < level:
         return float("nan")
-    k = int(above[0])
-    if k == 0:
-        return float(s[0])
+    below = np.flatnonzero(y < level)
+    if below.size == 0:
+        return 0.0
+    k = int(below[-1]) + 1
     f = (level - y[k - 1]) / (y[k] - y[k - 1])
     return float(s[k - 1] + f * (s[k] - s[k - 1]))
 
@@ -526,16 +550,24 @@ def indicial_summary(history: pd.DataFrame, lift: pd.DataFrame, cases: pd.DataFr
     - ``p_final_exact`` (oblique shock / Prandtl-Meyer = the model's final value),
       ``p_final_ackeret``, ``p_final_cfd`` (stations from :data:`RMS_MIN_STATION`,
       last :data:`FINAL_WINDOW` of the record) and ``final_dev`` (CFD / exact - 1);
-    - ``s90_*``: chords travelled ``U t/c`` until ``cn`` first reaches 90 % of its
-      final value (``cfd``, ``linear``, ``model``), ``s100_theory = M/(M-1)`` (linear
-      theory settles there); ``s90_change_*``: until 90 % of the change from the
-      t = 0+ value (the memory part; CFD's 0+ value from ``p0_cfd``);
-    - ``rms_p_model`` / ``rms_p_linear``: RMS over the stations and the samples up to
-      the station's settling time (``x/(U - a)`` or behind the final wave, the later)
-      of (model - CFD), relative to the step's change ``|p_final_exact - 1|``;
-      ``rms_p_model_transient``: the same relative to the memory part
-      ``|p_final_exact - p0_exact_piston|``; ``rms_cn_model`` / ``rms_cn_linear``:
-      RMS of the c_n(t) error over the record relative to the final CFD c_n.
+    - ``s90_*``: chords travelled ``U t/c`` until ``cn`` reaches 90 % of its final
+      value for good (:func:`last_crossing`; 0 when the piston value at ``t = 0+``
+      is already above 90 %) for ``cfd``, ``linear``, ``model``;
+      ``s100_theory = M/(M-1)`` (linear theory settles there; ``s_settle_nonlinear``:
+      where the rear front ``x = (U_2 - a_2) t`` behind the final wave leaves the
+      trailing edge); ``s90_change_*``:
+      until 90 % of the change from the ``t = 0+`` value (the memory part; the
+      CFD's 0+ value from ``p0_cfd``). Searched after :data:`STARTUP_FRACTION` of
+      the aft station's arrival time (the CFD's start-up spike);
+    - ``rms_p_<k>``: RMS of (``k`` - CFD) over the stations from
+      :data:`RMS_MIN_STATION` and the samples of the memory window (from the
+      arrival ``x/(U + a)`` to the station's settling time, ``x/(U - a)`` or behind
+      the final wave, the later), relative to the step's change ``|p_final_exact -
+      1|``; ``rms_p_<k>_transient`` relative to the memory part ``|p_final_exact -
+      p0_exact_piston|``; ``k`` = ``model``, ``linear`` and ``weighted``
+      (:func:`weighted_pressure`, a diagnostic); ``rms_cn_model`` /
+      ``rms_cn_linear``: RMS of the c_n error after the start-up relative to the
+      final CFD c_n.
     """
     rows = []
     for _, c in cases.iterrows():
@@ -569,6 +601,8 @@ def indicial_summary(history: pd.DataFrame, lift: pd.DataFrame, cases: pd.DataFr
             "p_final_cfd": float(tail["p_cfd"].mean()),
         }
         row["final_dev"] = row["p_final_cfd"] / p_f - 1.0
+        t_start = STARTUP_FRACTION * t_arr
+        lf = lf[lf["time"] >= t_start]
         s = lf["s"].to_numpy()
         tail_l = lf["time"] >= (1.0 - FINAL_WINDOW) * t_end
         cn_f = {k: float(lf.loc[tail_l, f"cn_{k}"].mean()) for k in ("cfd", "linear", "model")}
@@ -580,15 +614,23 @@ def indicial_summary(history: pd.DataFrame, lift: pd.DataFrame, cases: pd.DataFr
         for k in ("cfd", "linear", "model"):
             y = lf[f"cn_{k}"].to_numpy()
             row[f"cn_final_{k}"] = cn_f[k]
-            row[f"s90_{k}"] = first_crossing(s, y / cn_f[k], 0.9)
-            row[f"s90_change_{k}"] = first_crossing(s, (y - cn_0[k]) / (cn_f[k] - cn_0[k]), 0.9)
+            row[f"s90_{k}"] = last_crossing(s, y / cn_f[k], 0.9)
+            row[f"s90_change_{k}"] = last_crossing(s, (y - cn_0[k]) / (cn_f[k] - cn_0[k]), 0.9)
         row["s100_theory"] = mach / (mach - 1.0)
+        row["s_settle_nonlinear"] = u * float(c["t_settle_nonlinear"]) / chord
         t_settle = max(float(c["t_settle_linear"]), float(c["t_settle_nonlinear"]))
-        hh = h[(h["station"] >= RMS_MIN_STATION) & (h["time"] <= t_settle * h["x"] / chord)]
-        for k in ("model", "linear"):
-            err = hh[f"p_{k}"] - hh["p_cfd"]
+        xh = h["x"] / chord
+        hh = h[
+            (h["station"] >= RMS_MIN_STATION)
+            & (h["time"] >= h["x"] / (u + a))
+            & (h["time"] <= t_settle * xh)
+        ]
+        p_w = weighted_pressure(hh["x"], hh["time"], mach, da, a_inf=a)
+        for k, pk in (("model", hh["p_model"]), ("linear", hh["p_linear"]), ("weighted", p_w)):
+            err = pk - hh["p_cfd"]
             row[f"rms_p_{k}"] = _rms(err) / abs(p_f - 1.0)
             row[f"rms_p_{k}_transient"] = _rms(err) / abs(p_f - row["p0_exact_piston"])
+        for k in ("model", "linear"):
             row[f"rms_cn_{k}"] = _rms(lf[f"cn_{k}"] - lf["cn_cfd"]) / abs(cn_f["cfd"])
         row["cpu_seconds"] = float(c["cpu_seconds"])
         rows.append(row)

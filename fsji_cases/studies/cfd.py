@@ -26,7 +26,14 @@ Tables written into ``out_dir``:
 - ``cfd_slotjet_profiles.csv``: the laminar slot-jet CFD wall profiles with the
   semi-empirical model's; ``cfd_mf_errors.csv``, ``cfd_mf_ci.csv`` (Table 4.2
   layout), ``cfd_mf_loo_profiles.csv``: leave-one-out comparison of the cheap model,
-  expensive-only Kriging and the fused multi-fidelity POD (Fig. 4.7 analog).
+  expensive-only Kriging and the fused multi-fidelity POD (Fig. 4.7 analog);
+- ``cfd_indicial_history.csv``, ``cfd_indicial_lift.csv``, ``cfd_indicial_summary.csv``,
+  ``cfd_indicial_cases.csv`` (Transient 1, :mod:`fsji_cases.cfd._indicial`): a flat
+  plate given a step in incidence by a frame change, Mach 1.5-3, 1-10 deg: wall
+  p/p_inf at stations vs time and the surface's c_n vs chords travelled (CFD,
+  linear exact solution, the local indicial model of ``UnsteadyLoads``), and per
+  case the t = 0+ (piston) value, the final value, the time to 90 % and the
+  model's RMS error (:func:`indicial_tables`).
 """
 
 from __future__ import annotations
@@ -61,6 +68,15 @@ CAPTIONS = {
     "Euler wall pressure vs tangent wedge and tangent cone, axial-force coefficients",
     "fig_cfd_slotjet_multifidelity.png": "slot jet on a flat plate: leave-one-out profiles of "
     "the cheap model, expensive-only POD-Kriging and fused MF-POD; median errors with CIs",
+    "fig_cfd_indicial_lift.png": "flat plate given a step in incidence at t = 0 (frame "
+    "change), 2-D Euler: normal force of one surface c_n(s)/c_n(final) vs chords travelled, "
+    "CFD vs the exact linear solution (Lomax/Chang) and the local indicial model "
+    "(UnsteadyLoads); thin: the CFD's numerical start-up",
+    "fig_cfd_indicial_stations.png": "same, Mach 2, +-5 and +-10 deg: wall p/p_inf at "
+    "x/c = 0.25-0.95 vs time (x/c = 0.1, in the table, carries the leading-edge shock's "
+    "numerical oscillation)",
+    "cfd_indicial_summary.csv": "per step-in-incidence case: piston value at 0+, final "
+    "value vs oblique shock / Prandtl-Meyer, time to 90 %, model RMS errors",
     "cfd_mf_ci.csv": "median LOO errors with bootstrap 95 % CIs per method (Table 4.2 layout)",
     "cfd_*.csv": "data behind the CFD figures (see fsji_cases.studies.cfd)",
 }

@@ -23,6 +23,13 @@ NEED_FOAM = pytest.mark.skipif(
     "apt-get install openfoam; pip install 'fsji-romkit[cfd]'",
 )
 A_INF = math.sqrt(1.4 * 287.05 * ind.T_INF)
+#: Tolerances on the shipped CFD, set from the measured values (docs/reproduction.md):
+#: final values within 0.06 % of the oblique shock / Prandtl-Meyer, the piston
+#: plateau within 0.3 % of the step of the exact piston, the two grids within 0.03 %.
+FINAL_TOL, PISTON_TOL, GRID_TOL = 0.002, 0.02, 0.002
+#: Measured: CFD / model time to 90 % of the change 0.87 (leeward 10 deg) to 1.28
+#: (Mach 1.5, 5 deg windward); within 3 % for the 1-deg steps.
+S90_RATIO, S90_LINEAR_TOL = (0.8, 1.35), 0.05
 
 
 # ------------------------------------------------------------------ model side
@@ -163,3 +170,112 @@ def test_panel_step_pressure_rejects_bad_input():
         ind.panel_step_pressure(0.1, 0.0, 2.0, 0.0, 1.5)
     with pytest.raises(ValueError, match="`t`"):
         ind.panel_step_pressure(0.1, -1e-6, 2.0, 0.0, 0.1)
+
+
+# ------------------------------------------------------------------ shipped data
+@pytest.fixture(scope="module")
+def shipped():
+    from fsji_cases.studies.cfd import indicial_tables
+
+    return indicial_tables(load_shipped())
+
+
+def test_shipped_indicial_tables_hold_every_case_and_station(shipped):
+    cases = shipped["cfd_indicial_cases"]
+    assert len(cases) == len(ind.INDICIAL_SET) + 1
+    assert set(cases["solver"]) == {"rhoCentralFoam"}
+    assert (cases["cpu_seconds"] > 0).all() and (cases["n_steps"] > 0).all()
+    want = {c.name: c.key() for c in ind.indicial_cases()}
+    assert dict(zip(cases["case"], cases["key"], strict=True)) == want  # data of today's cases
+    hist, lift = shipped["cfd_indicial_history"], shipped["cfd_indicial_lift"]
+    for name, h in hist.groupby("case"):
+        assert sorted(h["station"].unique()) == list(ind.STATIONS)
+        n = len(lift[lift["case"] == name])
+        assert n == pytest.approx(ind.N_SAMPLES, abs=2) and len(h) == n * len(ind.STATIONS)
+
+
+def test_shipped_theory_columns_are_todays_functions(shipped):
+    h = shipped["cfd_indicial_history"]  # times stored to 6 digits: steep fronts move a bit
+    for (m, da), d in h.groupby(["mach", "dalpha_deg"]):
+        x, t = d["x"].to_numpy(), d["time"].to_numpy()
+        np.testing.assert_allclose(d["p_linear"], ind.linear_pressure(x, t, m, da), rtol=1e-4)
+        np.testing.assert_allclose(d["p_model"], ind.model_pressure(x, t, m, da), rtol=1e-4)
+
+
+def test_shipped_final_values_are_the_oblique_shock_and_prandtl_meyer(shipped):
+    s = shipped["cfd_indicial_summary"]
+    for _, r in s.iterrows():
+        assert r["p_final_exact"] == pytest.approx(ind.final_pressure(r["mach"], r["dalpha_deg"]))
+        assert abs(r["final_dev"]) < FINAL_TOL, r["case"]
+        # and the model ends there (its steady kernel), linear theory at Ackeret
+        assert r["cn_final_model"] == pytest.approx(
+            (r["p_final_exact"] - 1.0) / (0.7 * r["mach"] ** 2), rel=1e-4
+        )
+
+
+def test_shipped_piston_plateau_is_the_exact_piston(shipped):
+    s = shipped["cfd_indicial_summary"]
+    rel = (s["p0_cfd"] - s["p0_exact_piston"]) / (s["p0_exact_piston"] - 1.0)
+    assert np.all(np.abs(rel) < PISTON_TOL), s.loc[np.abs(rel) >= PISTON_TOL, "case"].tolist()
+    # third-order piston theory (the model at 0+) is within 1 % of the step of the exact piston
+    assert np.all(
+        np.abs(s["p0_model"] - s["p0_exact_piston"]) < 0.01 * np.abs(s["p0_exact_piston"] - 1)
+    )
+
+
+def test_shipped_transients_settle_when_theory_says(shipped):
+    s = shipped["cfd_indicial_summary"]
+    base = s[s["n_x"] == s["n_x"].mode().iloc[0]]
+    # the linear model's memory ends at M/(M-1) chords; the CFD's 90 % of the change
+    # comes within the measured bounds of the model's (later behind a strong shock)
+    ratio = base["s90_change_cfd"] / base["s90_change_model"]
+    assert np.all((ratio > S90_RATIO[0]) & (ratio < S90_RATIO[1])), ratio.tolist()
+    small = base["dalpha_deg"].abs() <= 1.0
+    assert small.sum() == 3 and np.all(np.abs(ratio[small] - 1.0) < S90_LINEAR_TOL)
+    # the nonlinear shift: behind a shock the memory lasts longer, behind an expansion less
+    big = base["dalpha_deg"].abs() >= 5.0
+    assert np.all(ratio[big & (base["dalpha_deg"] > 0)] > 1.0)
+    assert np.all(ratio[big & (base["dalpha_deg"] < 0)] < 1.0)
+    assert np.all(base["s90_change_linear"] < base["s100_theory"])
+    # the model's c_n history is closer to the CFD than linear theory's
+    assert np.all(base["rms_cn_model"] <= base["rms_cn_linear"] + 0.01)
+
+
+def test_shipped_grid_check_agrees(shipped):
+    s = shipped["cfd_indicial_summary"]
+    m, da = ind.GRID_CHECK
+    g = s[(s["mach"] == m) & (s["dalpha_deg"] == da)].sort_values("n_x")
+    assert len(g) == 2
+    for col in ("p_final_cfd", "p0_cfd", "cn_final_cfd"):
+        assert g[col].iloc[1] == pytest.approx(g[col].iloc[0], rel=GRID_TOL), col
+
+
+def test_indicial_figures_are_drawn(shipped, tmp_path):
+    from paper_figures import cfd as figs
+
+    p1 = figs._indicial_lift(
+        tmp_path, shipped["cfd_indicial_lift"], shipped["cfd_indicial_summary"]
+    )
+    p2 = figs._indicial_stations(
+        tmp_path, shipped["cfd_indicial_history"], shipped["cfd_indicial_cases"]
+    )
+    assert p1.stat().st_size > 10_000 and p2.stat().st_size > 10_000
+
+
+# ------------------------------------------------------------------ one tiny solver run
+@NEED_FOAM
+def test_tiny_indicial_case_runs(tmp_path):
+    from fsji_cases.cfd import run_case
+
+    case = ind.indicial_case(3.0, 5.0, n_x=24, n_y=12, n_samples=20)
+    assert case.n_cells == 288
+    res = run_case(case, tmp_path)
+    tab = ind.case_tables(case, res.history, res.meta)
+    h = tab["history"]
+    assert h["time"].nunique() == pytest.approx(20, abs=1)
+    last = h[h["time"] == h["time"].max()]
+    # coarse grid: the final value within 3 % of the oblique shock
+    assert last["p_cfd"].mean() == pytest.approx(ind.final_pressure(3.0, 5.0), rel=0.03)
+    # the compression reached the wall at the first samples (frame change = step)
+    first = h[h["time"] == h["time"].min()]
+    assert first["p_cfd"].mean() > 1.2
