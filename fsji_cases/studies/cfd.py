@@ -56,7 +56,7 @@ SOURCE = (
     "OpenFOAM rhoCentralFoam, 2-D planar / axisymmetric Euler and 2-D laminar slot jet on "
     "this project's grids (shipped results), not the dissertation's 3-D FUN3D RANS"
 )
-RUN_TIME = ("~20 s (shipped data)", "~30 s (shipped data); --rerun: ~25 CPU-min")
+RUN_TIME = ("~20 s (shipped data)", "~30 s (shipped data); --rerun: ~36 CPU-min")
 CAPTIONS = {
     "fig_cfd_planar_wedge.png": "planar 10-deg wedge at incidence, Mach 3: rhoCentralFoam "
     "wall p/p_inf vs the exact oblique shock / Prandtl-Meyer value",
@@ -71,7 +71,7 @@ CAPTIONS = {
     "fig_cfd_indicial_lift.png": "flat plate given a step in incidence at t = 0 (frame "
     "change), 2-D Euler: normal force of one surface c_n(s)/c_n(final) vs chords travelled, "
     "CFD vs the exact linear solution (Lomax/Chang) and the local indicial model "
-    "(UnsteadyLoads); thin: the CFD's numerical start-up",
+    "(UnsteadyLoads); thin: the CFD's numerical start-up (clipped)",
     "fig_cfd_indicial_stations.png": "same, Mach 2, +-5 and +-10 deg: wall p/p_inf at "
     "x/c = 0.25-0.95 vs time (x/c = 0.1, in the table, carries the leading-edge shock's "
     "numerical oscillation)",
