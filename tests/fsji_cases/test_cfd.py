@@ -205,6 +205,74 @@ def test_tiny_wedge_case_runs_and_is_not_rerun(tmp_path):
     assert not (tmp_path / case.name).exists()  # fields removed, compact result kept
 
 
+def test_shipped_case_settings_are_those_of_the_database_cases(shipped):
+    """Options added to WallCase later stay out of the key at their defaults."""
+    import json
+
+    from fsji_cases.cfd import database_cases
+
+    settings = dict(zip(shipped["cases"]["name"], shipped["cases"]["settings"], strict=True))
+    checked = 0
+    for group in ("planar", "grid", "axisym", "slotjet"):
+        for case in database_cases()[group]:
+            want = json.loads(json.dumps(case.settings(), default=repr))
+            assert json.loads(settings[case.name]) == want, case.name
+            checked += 1
+    assert checked >= 24
+
+
+def test_flow_angle_turns_the_free_stream_towards_the_wall_and_enters_the_key():
+    x, y = (0.0, 0.1), (0.0, 0.0)
+    plain = WallCase("p", x, y, 2.0, 1e4, 220.0)
+    turned = WallCase("p", x, y, 2.0, 1e4, 220.0, flow_angle=5.0, sample_interval=1e-6)
+    u, v, w = turned.free_stream_velocity
+    assert math.hypot(u, v) == pytest.approx(turned.velocity, rel=1e-12) and w == 0.0
+    assert v < 0 and math.degrees(math.atan2(-v, u)) == pytest.approx(5.0, rel=1e-12)
+    assert plain.free_stream_velocity == [plain.velocity, 0.0, 0.0]
+    assert "flow_angle" not in plain.settings() and "sample_interval" not in plain.settings()
+    assert turned.settings()["flow_angle"] == 5.0 and turned.key() != plain.key()
+    with pytest.raises(ValueError, match="flow_angle"):
+        WallCase("p", x, y, 2.0, 1e4, 220.0, flow_angle=75.0)
+    with pytest.raises(ValueError, match="sample_interval"):
+        WallCase("p", x, y, 2.0, 1e4, 220.0, sample_interval=0.0)
+
+
+@NEED_FOAM
+def test_tiny_incidence_step_records_a_wall_history(tmp_path):
+    """Flat plate, free stream turned 5 deg at t = 0: compressed at once, oblique shock last."""
+    from fsji_cases.cfd import run_case
+
+    mach, t_inf = 3.0, 217.9
+    case = WallCase(
+        "step",
+        (0.0, 0.1),
+        (0.0, 0.0),
+        mach,
+        4513.0,
+        t_inf,
+        n_x=24,
+        n_y=16,
+        height=0.12,
+        y_grading=2.0,
+        flow_angle=5.0,
+        flow_throughs=2.0,
+        sample_interval=1e-5,
+    )
+    res = run_case(case, tmp_path)
+    h = res.history
+    times = np.sort(h["time"].unique())
+    assert len(times) >= 15 and set(h.columns) >= {"time", "x", "p", "T", "p_ratio"}
+    first, last = h[h["time"] == times[0]], h[h["time"] == times[-1]]
+    mid = lambda d: float(np.interp(0.06, d["x"], d["p_ratio"]))  # noqa: E731
+    exact = float(gd.oblique_shock_pressure_ratio(mach, math.radians(5.0)))
+    # compressed at once (on this coarse grid the piston jump is smeared over the
+    # first wall cell's crossing time), not yet steady
+    assert 1.05 < mid(first) < exact - 0.1
+    assert mid(last) == pytest.approx(exact, rel=0.03)
+    again = run_case(case, tmp_path)  # the history is part of the stored result
+    assert again.history is not None and len(again.history) == len(h)
+
+
 # ------------------------------------------------------------------ multi-fidelity slot jet
 def test_fusion_recovers_a_scaled_cheap_model_that_expensive_only_kriging_misses():
     from fsji_cases.cfd._multifidelity import ci_table, loo_study
