@@ -250,8 +250,8 @@ def test_tiny_incidence_step_records_a_wall_history(tmp_path):
         mach,
         4513.0,
         t_inf,
-        n_x=24,
-        n_y=16,
+        n_x=48,  # 24 x 16 smears the leading-edge shock over the first half
+        n_y=24,
         height=0.12,
         y_grading=2.0,
         flow_angle=5.0,
