@@ -269,7 +269,7 @@ def test_tiny_indicial_case_runs(tmp_path):
 
     case = ind.indicial_case(3.0, 5.0, n_x=24, n_y=12, n_samples=20)
     assert case.n_cells == 288
-    res = run_case(case, tmp_path)
+    res = run_case(case, tmp_path, keep_fields=True)
     tab = ind.case_tables(case, res.history, res.meta)
     h = tab["history"]
     assert h["time"].nunique() == pytest.approx(20, abs=1)
@@ -279,3 +279,11 @@ def test_tiny_indicial_case_runs(tmp_path):
     # the compression reached the wall at the first samples (frame change = step)
     first = h[h["time"] == h["time"].min()]
     assert first["p_cfd"].mean() > 1.2
+    # the domain design: no wave reaches the top boundary, whose cell rows keep the
+    # exact free stream to the end of the record (cells are numbered row by row)
+    import foamlib
+
+    last = foamlib.FoamCase(tmp_path / case.name)[-1]
+    p = np.asarray(last["p"].internal_field).reshape(case.n_y, -1) / case.p_inf
+    assert np.abs(p[-2:] - 1.0).max() < 1e-9
+    assert np.abs(p[0] - 1.0).min() > 0.1  # while the wall row is compressed
