@@ -51,7 +51,14 @@ References and the model (module :mod:`fsji_cases.vehicle.unsteady`)
   it with ``w = U_l(s_eff) sin(delta - delta_eff)``;
 - :func:`piston_exact`: the exact 1-D piston (a shock for compression, a simple
   wave for expansion), the true nonlinear value at ``t = 0+`` that third-order
-  piston theory approximates.
+  piston theory approximates;
+- :func:`weighted_pressure`: a diagnostic, the model's two end values blended by
+  the linear weight (tells the model's nonlinear composition from its memory).
+
+Tables: :func:`case_tables` / :func:`build_indicial_tables` (shipped:
+``indicial_history``, ``indicial_lift``, ``indicial_cases``) and
+:func:`indicial_summary` (the study's ``cfd_indicial_summary``). Findings are in
+the "Transient 1" subsection of the CFD section of ``docs/reproduction.md``.
 """
 
 from __future__ import annotations
