@@ -254,7 +254,8 @@ def _indicial_stations(out_dir: Path, hist: pd.DataFrame, cases: pd.DataFrame):
     from fsji_cases.cfd._indicial import RMS_MIN_STATION
 
     n_base = int(cases["n_x"].mode().iloc[0])  # the shipped grid: the one most cases use
-    fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), constrained_layout=True)
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7.8), layout="constrained")
+    handles = []
     for ax, a in zip(axes.ravel(), (5.0, -5.0, 10.0, -10.0), strict=True):
         c = cases[(cases["mach"] == 2.0) & (cases["dalpha_deg"] == a) & (cases["n_x"] == n_base)]
         if c.empty:
@@ -275,7 +276,8 @@ def _indicial_stations(out_dir: Path, hist: pd.DataFrame, cases: pd.DataFrame):
         ax.set_title(f"Mach 2, step of {a:+g} deg ({side})", fontsize=9)
         ax.set_xlabel("time since the step t (us)")
         ax.set_ylabel("wall p / p_inf")
-        ax.legend(handles=handles, fontsize=6.5, loc="best", ncol=2)
+    if handles:  # one legend for all panels, below them (inside, it hid curves)
+        fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncol=len(handles))
     fig.suptitle(
         "Flat plate given a step in incidence: wall pressure at stations (chord 0.1 m)"
         "\n" + _LABEL.format(kind="2-D planar Euler"),
