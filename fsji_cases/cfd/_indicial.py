@@ -473,6 +473,7 @@ def case_tables(case: WallCase, history: pd.DataFrame, meta: dict, stations=STAT
         "n_steps": meta["n_steps"],
         "cpu_seconds": meta["cpu_seconds"],
         "chord": chord,
+        "gamma": case.gamma,
         "top_angle_deg": math.degrees(math.atan(case.top_slope)),
         "end_time": case.end_time,
         "sample_interval": case.sample_interval,
@@ -590,21 +591,22 @@ def indicial_summary(history: pd.DataFrame, lift: pd.DataFrame, cases: pd.DataFr
         p0_cfd = float(win["p_cfd"].median()) if len(win) else float("nan")
         t_end = float(lf["time"].max())
         tail = h[(h["time"] >= (1.0 - FINAL_WINDOW) * t_end) & (h["station"] >= RMS_MIN_STATION)]
-        p_f = final_pressure(mach, da)
-        qn = 0.5 * 1.4 * mach**2
+        g = float(c["gamma"])
+        p_f = final_pressure(mach, da, g)
+        qn = 0.5 * g * mach**2
         row = {
             "case": name,
             "mach": mach,
             "dalpha_deg": da,
             "side": c["side"],
             "n_x": int(c["n_x"]),
-            "p0_exact_piston": piston_exact(mach, da),
-            "p0_model": float(model_pressure(chord, 0.0, mach, da, a_inf=a)),
-            "p0_linear": 1.0 + 1.4 * mach * math.sin(math.radians(da)),
+            "p0_exact_piston": piston_exact(mach, da, g),
+            "p0_model": float(model_pressure(chord, 0.0, mach, da, a_inf=a, gamma=g)),
+            "p0_linear": 1.0 + g * mach * math.sin(math.radians(da)),
             "p0_cfd": p0_cfd,
             "p_final_exact": p_f,
             "p_final_ackeret": 1.0
-            + 1.4 * mach * math.sin(math.radians(da)) * mach / math.sqrt(mach**2 - 1.0),
+            + g * mach * math.sin(math.radians(da)) * mach / math.sqrt(mach**2 - 1.0),
             "p_final_cfd": float(tail["p_cfd"].mean()),
         }
         row["final_dev"] = row["p_final_cfd"] / p_f - 1.0
@@ -632,7 +634,7 @@ def indicial_summary(history: pd.DataFrame, lift: pd.DataFrame, cases: pd.DataFr
             & (h["time"] >= h["x"] / (u + a))
             & (h["time"] <= t_settle * xh)
         ]
-        p_w = weighted_pressure(hh["x"], hh["time"], mach, da, a_inf=a)
+        p_w = weighted_pressure(hh["x"], hh["time"], mach, da, a_inf=a, gamma=g)
         for k, pk in (("model", hh["p_model"]), ("linear", hh["p_linear"]), ("weighted", p_w)):
             err = pk - hh["p_cfd"]
             row[f"rms_p_{k}"] = _rms(err) / abs(p_f - 1.0)
