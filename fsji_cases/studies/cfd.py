@@ -27,6 +27,13 @@ Tables written into ``out_dir``:
   semi-empirical model's; ``cfd_mf_errors.csv``, ``cfd_mf_ci.csv`` (Table 4.2
   layout), ``cfd_mf_loo_profiles.csv``: leave-one-out comparison of the cheap model,
   expensive-only Kriging and the fused multi-fidelity POD (Fig. 4.7 analog);
+- ``cfd_indicial_history.csv``, ``cfd_indicial_lift.csv``, ``cfd_indicial_summary.csv``,
+  ``cfd_indicial_cases.csv`` (Transient 1, :mod:`fsji_cases.cfd._indicial`): a flat
+  plate given a step in incidence by a frame change, Mach 1.5-3, 1-10 deg: wall
+  p/p_inf at stations vs time and the surface's c_n vs chords travelled (CFD,
+  linear exact solution, the local indicial model of ``UnsteadyLoads``), and per
+  case the t = 0+ (piston) value, the final value, the time to 90 % and the
+  model's RMS error (:func:`indicial_tables`).
 - ``cfd_jetswitch_cases``, ``cfd_jetswitch_metrics``, ``cfd_jetswitch_symmetry``,
   ``cfd_jetswitch_forces``, ``cfd_jetswitch_xt``: the laminar slot jet switched on
   and off against the transient JI model (memory law on the CFD's own end states,
@@ -54,7 +61,7 @@ SOURCE = (
     "OpenFOAM rhoCentralFoam, 2-D planar / axisymmetric Euler and 2-D laminar slot jet on "
     "this project's grids (shipped results), not the dissertation's 3-D FUN3D RANS"
 )
-RUN_TIME = ("~20 s (shipped data)", "~30 s (shipped data); --rerun: ~25 CPU-min")
+RUN_TIME = ("~20 s (shipped data)", "~30 s (shipped data); --rerun: ~36 CPU-min")
 CAPTIONS = {
     "fig_cfd_planar_wedge.png": "planar 10-deg wedge at incidence, Mach 3: rhoCentralFoam "
     "wall p/p_inf vs the exact oblique shock / Prandtl-Meyer value",
@@ -66,6 +73,15 @@ CAPTIONS = {
     "Euler wall pressure vs tangent wedge and tangent cone, axial-force coefficients",
     "fig_cfd_slotjet_multifidelity.png": "slot jet on a flat plate: leave-one-out profiles of "
     "the cheap model, expensive-only POD-Kriging and fused MF-POD; median errors with CIs",
+    "fig_cfd_indicial_lift.png": "flat plate given a step in incidence at t = 0 (frame "
+    "change), 2-D Euler: normal force of one surface c_n(s)/c_n(final) vs chords travelled, "
+    "CFD vs the exact linear solution (Lomax/Chang) and the local indicial model "
+    "(UnsteadyLoads); thin: the CFD's numerical start-up (clipped)",
+    "fig_cfd_indicial_stations.png": "same, Mach 2, +-5 and +-10 deg: wall p/p_inf at "
+    "x/c = 0.25-0.95 vs time (x/c = 0.1, in the table, carries the leading-edge shock's "
+    "numerical oscillation)",
+    "cfd_indicial_summary.csv": "per step-in-incidence case: piston value at 0+, final "
+    "value vs oblique shock / Prandtl-Meyer, time to 90 %, model RMS errors",
     "cfd_mf_ci.csv": "median LOO errors with bootstrap 95 % CIs per method (Table 4.2 layout)",
     "cfd_*.csv": "data behind the CFD figures (see fsji_cases.studies.cfd)",
     # jet switched on / off (fsji_cases.cfd._jetswitch)
@@ -170,6 +186,36 @@ def multifidelity_tables(profiles: pd.DataFrame, *, quick: bool = False) -> dict
     return {"cfd_mf_errors": errors, "cfd_mf_ci": ci_table(errors), "cfd_mf_loo_profiles": preds}
 
 
+# ------------------------------------------------------------------ Transient 1: step in incidence
+def indicial_tables(raw: dict) -> dict[str, pd.DataFrame]:
+    """Study tables of the flat plate given a step in incidence (:mod:`fsji_cases.cfd._indicial`).
+
+    ``cfd_indicial_history`` (wall p/p_inf at stations vs time: CFD, linear exact,
+    model), ``cfd_indicial_lift`` (c_n vs chords travelled, also normalized by each
+    curve's own final value: ``cn_norm_*``), ``cfd_indicial_summary``
+    (:func:`fsji_cases.cfd._indicial.indicial_summary`) and ``cfd_indicial_cases``.
+    Empty when the shipped data hold no indicial cases.
+    """
+    from fsji_cases.cfd._indicial import indicial_summary
+
+    hist = raw.get("indicial_history")
+    if hist is None or hist.empty:
+        return {}
+    lift, cases = raw["indicial_lift"], raw["indicial_cases"]
+    summary = indicial_summary(hist, lift, cases)
+    finals = [f"cn_final_{k}" for k in ("cfd", "linear", "model")]
+    lift = lift.merge(summary[["case", *finals]], on="case", how="left")
+    for k in ("cfd", "linear", "model"):
+        lift[f"cn_norm_{k}"] = lift[f"cn_{k}"] / lift[f"cn_final_{k}"]
+    lift = lift.drop(columns=finals)
+    return {
+        "cfd_indicial_history": hist,
+        "cfd_indicial_lift": lift,
+        "cfd_indicial_summary": summary,
+        "cfd_indicial_cases": cases,
+    }
+
+
 def jetswitch_tables(raw: dict[str, pd.DataFrame]) -> dict[str, pd.DataFrame]:
     """Slot jet switched on / off against the transient JI model, and the total-pressure BC.
 
@@ -228,6 +274,7 @@ def run(out_dir: Path, *, quick: bool = False, executor=None, rerun: bool = Fals
         "cfd_slotjet_profiles": raw["slotjet_profiles"],
     }
     tables.update(multifidelity_tables(raw["slotjet_profiles"], quick=quick))
+    tables.update(indicial_tables(raw))  # Transient 1: step in incidence
     tables.update(jetswitch_tables(raw))
     for name, df in tables.items():
         atomic_to_csv(df, out_dir / f"{name}.csv", index=False)
