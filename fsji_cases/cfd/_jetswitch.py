@@ -239,6 +239,7 @@ def run_jetswitch(case: JetSwitchCase, root, *, nice: int = 19) -> SwitchResult:
         before = read_surface(base, case_dir)
         phase1 = {
             "key": case.key(),
+            "switch_time": float(_latest_time_dir(case_dir).name),
             "blockmesh_ok": "End" in mesh_log,
             "n_steps": _foam.n_time_steps(log1),
             "cpu_seconds": _foam.execution_time(log1),
@@ -248,16 +249,21 @@ def run_jetswitch(case: JetSwitchCase, root, *, nice: int = 19) -> SwitchResult:
         atomic_write_json(marker, phase1)
     before = pd.read_csv(case_dir / "before.csv")
 
-    # phase 2: flip the jet patch in the latest time folder and continue
-    latest = _latest_time_dir(case_dir)
-    t_switch = float(latest.name)
+    # phase 2: flip the jet patch in the last time folder of phase 1 and continue
+    t_switch = phase1["switch_time"]
     shutil.rmtree(case_dir / "postProcessing" / "wallHistory", ignore_errors=True)
-    for d in case_dir.iterdir():  # a phase 2 interrupted earlier: restart from the switch
-        try:
-            if d.is_dir() and float(d.name) > t_switch * (1 + 1e-9):
-                shutil.rmtree(d)
-        except ValueError:
-            continue
+    (case_dir / "log.rhoCentralFoam.2").unlink(missing_ok=True)
+    # a phase 2 interrupted earlier: drop its time folders and surface writes
+    for parent in (case_dir, case_dir / "postProcessing" / "wallSurface"):
+        for d in parent.iterdir() if parent.is_dir() else ():
+            try:
+                if d.is_dir() and float(d.name) > t_switch * (1 + 1e-9):
+                    shutil.rmtree(d)
+            except ValueError:
+                continue
+    latest = _latest_time_dir(case_dir)
+    if not math.isclose(float(latest.name), t_switch, rel_tol=1e-6):
+        raise RuntimeError(f"Latest time folder {latest} of {case_dir} is not the switch time.")
     _set_jet_bcs(latest, _on_bcs(base) if case.switch == "on" else _off_bcs())
     foamlib = _foam.require_foamlib()
     ctrl = foamlib.FoamFile(case_dir / "system" / "controlDict")
