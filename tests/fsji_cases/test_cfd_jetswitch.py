@@ -220,3 +220,12 @@ def test_study_tables_and_figures_from_the_shipped_data(study, tmp_path):
         "fig_cfd_jet_total.png",
     }
     assert all(p.stat().st_size > 10_000 for p in paths)
+
+
+def test_without_switch_results_the_tables_are_empty_and_the_study_skips():
+    tabs = js.build_jetswitch_tables({})
+    assert set(tabs) == set(js.TABLES) and all(df.empty for df in tabs.values())
+    assert js.study_tables(tabs) == {}
+    quick = js.jetswitch_cases(quick=True)
+    assert {c.base.n_x for c in quick["switch"]} == {60, 80}
+    assert quick["total"][0].name != js.jetswitch_cases()["total"][0].name
