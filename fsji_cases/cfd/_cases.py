@@ -25,7 +25,10 @@ pressure ``p0`` and temperature ``T0`` (isentropic sonic exit, ``p_e = p0
 (2/(g+1))^(g/(g-1))``, ``T_e = 2 T0/(g+1)``, ``U_e = a_e``), or with
 ``jet_bc="total"`` OpenFOAM's ``totalPressure``/``totalTemperature`` conditions
 with a ``pressureInletOutletVelocity`` (the mass flow then follows from the
-solution; this option is written but not exercised by the shipped cases).
+solution). The shipped cases use the sonic exit; one shipped comparison
+(``jetswitch_total``, :mod:`fsji_cases.cfd._jetswitch`) runs ``"total"``: its exit
+face goes supersonic (Mach 1.46, the velocity condition takes the accelerating
+jet's velocity from the cell) and passes 0.86 of the sonic mass flow.
 
 Gas: calorically perfect air (``hePsiThermo``, ``R = 287.05``, ``gamma`` given),
 inviscid (``mu = 0``, slip walls) or laminar with a constant viscosity (no-slip,

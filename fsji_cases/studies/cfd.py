@@ -61,7 +61,7 @@ SOURCE = (
     "OpenFOAM rhoCentralFoam, 2-D planar / axisymmetric Euler and 2-D laminar slot jet on "
     "this project's grids (shipped results), not the dissertation's 3-D FUN3D RANS"
 )
-RUN_TIME = ("~20 s (shipped data)", "~30 s (shipped data); --rerun: ~36 CPU-min")
+RUN_TIME = ("~20 s (shipped data)", "~30 s (shipped data); --rerun: ~45 CPU-min")
 CAPTIONS = {
     "fig_cfd_planar_wedge.png": "planar 10-deg wedge at incidence, Mach 3: rhoCentralFoam "
     "wall p/p_inf vs the exact oblique shock / Prandtl-Meyer value",
