@@ -710,6 +710,16 @@ def run_cases(cases, root, executor=None, *, nice: int = 19) -> list[CaseResult]
     list of CaseResult
         In the order of ``cases``.
     """
+    return submit_cases(run_case, cases, root, executor, nice=nice)
+
+
+def submit_cases(runner, cases, root, executor=None, *, nice: int = 19) -> list:
+    """Call ``runner(case, root, nice=nice)`` for every case through ``executor``.
+
+    The one place that checks names and submits; :func:`run_cases` and
+    :func:`fsji_cases.cfd._jetswitch.run_jetswitches` use it. Results are in the
+    order of ``cases``.
+    """
     from romkit.utils import SerialExecutor
 
     cases = list(cases)
@@ -717,5 +727,5 @@ def run_cases(cases, root, executor=None, *, nice: int = 19) -> list[CaseResult]
     if len(set(names)) != len(names):
         raise ValueError("`cases` must have unique names.")
     executor = SerialExecutor() if executor is None else executor
-    futures = [executor.submit(run_case, c, root, nice=nice) for c in cases]
+    futures = [executor.submit(runner, c, root, nice=nice) for c in cases]
     return [f.result() for f in futures]

@@ -54,6 +54,7 @@ from fsji_cases.cfd._cases import (
     read_history,
     read_surface,
     run_case,
+    submit_cases,
     write_case,
 )
 from fsji_cases.cfd._slotjet import JET_X, X_REL, model_profile, slot_jet_case
@@ -319,15 +320,7 @@ def run_jetswitch(case: JetSwitchCase, root, *, nice: int = 19) -> SwitchResult:
 
 def run_jetswitches(cases, root, executor=None, *, nice: int = 19) -> list[SwitchResult]:
     """Run ``cases`` (:func:`run_jetswitch`, resumable) through ``executor`` (default serial)."""
-    from romkit.utils import SerialExecutor
-
-    cases = list(cases)
-    names = [c.name for c in cases]
-    if len(set(names)) != len(names):
-        raise ValueError("`cases` must have unique names.")
-    executor = SerialExecutor() if executor is None else executor
-    futures = [executor.submit(run_jetswitch, c, root, nice=nice) for c in cases]
-    return [f.result() for f in futures]
+    return submit_cases(run_jetswitch, cases, root, executor, nice=nice)
 
 
 # ------------------------------------------------------------------ jet mass flow (steady)
