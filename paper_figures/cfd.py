@@ -286,6 +286,35 @@ def _indicial_stations(out_dir: Path, hist: pd.DataFrame, cases: pd.DataFrame):
     return savefig(fig, out_dir / "fig_cfd_indicial_stations.png")
 
 
+def _slotjet_grid(out_dir: Path, grid: pd.DataFrame):
+    """Wall p/p_inf of the slot jet on the three grids of the grid study."""
+    from fsji_cases.studies.cfd import slotjet_grid_summary
+
+    plt = use_agg()
+    summary = slotjet_grid_summary(grid).set_index("n_x")
+    fig, ax = plt.subplots(figsize=(7.5, 4.2), constrained_layout=True)
+    for i, ((nx, ny), g) in enumerate(grid.groupby(["n_x", "n_y"], sort=True)):
+        row = summary.loc[nx]
+        ax.plot(
+            1e3 * g["x_rel"],
+            g["p_cfd"],
+            color=f"C{i}",
+            label=f"{nx} x {ny} cells: x_s {row['x_s_mm']:.1f} mm, "
+            f"F_up {row['F_up']:.0f} N/m, F_down {row['F_down']:.1f} N/m",
+        )
+    ax.axhline(1.3, color="0.6", lw=0.8, ls=":")
+    ax.text(-54, 1.32, "onset threshold p/p_inf = 1.3", fontsize=7, color="0.4")
+    ax.set_xlabel("x - x_jet (mm)")
+    ax.set_ylabel("wall p / p_inf")
+    ax.legend(fontsize=7, loc="upper left")
+    fig.suptitle(
+        "Slot jet, Mach 3, PR 5, slot 1 mm: grid study (8 flow-through times)\n"
+        + _LABEL.format(kind="2-D planar laminar"),
+        fontsize=9,
+    )
+    return savefig(fig, out_dir / "fig_cfd_slotjet_grid.png")
+
+
 def draw(out_dir: str | Path) -> list[Path]:
     """Draw every CFD figure from the tables in ``out_dir``; returns the PNG paths."""
     out_dir = Path(out_dir)
@@ -317,6 +346,8 @@ def draw(out_dir: str | Path) -> list[Path]:
                 pd.read_csv(out_dir / "cfd_mf_errors.csv"),
             )
         )
+    if (out_dir / "cfd_slotjet_grid.csv").exists():
+        paths.append(_slotjet_grid(out_dir, pd.read_csv(out_dir / "cfd_slotjet_grid.csv")))
     if (out_dir / "cfd_indicial_lift.csv").exists():  # Transient 1: step in incidence
         summary = pd.read_csv(out_dir / "cfd_indicial_summary.csv")
         paths.append(

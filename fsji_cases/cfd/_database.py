@@ -17,7 +17,15 @@ import numpy as np
 import pandas as pd
 
 from fsji_cases.cfd._cases import CaseResult, WallCase, run_cases
-from fsji_cases.cfd._slotjet import X_REL, cfd_profile, design, model_profile, slot_jet_case
+from fsji_cases.cfd._slotjet import (
+    X_REL,
+    cfd_profile,
+    design,
+    grid_cases,
+    grid_profiles,
+    model_profile,
+    slot_jet_case,
+)
 from fsji_cases.cfd._validation import (
     P_INF,
     T_INF,
@@ -61,6 +69,7 @@ TABLES = (
     "axisym_surface",
     "axisym_loads",
     "slotjet_profiles",
+    "slotjet_grid",
     # Transient 1: step in incidence (fsji_cases.cfd._indicial)
     "indicial_history",
     "indicial_lift",
@@ -108,6 +117,7 @@ def database_cases(quick: bool = False) -> dict[str, list[WallCase]]:
         for m, pr, w in design(SLOTJET_N, SLOTJET_SEED)
     ]
     groups = {"planar": planar, "grid": grid, "axisym": axisym, "slotjet": slotjet}
+    groups["slotjet_grid"] = grid_cases(quick)
     # Transient 1: flat plate given a step in incidence (frame change), fsji_cases.cfd._indicial
     from fsji_cases.cfd._indicial import indicial_cases
 
@@ -275,6 +285,7 @@ def build_tables(results: dict[str, list[CaseResult]]) -> dict[str, pd.DataFrame
             )
         )
     tables["slotjet_profiles"] = pd.concat(prof, ignore_index=True) if prof else pd.DataFrame()
+    tables["slotjet_grid"] = grid_profiles(results.get("slotjet_grid", []))
     # Transient 1: step in incidence (station histories, c_n histories, case rows)
     from fsji_cases.cfd._indicial import build_indicial_tables
 

@@ -20,6 +20,7 @@ Both levels give ``p/p_inf`` on the same stations ``x - JET_X`` (:data:`X_REL`).
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 from fsji_cases.cfd._cases import JetSlot, WallCase
 
@@ -33,6 +34,11 @@ T0_JET = 300.0
 DESIGN_BOUNDS = {"mach": (2.5, 3.5), "pr": (3.0, 8.0), "width": (0.5e-3, 1.5e-3)}
 #: Output stations, m from the slot centre (upstream negative), inside the plate.
 X_REL = np.linspace(-0.055, 0.030, 86)
+#: Grid study of the slot jet: one design point (Mach, PR, width), three grids (ratio
+#: ~1.4 in each direction), 8 flow-through times (the separation creeps upstream).
+GRID_POINT = (3.0, 5.0, 1.0e-3)
+GRID_STUDY = ((100, 44), (140, 60), (200, 88))
+GRID_FLOW_THROUGHS = 8.0
 
 
 def viscosity_for(mach: float, p_inf: float = P_INF_JET, T_inf: float = T_INF_JET) -> float:
@@ -75,6 +81,43 @@ def slot_jet_case(
     }
     kw.update(kwargs)
     return WallCase(name, x, y, mach, P_INF_JET, T_INF_JET, n_x=n_x, n_y=n_y, **kw)
+
+
+def grid_cases(quick: bool = False) -> list[WallCase]:
+    """Return the slot-jet grid study (:data:`GRID_STUDY`, finest first; quick: half the cells)."""
+    grids = tuple((nx // 2, ny // 2) for nx, ny in GRID_STUDY) if quick else GRID_STUDY
+    cases = [
+        slot_jet_case(
+            *GRID_POINT,
+            n_x=nx,
+            n_y=ny,
+            flow_throughs=GRID_FLOW_THROUGHS,
+            n_writes=8,
+            name=f"slotjet_grid_M3_PR5_w1mm_{nx}x{ny}",
+        )
+        for nx, ny in grids
+    ]
+    return cases[::-1]
+
+
+def grid_profiles(results) -> pd.DataFrame:
+    """Wall ``p/p_inf`` on :data:`X_REL` of each grid of the study (shipped ``slotjet_grid``)."""
+    frames = [
+        pd.DataFrame(
+            {
+                "case": r.case.name,
+                "n_x": r.case.n_x,
+                "n_y": r.case.n_y,
+                "n_cells": r.case.n_cells,
+                "x_rel": X_REL,
+                "p_cfd": cfd_profile(r.wall),
+                "max_abs_dp_last": r.meta["max_abs_dp_last"],
+                "cpu_seconds": r.meta["cpu_seconds"],
+            }
+        )
+        for r in results
+    ]
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
 def cfd_profile(wall, x_rel=X_REL) -> np.ndarray:

@@ -61,7 +61,7 @@ SOURCE = (
     "OpenFOAM rhoCentralFoam, 2-D planar / axisymmetric Euler and 2-D laminar slot jet on "
     "this project's grids (shipped results), not the dissertation's 3-D FUN3D RANS"
 )
-RUN_TIME = ("~20 s (shipped data)", "~30 s (shipped data); --rerun: ~45 CPU-min")
+RUN_TIME = ("~20 s (shipped data)", "~30 s (shipped data); --rerun: ~50 CPU-min")
 CAPTIONS = {
     "fig_cfd_planar_wedge.png": "planar 10-deg wedge at incidence, Mach 3: rhoCentralFoam "
     "wall p/p_inf vs the exact oblique shock / Prandtl-Meyer value",
@@ -82,6 +82,10 @@ CAPTIONS = {
     "numerical oscillation)",
     "cfd_indicial_summary.csv": "per step-in-incidence case: piston value at 0+, final "
     "value vs oblique shock / Prandtl-Meyer, time to 90 %, model RMS errors",
+    "fig_cfd_slotjet_grid.png": "slot jet (Mach 3, PR 5, 1 mm) on three grids: wall p/p_inf; the "
+    "laminar separation length is not grid-converged",
+    "cfd_slotjet_grid_summary.csv": "slot-jet grid study: separation onset, JI forces per span, "
+    "observed order per grid",
     "cfd_mf_ci.csv": "median LOO errors with bootstrap 95 % CIs per method (Table 4.2 layout)",
     "cfd_*.csv": "data behind the CFD figures (see fsji_cases.studies.cfd)",
     # jet switched on / off (fsji_cases.cfd._jetswitch)
@@ -226,6 +230,48 @@ def jetswitch_tables(raw: dict[str, pd.DataFrame]) -> dict[str, pd.DataFrame]:
     return study_tables(raw)
 
 
+def slotjet_grid_summary(grid: pd.DataFrame) -> pd.DataFrame:
+    """Per grid of the slot-jet grid study: separation onset, JI forces, peak; observed order.
+
+    ``x_s_mm`` is the distance ahead of the slot centre where ``p/p_inf`` first exceeds
+    1.3 (:func:`fsji_cases.cfd._jetswitch.separation_onset`); ``F_up`` / ``F_down``
+    the JI force per span ahead of / behind the slot centre, ``p_inf int (p/p_inf - 1)
+    dx`` over the stations (N/m). The ``*_order`` columns are the observed order of
+    :func:`fsji_cases.cfd.observed_order` on the three grids (refinement ratio 1.4;
+    NaN when the differences change sign); ``*_richardson`` its Richardson estimate,
+    given only where the order is at least 0.5 (below that the grids are not in the
+    asymptotic range and the extrapolation means nothing).
+    """
+    from fsji_cases.cfd import observed_order
+    from fsji_cases.cfd._jetswitch import jet_force, separation_onset
+    from fsji_cases.cfd._slotjet import P_INF_JET
+
+    rows = []
+    for (nx, ny), g in grid.groupby(["n_x", "n_y"], sort=False):
+        x, p = g["x_rel"].to_numpy(), g["p_cfd"].to_numpy()
+        rows.append(
+            {
+                "n_x": nx,
+                "n_y": ny,
+                "n_cells": int(g["n_cells"].iloc[0]),
+                "x_s_mm": 1e3 * separation_onset(x, p),
+                "F_up": float(jet_force(x, p, P_INF_JET, "up")),
+                "F_down": float(jet_force(x, p, P_INF_JET, "down")),
+                "p_peak": float(p.max()),
+                "max_abs_dp_last": float(g["max_abs_dp_last"].iloc[0]),
+                "cpu_seconds": float(g["cpu_seconds"].iloc[0]),
+            }
+        )
+    out = pd.DataFrame(rows).sort_values("n_x", ascending=False, ignore_index=True)
+    if len(out) == 3:
+        for col in ("x_s_mm", "F_up", "F_down", "p_peak"):
+            est = observed_order(*out[col].to_numpy(), ratio=1.4)
+            order = est["observed_order"]
+            out[f"{col}_order"] = order
+            out[f"{col}_richardson"] = est["richardson"] if order >= 0.5 else float("nan")
+    return out
+
+
 def _tables(quick: bool, executor, rerun: bool, out_dir: Path) -> dict[str, pd.DataFrame]:
     from fsji_cases.cfd import _database as db
 
@@ -274,6 +320,9 @@ def run(out_dir: Path, *, quick: bool = False, executor=None, rerun: bool = Fals
         "cfd_slotjet_profiles": raw["slotjet_profiles"],
     }
     tables.update(multifidelity_tables(raw["slotjet_profiles"], quick=quick))
+    if not raw.get("slotjet_grid", pd.DataFrame()).empty:
+        tables["cfd_slotjet_grid"] = raw["slotjet_grid"]
+        tables["cfd_slotjet_grid_summary"] = slotjet_grid_summary(raw["slotjet_grid"])
     tables.update(indicial_tables(raw))  # Transient 1: step in incidence
     tables.update(jetswitch_tables(raw))
     for name, df in tables.items():

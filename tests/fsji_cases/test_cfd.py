@@ -213,12 +213,12 @@ def test_shipped_case_settings_are_those_of_the_database_cases(shipped):
 
     settings = dict(zip(shipped["cases"]["name"], shipped["cases"]["settings"], strict=True))
     checked = 0
-    for group in ("planar", "grid", "axisym", "slotjet"):
+    for group in ("planar", "grid", "axisym", "slotjet", "slotjet_grid"):
         for case in database_cases()[group]:
             want = json.loads(json.dumps(case.settings(), default=repr))
             assert json.loads(settings[case.name]) == want, case.name
             checked += 1
-    assert checked >= 24
+    assert checked >= 27
 
 
 def test_flow_angle_turns_the_free_stream_towards_the_wall_and_enters_the_key():
@@ -294,3 +294,22 @@ def test_slot_jet_case_resolves_the_slot():
 
     case = slot_jet_case(3.0, 5.0, 0.5e-3, n_x=100, n_y=44)
     assert case.block_cells()[1] >= 6 and case.jet_block == 1 and case.mu > 0
+
+
+def test_shipped_slot_jet_grid_study_shows_the_separation_is_not_grid_converged(shipped):
+    """Three grids of one slot jet: the separation grows with every refinement (documented)."""
+    from fsji_cases.cfd._jetswitch import separation_onset
+    from fsji_cases.studies.cfd import slotjet_grid_summary
+
+    grid = shipped["slotjet_grid"]
+    s = slotjet_grid_summary(grid)
+    assert list(s["n_x"]) == [200, 140, 100]  # finest first
+    fine = grid[grid["n_x"] == 200]
+    assert s["x_s_mm"].iloc[0] == pytest.approx(
+        1e3 * separation_onset(fine["x_rel"], fine["p_cfd"]), rel=1e-12
+    )
+    # finer grid -> longer separation, more upstream force, deeper wake: no convergence yet
+    assert np.all(np.diff(s["x_s_mm"].to_numpy()) < -3.0)
+    assert np.all(np.diff(s["F_up"].to_numpy()) < 0) and np.all(np.diff(s["F_down"]) > 0)
+    assert s["x_s_mm_order"].iloc[0] < 0.5 and np.isnan(s["x_s_mm_richardson"].iloc[0])
+    assert (s["max_abs_dp_last"] < 0.1).all()  # each grid itself is steady
