@@ -54,7 +54,8 @@ from romkit.utils import atomic_to_csv
 DESCRIPTION = (
     "Issue 18: rhoCentralFoam (2-D / axisymmetric Euler, shipped results; --rerun needs "
     "OpenFOAM) vs shock-expansion, tangent wedge and tangent cone; grid convergence; "
-    "slot-jet multi-fidelity on laminar CFD"
+    "slot-jet multi-fidelity on laminar CFD; transients: step in incidence vs the local "
+    "indicial model, slot jet switched on / off vs the transient JI model"
 )
 
 SOURCE = (
