@@ -209,7 +209,9 @@ def build_tables(results: dict[str, list[CaseResult]]) -> dict[str, pd.DataFrame
     # jet switch / total-BC groups: tables of their own (not CaseResult lists)
     jetswitch_tables = _jetswitch.build_jetswitch_tables(results)
     results = {k: v for k, v in results.items() if k not in _jetswitch.GROUPS}
-    allres = {r.case.name: r for rs in results.values() for r in rs}
+    # the steady cases; the transient ones have their own case tables (indicial_cases,
+    # jetswitch_cases), so a rebuilt cases table is the shipped one
+    allres = {r.case.name: r for g, rs in results.items() if g != "indicial" for r in rs}
     tables = {"cases": pd.DataFrame([_case_row(r) for r in allres.values()])}
 
     frames = []
