@@ -13,7 +13,8 @@ Both at their defaults with the same trend, side by side in one process on the s
 
 Error: hold-out RMSE divided by the standard deviation of the function there. ``--variants``
 adds romkit with other lower theta bounds beside the default call (the measurement behind the
-default lower bound).
+default lower bound); ``--reml`` adds romkit with the restricted likelihood
+(``Kriging(likelihood="reml")``, 3 and 6 starts).
 
 GPX needs ``egobox`` (SMT 2.15's GPX needs egobox 0.38): ``pip install "egobox==0.38.*"``.
 
@@ -69,8 +70,13 @@ def fit_gpx(X, y, poly):
     return lambda Z: sm.predict_values(Z)[:, 0]
 
 
-def models(variants):
+def models(variants, reml=False):
     out = {"romkit": lambda X, y, p: fit_romkit(X, y, p), "SMT GPX": fit_gpx}
+    if reml:
+        out["romkit reml"] = lambda X, y, p: fit_romkit(X, y, p, likelihood="reml")
+        out["romkit reml 6 starts"] = lambda X, y, p: fit_romkit(
+            X, y, p, likelihood="reml", n_starts=6
+        )
     for lo in variants:
         out[f"romkit lo={lo:g}"] = lambda X, y, p, lo=lo: fit_romkit(
             X, y, p, theta_bounds=(lo, 1e2)
@@ -124,6 +130,11 @@ def main(argv=None):
         default=None,
         help="also romkit with these lower theta bounds (e.g. --variants 1e-6 1e-9)",
     )
+    ap.add_argument(
+        "--reml",
+        action="store_true",
+        help="also romkit with likelihood='reml' (3 and 6 starts) beside the default call",
+    )
     args = ap.parse_args(argv)
     import egobox
     import smt
@@ -132,7 +143,7 @@ def main(argv=None):
         f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}, SMT {smt.__version__}, "
         f"egobox {egobox.__version__}"
     )
-    fits = models(args.variants or [])
+    fits = models(args.variants or [], args.reml)
     ratios = []
     if not args.no_suite:
         import bench_kriging_problems as kp

@@ -419,9 +419,10 @@ class GPFit:
     rho: np.ndarray | None = None
     noise: Noise | None = None
     noise_diag: np.ndarray | None = None
+    reml: bool = False
 
 
-def fit_at(theta, Xn, F, Y, corr, nuggets, pooled=False, C=None, noise=None, eta=None):
+def fit_at(theta, Xn, F, Y, corr, nuggets, pooled=False, C=None, noise=None, eta=None, reml=False):
     """GLS fit and concentrated log-likelihood at ``theta``, trying each nugget in turn.
 
     Parameters
@@ -446,6 +447,14 @@ def fit_at(theta, Xn, F, Y, corr, nuggets, pooled=False, C=None, noise=None, eta
     noise : Noise, optional
         Noise model; ``eta`` is its log-parameter.
     eta : float, optional
+    reml : bool, default False
+        Restricted (residual) likelihood instead of the full one (Patterson and
+        Thompson 1971; Harville 1977): the likelihood of the ``n - p`` error
+        contrasts, ``-(n - p)/2 log(sigma2) - 1/2 log|R| - 1/2 log|F^T R^-1 F|``
+        per output with ``sigma2 = |r|^2 / (n - p)``. The trend coefficients are
+        the same GLS estimates; ``sigma2`` is no longer biased low by the ``p``
+        fitted trend terms, and theta is not pulled towards values where the
+        trend absorbs the data.
 
     Returns
     -------
@@ -481,21 +490,25 @@ def fit_at(theta, Xn, F, Y, corr, nuggets, pooled=False, C=None, noise=None, eta
         beta = linalg.solve_triangular(G, Q.T @ Yt, lower=False, check_finite=False)
         resid = Yt - Ft @ beta
         rss = np.einsum("ij,ij->j", resid, resid)
-        sigma2 = rss / n
+        # REML: n - p error contrasts and the extra log|F~^T F~| = log|G|^2 per output
+        dof = n - p if reml else n
+        sigma2 = rss / dof
         if not np.all(np.isfinite(sigma2)):
             continue
         logdet = 2.0 * np.sum(np.log(np.diag(L)))
+        if reml:
+            logdet = logdet + 2.0 * float(np.sum(np.log(dG)))
         if noise is not None and noise.mode == "known":
             # K = s R with R = Psi + N / s: the likelihood is not concentrated in s
             s = math.exp(eta)
             sigma2 = np.full(m, s)
             obj_var = sigma2
-            loglik = -0.5 * np.sum(n * np.log(2.0 * np.pi * s) + rss / s) - 0.5 * m * logdet
+            loglik = -0.5 * np.sum(dof * np.log(2.0 * np.pi * s) + rss / s) - 0.5 * m * logdet
         else:
             # an output exactly in the trend space has sigma2 ~ 0: keep the log finite
             sigma2 = np.maximum(sigma2, 1e-30 * np.mean(Y**2, axis=0) + 1e-300)
             obj_var = np.full(m, sigma2.mean()) if pooled else sigma2
-            loglik = -0.5 * n * np.sum(np.log(2.0 * np.pi * obj_var) + 1.0) - 0.5 * m * logdet
+            loglik = -0.5 * dof * np.sum(np.log(2.0 * np.pi * obj_var) + 1.0) - 0.5 * m * logdet
         return GPFit(
             L,
             Q,
@@ -511,6 +524,7 @@ def fit_at(theta, Xn, F, Y, corr, nuggets, pooled=False, C=None, noise=None, eta
             rho,
             noise,
             ndiag,
+            reml,
         )
     return None
 
@@ -523,7 +537,9 @@ def gradient(fit: GPFit, theta, Xn, corr, *, overwrite=False):
     at their optimum, so their own derivatives drop out). With a noise model
     one more entry: ``1/2 sum_i N_i W_ii`` for the noise ratio (``R = Psi + N``),
     ``1/2 (sum_j |r_j|^2 / s - n m) - 1/2 sum_i N_i W_ii`` for the process
-    variance ``s`` of known noise (``R = Psi + N / s``).
+    variance ``s`` of known noise (``R = Psi + N / s``). For the restricted
+    likelihood (``fit.reml``) ``R^-1`` becomes ``P = R^-1 - B B^T`` with
+    ``B = L^-T Q`` (``P y = alpha``) and ``n`` becomes ``n - p``.
 
     At most three n x n arrays are alive: ``Psi``, ``W`` and ``R^-1``, which is
     computed in the Cholesky factor's memory when ``overwrite`` is True (the
@@ -536,6 +552,10 @@ def gradient(fit: GPFit, theta, Xn, corr, *, overwrite=False):
     # lower triangles only (W and the kernel derivative are symmetric, D_ii = 0):
     # sum_il W_il dR_il = 2 sum_{i>=l} W_il dR_il
     W = blas.dsyrk(1.0, A, lower=1)
+    if fit.reml:  # W += m B B^T (P = R^-1 - B B^T), before the factor is overwritten
+        B = linalg.solve_triangular(fit.L, fit.Q, lower=True, trans="T", check_finite=False)
+        W = blas.dsyrk(float(m), B, beta=1.0, c=W, lower=1, overwrite_c=1)
+        del B
     if overwrite and fit.L.flags.f_contiguous:
         L, fit.L = fit.L, None  # R^-1 takes the factor's memory, which is freed below
     else:
@@ -550,7 +570,8 @@ def gradient(fit: GPFit, theta, Xn, corr, *, overwrite=False):
         extra = 0.5 * float(fit.noise_diag @ np.diag(W))
         if fit.noise.mode == "known":
             rss = float(np.sum(fit.resid**2))
-            extra = 0.5 * (rss / fit.obj_var[0] - n * m) - extra
+            dof = n - fit.Q.shape[1] if fit.reml else n
+            extra = 0.5 * (rss / fit.obj_var[0] - dof * m) - extra
     d = Xn.shape[1]
     # M = W * dR / dlog(theta) without theta_k (C order, as the sums below expect); W is freed
     if corr == "matern52":
@@ -587,7 +608,21 @@ def n_scan(lo, hi) -> int:
 
 
 def maximize_likelihood(
-    Xn, F, Y, *, corr, lo, hi, ladder, pooled, theta0, n_starts, random_state, C=None, noise=None
+    Xn,
+    F,
+    Y,
+    *,
+    corr,
+    lo,
+    hi,
+    ladder,
+    pooled,
+    theta0,
+    n_starts,
+    random_state,
+    C=None,
+    noise=None,
+    reml=False,
 ):
     """Maximize the concentrated likelihood over ``log(theta)`` within ``[lo, hi]``.
 
@@ -600,7 +635,8 @@ def maximize_likelihood(
 
     With a :class:`Noise` model its log-parameter ``eta`` is optimized jointly
     with ``log(theta)`` (bounds ``noise.lo``/``noise.hi``); the scan and the
-    extra starts keep it at ``noise.start``.
+    extra starts keep it at ``noise.start``. ``reml`` maximizes the restricted
+    likelihood (:func:`fit_at`).
 
     Returns
     -------
@@ -616,7 +652,7 @@ def maximize_likelihood(
         grid = np.exp(np.linspace(np.mean(np.log(lo)), np.mean(np.log(hi)), n_scan(lo, hi)))
         for g in grid:
             th = np.clip(np.full(d, g), lo, hi)
-            fit = fit_at(th, Xn, F, Y, corr, ladder, pooled, C, *_noise_args(noise))
+            fit = fit_at(th, Xn, F, Y, corr, ladder, pooled, C, *_noise_args(noise), reml)
             if fit is not None:
                 scan.append((fit.loglik, th))
             del fit  # free its two n x n arrays before the next point is computed
@@ -639,7 +675,7 @@ def maximize_likelihood(
     def objective(logt):
         theta = np.exp(logt[:d])
         eta = float(logt[d]) if noise is not None else None
-        fit = fit_at(theta, Xn, F, Y, corr, ladder, pooled, C, noise, eta)
+        fit = fit_at(theta, Xn, F, Y, corr, ladder, pooled, C, noise, eta, reml)
         if fit is None:  # a fixed, too small nugget, or rho collinear with the trend
             return worst[0] + 10.0, np.zeros(npar)
         g = gradient(fit, theta, Xn, corr, overwrite=True)

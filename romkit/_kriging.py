@@ -61,6 +61,8 @@ _VARIANCE_RESOLUTION = 1.0
 
 #: ``std_calibration`` choices (see :class:`Kriging`)
 STD_CALIBRATIONS = ("loo", "cv")
+#: ``likelihood`` choices (see :class:`Kriging`)
+LIKELIHOODS = ("ml", "reml")
 #: folds of ``std_calibration="cv"`` (fewer when there are fewer samples)
 CV_FOLDS = 10
 #: upper bound and start of the estimated noise-to-signal variance ratio (normalized data);
@@ -166,6 +168,14 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         deviations are too small on small designs because theta is treated as
         known; ``"cv"`` costs 10 more fits and is the one that helps (see
         Notes and ``benchmarks/bench_calibration.py``).
+    likelihood : {"ml", "reml"}, default "ml"
+        Objective of theta (and of the noise ratio): the concentrated
+        likelihood (DACE, ``sigma2 = |r|^2 / n``) or the restricted likelihood
+        of the ``n - p`` error contrasts (Patterson and Thompson 1971),
+        ``-(n - p)/2 log(sigma2) - 1/2 log|R| - 1/2 log|F^T R^-1 F|`` with
+        ``sigma2 = |r|^2 / (n - p)``: the process variance is not biased low by
+        the ``p`` fitted trend terms, which matters when ``p`` is a sizeable
+        fraction of ``n`` (``poly=2`` in 5-D has 21 terms).
 
     Attributes
     ----------
@@ -273,6 +283,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         output_variance="pooled",
         noise=None,
         std_calibration=None,
+        likelihood="ml",
     ):
         self.poly = poly
         self.corr = corr
@@ -286,6 +297,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         self.output_variance = output_variance
         self.noise = noise
         self.std_calibration = std_calibration
+        self.likelihood = likelihood
 
     # ------------------------------------------------------------------
     #: declarative constraints of the scalar hyperparameters (checked in ``fit``)
@@ -299,6 +311,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         "random_state": _gp.RANDOM_STATE,
         "output_variance": [Options(("pooled", "separate"))],
         "std_calibration": [None, Options(STD_CALIBRATIONS)],
+        "likelihood": [Options(LIKELIHOODS)],
     }
 
     def _check_params(self, d: int):
@@ -406,6 +419,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         if noise_model is not None and varying.any():
             noise = noise_model(y_std)
         eta = None
+        reml = self.likelihood == "reml"
         with _gp.blas_threads(n):
             if self.optimize and varying.any():
                 theta, runs = _gp.maximize_likelihood(
@@ -421,15 +435,26 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
                     n_starts=self.n_starts,
                     random_state=self.random_state,
                     noise=noise,
+                    reml=reml,
                 )
                 if noise is not None:
                     theta, eta = theta[:d], float(np.log(theta[d]))
             else:
                 theta = theta0
                 if noise is not None:
-                    eta = _optimize_eta(theta, Xn, F, Yv, self.corr, ladder, pooled, noise)
+                    eta = _optimize_eta(theta, Xn, F, Yv, self.corr, ladder, pooled, noise, reml)
             fit = _gp.fit_at(
-                theta, Xn, F, Yv, self.corr, ladder, pooled and varying.any(), None, noise, eta
+                theta,
+                Xn,
+                F,
+                Yv,
+                self.corr,
+                ladder,
+                pooled and varying.any(),
+                None,
+                noise,
+                eta,
+                reml,
             )
         if fit is not None and not varying.all():
             fit = _with_constant_columns(fit, varying)
@@ -777,12 +802,12 @@ def noise_ratio_bounds(n: int) -> tuple[float, float]:
     return _gp.nugget_ladder(n, None)[0], NOISE_RATIO_MAX
 
 
-def _optimize_eta(theta, Xn, F, Y, corr, ladder, pooled, noise):
+def _optimize_eta(theta, Xn, F, Y, corr, ladder, pooled, noise, reml=False):
     """Maximize the likelihood over the noise parameter alone (theta fixed)."""
     from scipy.optimize import minimize_scalar
 
     def nll(eta):
-        fit = _gp.fit_at(theta, Xn, F, Y, corr, ladder, pooled, None, noise, eta)
+        fit = _gp.fit_at(theta, Xn, F, Y, corr, ladder, pooled, None, noise, eta, reml)
         return np.inf if fit is None else -fit.loglik
 
     res = minimize_scalar(

@@ -1,0 +1,115 @@
+"""Restricted (REML) likelihood of Kriging: formula, gradient and estimator behaviour."""
+
+import warnings
+
+import numpy as np
+import pytest
+from scipy import linalg
+from scipy.stats import qmc
+
+from romkit import Kriging
+from romkit import _gp
+
+
+def _problem(poly=2, n=30, d=2, m=1, seed=3):
+    rng = np.random.default_rng(seed)
+    Xn = rng.normal(size=(n, d))
+    cols = [np.sin(Xn @ np.linspace(1.0, -0.6, d)) + 0.1 * rng.normal(size=n), np.cos(Xn[:, 0])]
+    Y = np.column_stack(cols[:m])
+    Y = (Y - Y.mean(0)) / Y.std(0)
+    F = _gp.trend_matrix(Xn, _gp.trend_powers(poly, d))
+    return Xn, F, Y
+
+
+def _contrast_loglik(theta, Xn, F, y, corr, nugget):
+    """Profile log-likelihood of the n - p error contrasts A^T y, A orthonormal, A^T F = 0."""
+    n, p = F.shape
+    A = linalg.null_space(F.T)
+    Psi, _ = _gp.correlation(Xn, None, theta, corr, derivative=False)
+    S = A.T @ (Psi + nugget * np.eye(n)) @ A
+    w = A.T @ y
+    c = linalg.cho_factor(S)
+    s2 = float(w @ linalg.cho_solve(c, w)) / (n - p)
+    logdet = 2.0 * np.sum(np.log(np.diag(c[0])))
+    return -0.5 * (n - p) * (np.log(2 * np.pi * s2) + 1.0) - 0.5 * logdet
+
+
+@pytest.mark.parametrize("corr", ["gauss", "matern52", "exp"])
+def test_reml_is_the_likelihood_of_the_error_contrasts(corr):
+    Xn, F, Y = _problem()
+    nug = 1e-8
+    t1, t2 = np.array([0.3, 0.5]), np.array([0.8, 0.2])
+    ours = [_gp.fit_at(t, Xn, F, Y, corr, [nug], reml=True).loglik for t in (t1, t2)]
+    ref = [_contrast_loglik(t, Xn, F, Y[:, 0], corr, nug) for t in (t1, t2)]
+    # equal up to the theta-independent constant log|F^T F| / 2
+    assert ours[0] - ours[1] == pytest.approx(ref[0] - ref[1], rel=1e-8, abs=1e-8)
+    const = 0.5 * np.linalg.slogdet(F.T @ F)[1]
+    assert ours[0] == pytest.approx(ref[0] - const, rel=1e-8)
+    ml = _gp.fit_at(t1, Xn, F, Y, corr, [nug])
+    reml = _gp.fit_at(t1, Xn, F, Y, corr, [nug], reml=True)
+    n, p = F.shape
+    np.testing.assert_allclose(reml.sigma2 * (n - p), ml.sigma2 * n, rtol=1e-12)
+    np.testing.assert_allclose(reml.beta, ml.beta, rtol=1e-12)
+
+
+@pytest.mark.parametrize("mode", [None, "ratio", "known"])
+@pytest.mark.parametrize("corr", ["gauss", "matern52", "exp"])
+@pytest.mark.parametrize("pooled", [False, True])
+def test_reml_gradient_matches_finite_differences(mode, corr, pooled):
+    Xn, F, Y = _problem(m=1 if mode == "known" else 2)
+    n, d = Xn.shape
+    rng = np.random.default_rng(1)
+    noise, eta = None, None
+    if mode is not None:
+        base = np.ones(n) if mode == "ratio" else 0.02 * (1 + rng.uniform(size=n))
+        noise = _gp.Noise(mode, base, 1e-8, 1e3, 0.1)
+        eta = np.log(0.05 if mode == "ratio" else 0.8)
+    nug = [1e-4]  # gauss with a quadratic trend: keep R well conditioned for the differences
+    theta = np.array([0.4, 0.7])
+    fit = _gp.fit_at(theta, Xn, F, Y, corr, nug, pooled, None, noise, eta, True)
+    g = _gp.gradient(fit, theta, Xn, corr)
+
+    def ll(lt, le):
+        return _gp.fit_at(np.exp(lt), Xn, F, Y, corr, nug, pooled, None, noise, le, True).loglik
+
+    h = 1e-6
+    fd = [
+        (ll(np.log(theta) + h * e, eta) - ll(np.log(theta) - h * e, eta)) / (2 * h)
+        for e in np.eye(d)
+    ]
+    if noise is not None:
+        fd.append((ll(np.log(theta), eta + h) - ll(np.log(theta), eta - h)) / (2 * h))
+    np.testing.assert_allclose(g, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+
+
+def test_reml_process_variance_is_unbiased_for_the_trend_terms():
+    # Kriging(likelihood="reml") at a fixed theta: sigma2 = |r|^2 / (n - p) against ML's / n
+    X = qmc.LatinHypercube(d=2, seed=0).random(25)
+    y = np.sin(4 * X[:, 0]) + X[:, 1] ** 2
+    kw = {"poly": 2, "theta0": [2.0, 1.0], "optimize": False}
+    ml = Kriging(**kw).fit(X, y)
+    reml = Kriging(likelihood="reml", **kw).fit(X, y)
+    p = ml.n_trend_terms_
+    assert reml.sigma2_ == pytest.approx(ml.sigma2_ * 25 / (25 - p), rel=1e-10)
+    np.testing.assert_allclose(reml.predict(X[:5]), ml.predict(X[:5]), rtol=1e-10)
+    _, s_ml = ml.predict(X[:5] + 0.01, return_std=True)
+    _, s_reml = reml.predict(X[:5] + 0.01, return_std=True)
+    np.testing.assert_allclose(s_reml, s_ml * np.sqrt(25 / (25 - p)), rtol=1e-8)
+
+
+def test_reml_fit_maximizes_its_own_likelihood():
+    X = qmc.LatinHypercube(d=3, seed=2).random(40)
+    y = np.sin(3 * X[:, 0]) + np.cos(2 * X[:, 1]) * X[:, 2]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", _gp.ThetaBoundWarning)
+        k = Kriging(poly=1, likelihood="reml").fit(X, y)
+    best = k.log_likelihood_
+    for factor in (0.7, 1.4):
+        kf = Kriging(poly=1, likelihood="reml", theta0=k.theta_ * factor, optimize=False)
+        assert kf.fit(X, y).log_likelihood_ < best
+
+
+def test_bad_likelihood_names_the_argument():
+    X = qmc.LatinHypercube(d=2, seed=0).random(10)
+    with pytest.raises(ValueError, match="likelihood"):
+        Kriging(likelihood="map").fit(X, X[:, 0])
