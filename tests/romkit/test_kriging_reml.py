@@ -7,8 +7,7 @@ import pytest
 from scipy import linalg
 from scipy.stats import qmc
 
-from romkit import Kriging
-from romkit import _gp
+from romkit import Kriging, _gp
 
 
 def _problem(poly=2, n=30, d=2, m=1, seed=3):
