@@ -2,8 +2,9 @@
 
 Coverage of the central 50 / 90 / 95 % Gaussian intervals ``mean +- z std`` on 2000
 uniform test points, for romkit ``Kriging()`` (default), romkit
-``Kriging(std_calibration="cv")`` (10-fold refits rescale the std) and SMT ``KRG()``
-(its defaults: constant trend, squared-exponential correlation), side by side in one run
+``Kriging(std_calibration="cv")`` (10-fold refits rescale the std), the same two with
+``likelihood="reml"``, SMT ``KRG()`` and SMT ``GPX()`` (their defaults: constant trend,
+squared-exponential correlation), side by side in one run
 on the same Latin-hypercube designs of 5, 10 and 20 points per input (scipy.stats.qmc,
 seeded), over 8 test functions (Branin, six-hump camel, Rosenbrock, Ishigami,
 Hartmann-3, Park, Friedman, Borehole). romkit's leave-one-out coverage (Dubrule's closed
@@ -14,7 +15,13 @@ RMSE of ``Kriging(noise="estimate")`` relative to the default on these noiseless
 All libraries run with one BLAS thread (``--threads``): on the shared 2-core machine a
 second thread made small SMT fits many times slower.
 
+``--noise-seeds N`` instead measures ``Kriging(noise="estimate")`` on functions with known
+Gaussian noise at n = 60 over N designs (Latin hypercube and noise draws seeded together):
+the estimated variance over the truth per design, and beside it the sample variance of the
+60 noise draws themselves (what an estimator that saw the noise could reach).
+
 Run:  python benchmarks/bench_calibration.py [--seeds 2] [--no-smt] [--csv out.csv]
+      python benchmarks/bench_calibration.py --noise-seeds 20
 """
 
 from __future__ import annotations
@@ -117,6 +124,26 @@ def smt_krg(X, y, Xt):
     return mean, std
 
 
+def smt_gpx(X, y, Xt):
+    from smt.surrogate_models import GPX
+
+    sm = GPX(print_global=False)
+    sm.set_training_values(X, y[:, None])
+    sm.train()
+    mean = sm.predict_values(Xt)[:, 0]
+    std = np.sqrt(np.maximum(sm.predict_variances(Xt)[:, 0], 0.0))
+    return mean, std
+
+
+#: romkit variants of the table: label -> Kriging keywords
+ROMKIT = {
+    "default": {},
+    "cv": {"std_calibration": "cv"},
+    "reml": {"likelihood": "reml"},
+    "reml_cv": {"likelihood": "reml", "std_calibration": "cv"},
+}
+
+
 def run(seeds: int, use_smt: bool) -> pd.DataFrame:
     rows = []
     for name, (f, d) in FUNCTIONS.items():
@@ -130,7 +157,7 @@ def run(seeds: int, use_smt: bool) -> pd.DataFrame:
                 row = {"function": name, "d": d, "n": n, "seed": seed}
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
-                    for label, kw in (("default", {}), ("cv", {"std_calibration": "cv"})):
+                    for label, kw in ROMKIT.items():
                         t = time.perf_counter()
                         k = Kriging(**kw).fit(X, y)
                         row[f"{label}_fit_s"] = time.perf_counter() - t
@@ -143,19 +170,24 @@ def run(seeds: int, use_smt: bool) -> pd.DataFrame:
                     row["estimate_rmse_ratio"] = (
                         float(np.sqrt(np.mean((ke.predict(Xt) - yt) ** 2))) / row["default_rmse"]
                     )
-                    if use_smt:
+                    for label, peer in (("smt", smt_krg), ("gpx", smt_gpx))[: 2 * use_smt]:
                         t = time.perf_counter()
-                        mean, std = smt_krg(X, y, Xt)
-                        row["smt_fit_s"] = time.perf_counter() - t
+                        mean, std = peer(X, y, Xt)
+                        row[f"{label}_fit_s"] = time.perf_counter() - t
                         cov = interval_coverage(yt, mean, std)
                         for lv in ("50", "90", "95"):
-                            row[f"smt_test_{lv}"] = cov[f"coverage_{lv}"]
-                        row["smt_rmse"] = float(np.sqrt(np.mean((mean - yt) ** 2)))
+                            row[f"{label}_test_{lv}"] = cov[f"coverage_{lv}"]
+                        row[f"{label}_rmse"] = float(np.sqrt(np.mean((mean - yt) ** 2)))
                 rows.append(row)
                 print(
                     f"{name:13s} n={n:4d} seed {seed}: 95% coverage default "
-                    f"{row['default_test_95']:.2f} cv {row['cv_test_95']:.2f}"
-                    + (f" SMT {row['smt_test_95']:.2f}" if use_smt else ""),
+                    f"{row['default_test_95']:.2f} cv {row['cv_test_95']:.2f} "
+                    f"reml {row['reml_test_95']:.2f} reml_cv {row['reml_cv_test_95']:.2f}"
+                    + (
+                        f" SMT KRG {row['smt_test_95']:.2f} GPX {row['gpx_test_95']:.2f}"
+                        if use_smt
+                        else ""
+                    ),
                     flush=True,
                 )
     return pd.DataFrame(rows)
@@ -173,7 +205,7 @@ def markdown(df: pd.DataFrame, index: bool = True) -> str:
 
 
 def summarize(df: pd.DataFrame, use_smt: bool) -> None:
-    methods = ["default", "cv"] + (["smt"] if use_smt else [])
+    methods = list(ROMKIT) + (["smt", "gpx"] if use_smt else [])
     cols = {f"{m}_test_95": m for m in methods}
     table = df.groupby(["function", "n"], sort=False)[list(cols)].median().rename(columns=cols)
     print("\nTest coverage of the 95 % interval (median over seeds), per function and n:")
@@ -188,17 +220,16 @@ def summarize(df: pd.DataFrame, use_smt: bool) -> None:
         r["min 95%"] = df[f"{m}_test_95"].min()
         r["cases 95% >= 0.80"] = f"{int((df[f'{m}_test_95'] >= 0.8).sum())}/{len(df)}"
         r["median fit s"] = df[f"{m}_fit_s"].median()
-        if m != "smt":
+        r["median RMSE / default's"] = (df[f"{m}_rmse"] / df["default_rmse"]).median()
+        if m in ROMKIT:
             r["LOO median 95%"] = df[f"{m}_loo_95"].median()
         out.append(r)
     print(markdown(pd.DataFrame(out), index=False))
     print(
-        "\nFit-time ratios (median): cv / default "
-        f"{(df['cv_fit_s'] / df['default_fit_s']).median():.1f}x"
-        + (
-            f", SMT / default {(df['smt_fit_s'] / df['default_fit_s']).median():.1f}x"
-            if use_smt
-            else ""
+        "\nFit-time ratios (median): "
+        + ", ".join(
+            f"{m} / default {(df[f'{m}_fit_s'] / df['default_fit_s']).median():.1f}x"
+            for m in methods[1:]
         )
     )
     r = df["estimate_rmse_ratio"]
@@ -206,6 +237,52 @@ def summarize(df: pd.DataFrame, use_smt: bool) -> None:
         f"noise='estimate' on noiseless data: test RMSE / default's median {r.median():.2f}, "
         f"max {r.max():.2f}, worse than 1.1x in {int((r > 1.1).sum())}/{len(r)} cases"
     )
+
+
+def smooth3(X):
+    return np.sin(3 * X[:, 0]) + np.cos(2 * X[:, 1]) * X[:, 2] + X[:, 2] ** 2
+
+
+#: functions with known noise for ``--noise-seeds``: (function, d, noise std)
+NOISY = {
+    "Branin + N(0, 5^2)": (branin, 2, 5.0),
+    "Branin + N(0, 1)": (branin, 2, 1.0),
+    "smooth 3-D + N(0, 0.1^2)": (smooth3, 3, 0.1),
+    "Friedman + N(0, 1)": (friedman, 5, 1.0),
+    "Friedman + N(0, 0.3^2)": (friedman, 5, 0.3),
+}
+
+
+def noise_seeds(seeds: int, n: int = 60) -> None:
+    """Noise variance estimated by ``Kriging(noise="estimate")`` over ``seeds`` designs."""
+    rows = []
+    for name, (f, d, sd) in NOISY.items():
+        est, draws = [], []
+        for seed in range(seeds):
+            X = qmc.LatinHypercube(d=d, seed=seed).random(n)
+            e = np.random.default_rng(seed).normal(0.0, sd, n)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                k = Kriging(noise="estimate").fit(X, f(X) + e)
+            est.append(k.noise_ / sd**2)
+            draws.append(np.var(e) / sd**2)
+        est, draws = np.array(est), np.array(draws)
+        rows.append(
+            {
+                "function": name,
+                "median var / truth": np.median(est),
+                "min": est.min(),
+                "max": est.max(),
+                "var outside 25 %": f"{int(np.sum(np.abs(est - 1) > 0.25))}/{seeds}",
+                "std outside 25 %": f"{int(np.sum(np.abs(np.sqrt(est) - 1) > 0.25))}/{seeds}",
+                "noise draws' var outside 25 %": (
+                    f"{int(np.sum(np.abs(draws - 1) > 0.25))}/{seeds}"
+                ),
+            }
+        )
+        print(f"{name}: done", flush=True)
+    print(f"\nKriging(noise='estimate') at n = {n}, {seeds} designs per function:")
+    print(markdown(pd.DataFrame(rows), index=False))
 
 
 def main():
@@ -218,7 +295,17 @@ def main():
     )
     ap.add_argument("--no-smt", action="store_true")
     ap.add_argument("--csv", help="write the per-case table here")
+    ap.add_argument(
+        "--noise-seeds",
+        type=int,
+        default=0,
+        help="only measure the noise estimate at n = 60 over this many designs",
+    )
     args = ap.parse_args()
+    if args.noise_seeds:
+        with threadpool_limits(args.threads, user_api="blas"):
+            noise_seeds(args.noise_seeds)
+        return
     with threadpool_limits(args.threads, user_api="blas"):
         df = run(args.seeds, not args.no_smt)
     if args.csv:

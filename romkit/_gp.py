@@ -70,6 +70,8 @@ SCAN_PER_DECADE = 1.6
 #: crossover on 2 cores (benchmarks/README.md): one thread 1.35x faster at n = 1500, two
 #: threads 1.4x faster at n = 2000, log-interpolated ratio 1 at ~1750
 THREADED_MIN_SAMPLES = 1750
+#: the extra starts of :func:`maximize_likelihood` are log-uniform within this factor of the first
+START_SPREAD = 10.0
 #: rows per block where an n x n temporary is avoided (matern52 correlation, gradients)
 _ROWS = 256
 
@@ -660,8 +662,8 @@ def maximize_likelihood(
     start0 = np.clip(theta0, lo, hi)
     rng = as_generator(random_state)
     starts = [start0]
-    llo = np.maximum(np.log(lo), np.log(start0) - np.log(10.0))
-    lhi = np.minimum(np.log(hi), np.log(start0) + np.log(10.0))
+    llo = np.maximum(np.log(lo), np.log(start0) - np.log(START_SPREAD))
+    lhi = np.minimum(np.log(hi), np.log(start0) + np.log(START_SPREAD))
     for _ in range(int(n_starts) - 1):
         starts.append(np.exp(rng.uniform(llo, lhi)))
     bounds = list(zip(np.log(lo), np.log(hi)))

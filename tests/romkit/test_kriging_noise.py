@@ -46,6 +46,10 @@ def test_noise_estimate_within_25_percent_at_n60(f, d, sd):
     # the median over five designs; single designs scatter by ~ sqrt(2 / n) ~ 20 %
     assert abs(np.median(est) / sd**2 - 1.0) < 0.25
     assert all(0.4 < e / sd**2 < 1.6 for e in est)
+    # per design, the noise standard deviation is within 25 % of the truth (the variance
+    # cannot be: even the sample variance of the 60 noise draws themselves misses 25 % in
+    # about one design in six)
+    assert all(abs(np.sqrt(e) / sd - 1.0) < 0.25 for e in est)
 
 
 def test_default_still_interpolates_noiseless_data():
