@@ -243,27 +243,30 @@ def smooth3(X):
     return np.sin(3 * X[:, 0]) + np.cos(2 * X[:, 1]) * X[:, 2] + X[:, 2] ** 2
 
 
-#: functions with known noise for ``--noise-seeds``: (function, d, noise std)
+#: functions with known noise for ``--noise-seeds``: (function, d, noise std, Kriging keywords)
 NOISY = {
-    "Branin + N(0, 5^2)": (branin, 2, 5.0),
-    "Branin + N(0, 1)": (branin, 2, 1.0),
-    "smooth 3-D + N(0, 0.1^2)": (smooth3, 3, 0.1),
-    "Friedman + N(0, 1)": (friedman, 5, 1.0),
-    "Friedman + N(0, 0.3^2)": (friedman, 5, 0.3),
+    "Branin + N(0, 5^2)": (branin, 2, 5.0, {}),
+    "Branin + N(0, 1)": (branin, 2, 1.0, {}),
+    "smooth 3-D + N(0, 0.1^2)": (smooth3, 3, 0.1, {}),
+    "Friedman + N(0, 1)": (friedman, 5, 1.0, {}),
+    "Friedman + N(0, 0.3^2)": (friedman, 5, 0.3, {}),
+    "Friedman + N(0, 1), REML": (friedman, 5, 1.0, {"likelihood": "reml"}),
+    "Friedman + N(0, 1), poly=2": (friedman, 5, 1.0, {"poly": 2}),
+    "Friedman + N(0, 1), poly=2, REML": (friedman, 5, 1.0, {"poly": 2, "likelihood": "reml"}),
 }
 
 
 def noise_seeds(seeds: int, n: int = 60) -> None:
     """Noise variance estimated by ``Kriging(noise="estimate")`` over ``seeds`` designs."""
     rows = []
-    for name, (f, d, sd) in NOISY.items():
+    for name, (f, d, sd, kw) in NOISY.items():
         est, draws = [], []
         for seed in range(seeds):
             X = qmc.LatinHypercube(d=d, seed=seed).random(n)
             e = np.random.default_rng(seed).normal(0.0, sd, n)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                k = Kriging(noise="estimate").fit(X, f(X) + e)
+                k = Kriging(noise="estimate", **kw).fit(X, f(X) + e)
             est.append(k.noise_ / sd**2)
             draws.append(np.var(e) / sd**2)
         est, draws = np.array(est), np.array(draws)
