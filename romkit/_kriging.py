@@ -157,7 +157,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         duplicated sites are allowed. The default stays an interpolator: on the
         noiseless suite of ``benchmarks/bench_calibration.py`` ``"estimate"``
         had the same test RMSE in the median case but was worse than 1.1x in
-        12 of 48 cases, up to 5.5x.
+        16 of 48 cases, up to 31x.
     std_calibration : {None, "loo", "cv"}, default None
         Rescale the predicted standard deviations (``std_scale_``) so that
         their intervals cover the errors: ``"cv"`` refits the model (theta and
@@ -175,7 +175,14 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         ``-(n - p)/2 log(sigma2) - 1/2 log|R| - 1/2 log|F^T R^-1 F|`` with
         ``sigma2 = |r|^2 / (n - p)``: the process variance is not biased low by
         the ``p`` fitted trend terms, which matters when ``p`` is a sizeable
-        fraction of ``n`` (``poly=2`` in 5-D has 21 terms).
+        fraction of ``n`` (``poly=2`` in 5-D has 21 terms). Measured
+        (``benchmarks/bench_gpx.py --reml``, ``bench_calibration.py``): at or below
+        the default's test error on 15 of 17 rows of the GPX comparison, and with
+        ``noise="estimate"`` and ``poly=2`` at n = 60 a median noise estimate of
+        0.56 of the truth where the full likelihood gave ~0; but a lower 95 %
+        coverage of the plain standard deviation on small designs (median 80 %
+        against 83 %, 22 against 27 of 48 cases at 80 %). The default stays
+        DACE's (and the dissertation's) "ml".
 
     Attributes
     ----------
@@ -237,12 +244,12 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
     functions x 3 design sizes of 5, 10 and 20 points per input x 2 designs,
     2000 test points each) the 95 % interval of the plain standard deviation
     covered a median 83 % of the test errors (minimum 35 %; SMT KRG: 80 % and
-    14 %); ``std_calibration="cv"`` gave a median of 94 % (minimum 61 %, 43 of
-    the 48 cases at 80 % or more) for 10.5x the fit time. A closed-form LOO
-    scale (``"loo"``) keeps theta fixed and inherits its overconfidence
-    (median 85 %). The default stays ``None``: ``"cv"`` costs 10 more fits and
-    a single scale cannot follow errors concentrated where a function is
-    steepest.
+    14 %, SMT GPX: 83 % and 17 %); ``std_calibration="cv"`` gave a median of
+    96 % (minimum 60 %, 44 of the 48 cases at 80 % or more) for 11.5x the fit
+    time. A closed-form LOO scale (``"loo"``) keeps theta fixed and inherits
+    its overconfidence (33 of 48 cases). The default stays ``None``: ``"cv"``
+    costs 10 more fits and a single scale cannot follow errors concentrated
+    where a function is steepest.
 
     Silent failures are reported: a theta on a bound and training sites that
     are all uncorrelated at the fitted theta (e.g. ``normalize=False`` with
