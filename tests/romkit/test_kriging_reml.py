@@ -112,3 +112,27 @@ def test_bad_likelihood_names_the_argument():
     X = qmc.LatinHypercube(d=2, seed=0).random(10)
     with pytest.raises(ValueError, match="likelihood"):
         Kriging(likelihood="map").fit(X, X[:, 0])
+
+
+def test_reml_keeps_the_noise_estimate_with_a_quadratic_trend():
+    # 21 trend terms of 60 points: the full likelihood interpolates the noise (estimate ~0),
+    # the restricted one does not (benchmarks/bench_calibration.py --noise-seeds)
+    def friedman(X):
+        return (
+            10 * np.sin(np.pi * X[:, 0] * X[:, 1])
+            + 20 * (X[:, 2] - 0.5) ** 2
+            + 10 * X[:, 3]
+            + 5 * X[:, 4]
+        )
+
+    est = {"ml": [], "reml": []}
+    for seed in range(3):
+        X = qmc.LatinHypercube(d=5, seed=seed).random(60)
+        y = friedman(X) + np.random.default_rng(seed).normal(0.0, 1.0, 60)
+        for lik in est:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", _gp.ThetaBoundWarning)
+                k = Kriging(poly=2, noise="estimate", likelihood=lik).fit(X, y)
+            est[lik].append(k.noise_)
+    assert max(est["ml"]) < 0.05
+    assert min(est["reml"]) > 0.3
