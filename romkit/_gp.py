@@ -2,7 +2,8 @@
 
 One numerical path for every Gaussian-process fit in romkit (dissertation
 Sec. 2.1, 2.3.2-2.3.3): correlation functions with their derivatives, the
-polynomial trend, the concentrated (profile) likelihood with generalized
+polynomial trend, the concentrated (profile) likelihood, or the restricted
+one of the error contrasts (``reml``), with generalized
 least squares for the trend and analytic gradients with respect to
 ``log(theta)``, DACE's nugget ladder, the multi-start L-BFGS-B maximization,
 Dubrule's closed-form leave-one-out, and the choice of BLAS threads by
@@ -465,6 +466,8 @@ def fit_at(theta, Xn, F, Y, corr, nuggets, pooled=False, C=None, noise=None, eta
         extra column is collinear with the trend.
     """
     n, m = Y.shape
+    if reml and C is not None:  # the extra columns would count as trend terms of P
+        raise ValueError("fit_at: `reml` does not take extra trend columns `C`.")
     Psi, _ = correlation(Xn, None, theta, corr, derivative=False)
     p = F.shape[1]
     ndiag = None if noise is None else noise.diagonal(eta)
