@@ -70,18 +70,22 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from fsji_cases import gasdynamics as gd
 from fsji_cases.vehicle.aero import (
     MACH_MIN,
+    P_FLOOR,
     R_AIR,
     AeroModel,
     FlowState,
     JetState,
     _finite_scalar,
+    _pitot_ratio,
 )
 
 __all__ = [
     "ANGLE_CONVENTIONS",
     "COEFFICIENTS",
+    "INCIDENCE_TREATMENTS",
     "JET_NAMES",
     "AeroModel3D",
     "FlowState3D",
@@ -99,6 +103,8 @@ JET_NAMES = ("attitude", "divert", "divert_2")
 #: The six load coefficients (dissertation body frame: x nose, y starboard, z down).
 COEFFICIENTS = ("C_X", "C_Y", "C_Z", "C_MX", "C_MY", "C_MZ")
 ANGLE_CONVENTIONS = ("polar", "aircraft")
+#: Incidence treatments of the body of revolution (:class:`AeroModel3D`, ``incidence``).
+INCIDENCE_TREATMENTS = ("newtonian-increment", "slender-body", "local-inclination")
 #: Dissertation frame from vehicle axes (x aft, y starboard, z up): rotation by pi about y.
 _TO_DISSERTATION = np.array([-1.0, 1.0, -1.0])
 
@@ -258,6 +264,30 @@ class AeroModel3D(AeroModel):
         dissertation's Ch. 7 model) is 67-136 % high.
     crossflow : bool or ViscousCrossflow, default True
         Viscous crossflow (:mod:`fsji_cases.vehicle.crossflow`); False switches it off.
+    incidence : {"newtonian-increment", "slender-body", "local-inclination"}
+        How the body of revolution carries incidence (fin panels always use the
+        local-inclination kernels, the strip theory of a thin supersonic plate).
+        Each body panel has its body slope ``delta_0`` (its inclination at zero
+        incidence, ``sin delta_0 = -n_x``) and its local inclination ``delta`` in the
+        actual flow (incidence, sideslip, elastic slope).
+
+        * ``"newtonian-increment"`` (default): the axisymmetric pressure from the
+          windward kernel at the body slope plus the incidence increment of modified
+          Newtonian theory (Lees, 1955; e.g. Anderson, *Hypersonic and
+          High-Temperature Gas Dynamics*, Ch. 3),
+          ``Cp = Cp_kernel(delta_0) + Cp_max [sin^2 delta^+ - sin^2 delta_0^+]``
+          (``^+``: shadowed panels count zero), capped at the pitot pressure. In the
+          thin limit the increment is ``2 Cp_max alpha r' cos(phi)``, slender-body
+          theory's linear pressure (Cp_max / 2 of it: 0.92 at Mach 3), and a cylinder
+          gets the Newtonian ``sin^2`` crossflow load instead of strip-theory lift.
+          The project's 3-D Euler of the baseline body supports it against the other
+          two (docs/reproduction.md, CFD section).
+        * ``"slender-body"``: ``Cp = Cp_kernel(delta_0) + 4 sin(delta_0) (sin delta -
+          sin delta_0)``, the linear pressure of slender-body theory (Eq. 2 of
+          Jorgensen, NASA TR R-474, in pressure form); no load on a cylinder.
+        * ``"local-inclination"``: every panel at its local inclination with the
+          windward / leeward kernels (the 2-D :class:`AeroModel`'s treatment,
+          dissertation Sec. 2.1), which gives a cylinder at incidence strip-theory lift.
     pressure_modifier : callable, optional
         Default :class:`~fsji_cases.jet_interaction.JetInteractionModifier` ().
     **kwargs
@@ -282,8 +312,15 @@ class AeroModel3D(AeroModel):
         jet_T0=300.0,
         windward="tangent-cone",
         crossflow=True,
+        incidence="newtonian-increment",
         **kwargs,
     ):
+        if incidence not in INCIDENCE_TREATMENTS:
+            raise ValueError(
+                f"`incidence` must be one of {INCIDENCE_TREATMENTS}; got {incidence!r}."
+            )
+        self.incidence = incidence
+        self._body_rows = {}
         kwargs["windward"] = windward
         kwargs["crossflow"] = crossflow
         if kwargs.get("pressure_modifier") is None:
@@ -308,6 +345,8 @@ class AeroModel3D(AeroModel):
         self._xf_n0 = np.ascontiguousarray(m.normals[:nb].reshape(m.n_x, m.n_phi, 3))
         self._xf_area = m.areas[:nb].reshape(m.n_x, m.n_phi)
         self._xf_nr = np.sqrt(np.maximum(1.0 - self._xf_n0[..., 0] ** 2, 0.0))
+        self._sin_body = np.ascontiguousarray(-m.normals[:nb, 0])  # sin(delta_0)
+        self._sin_body_plus2 = np.maximum(self._sin_body, 0.0) ** 2
         self._nozzles = {n: vehicle.jets[n] for n in JET_NAMES if n in vehicle.jets}
         self._opposite = {n: opposite_nozzle(z) for n, z in self._nozzles.items()}
 
@@ -370,6 +409,51 @@ class AeroModel3D(AeroModel):
         return mach, p_inf, T_inf, gamma
 
     # -- kernels ---------------------------------------------------------------
+    def _body_ratio(self, mach, gamma):
+        """``p/p_inf`` of the body panels at their body slope (zero incidence), cached."""
+        key = (float(mach), float(gamma))
+        row = self._body_rows.get(key)
+        if row is None:
+            row = super()._pressure_at(mach, gamma, self._sin_body, 1.0, 1.0, False)[0]
+            if len(self._body_rows) > 4096:
+                self._body_rows.clear()
+            self._body_rows[key] = row
+        return row
+
+    def _pressure_at(self, mach, gamma, sin_d, p_inf, a_inf, need_a):
+        """Panel pressure (Pa) and local sound speed (m/s) at local inclinations ``sin_d``.
+
+        ``sin_d`` (..., n_panels): the body panels follow ``self.incidence`` (class
+        docstring), the fin panels the local-inclination kernels.
+        """
+        if self.incidence == "local-inclination":
+            return super()._pressure_at(mach, gamma, sin_d, p_inf, a_inf, need_a)
+        sin_d = np.asarray(sin_d, dtype=float)
+        nb = self._n_body
+        if sin_d.shape[-1] != self.mesh_.n_panels:
+            raise ValueError(
+                f"`sin_d` must have the {self.mesh_.n_panels} panels last; got {sin_d.shape}."
+            )
+        s = sin_d[..., :nb]
+        ratio = self._body_ratio(mach, gamma)
+        if self.incidence == "newtonian-increment":
+            pitot = _pitot_ratio(mach, gamma)
+            sp = np.maximum(s, 0.0)
+            ratio = np.minimum(ratio + (pitot - 1.0) * (sp * sp - self._sin_body_plus2), pitot)
+        else:  # slender-body: Cp increment 4 sin(delta_0) (sin delta - sin delta_0)
+            ratio = ratio + 2.0 * gamma * mach * mach * self._sin_body * (s - self._sin_body)
+        ratio = np.maximum(ratio, P_FLOOR)
+        p = ratio * p_inf
+        a_l = None
+        if need_a:
+            a_l = a_inf * np.sqrt(gd.rankine_hugoniot_temperature_ratio(ratio, gamma))
+        if nb < sin_d.shape[-1]:
+            pf, af = super()._pressure_at(mach, gamma, sin_d[..., nb:], p_inf, a_inf, need_a)
+            p = np.concatenate([p, pf], axis=-1)
+            if need_a:
+                a_l = np.concatenate([a_l, af], axis=-1)
+        return p, a_l
+
     def panel_state(
         self, mach, p_inf, T_inf, alpha, beta=0.0, eta=None, eta_lat=None, *, gamma=1.4
     ) -> _PanelState:
@@ -421,16 +505,42 @@ class AeroModel3D(AeroModel):
         """Crossflow increments (Pa) of the body panels from :meth:`crossflow_geometry`."""
         from fsji_cases.vehicle.crossflow import base_pressure
 
-        ndot, area, sn, n_r = geo
+        ndot, area, sn, n_r, cs = geo
         qdyn = 0.5 * gamma * np.asarray(p_inf) * np.asarray(mach) ** 2
+        inviscid = None
+        if self.incidence == "newtonian-increment":
+            inviscid = self.newtonian_crossflow_force(ndot, area, sn, cs, mach, qdyn, gamma)
         dp = self.crossflow_.ring_increment(
             ndot, area, sn, mach, qdyn, self.crossflow_eta_, n_r,
             np.asarray(p_body).reshape(ndot.shape), base_pressure(mach, np.asarray(p_inf), gamma),
+            inviscid,
         )  # fmt: skip
         return dp.reshape(*dp.shape[:-2], -1)
 
+    def newtonian_crossflow_force(self, ndot, area, sin_sigma, cos_sigma, mach, qdyn, gamma=1.4):
+        """Crossflow force (N) per body ring carried by the Newtonian incidence increment.
+
+        With ``s = sin(delta)`` and ``s_0 = sin(delta_0)`` of a panel (``s = s_0 cos(sigma)
+        - sin(sigma) n . e_c`` in the ring's frame), the increment ``Cp_max (s^{+2} -
+        s_0^2)`` is its linear (slender-body) part ``2 Cp_max s_0 (s - s_0)`` plus the
+        crossflow part ``Cp_max [(s - s_0)^2 - min(s, 0)^2]``; this returns the force of
+        the latter along the crossflow, ``sum q Cp A (-n . e_c)`` over each ring. On a
+        cylinder it is the Newtonian crossflow drag ``(2/3) Cp_max q D sin^2(sigma)`` per
+        unit length, the inviscid share of Allen & Perkins' crossflow drag.
+        """
+        nr = self._n_rings
+        s0 = self._sin_body.reshape(nr, -1)
+        s = s0 * np.asarray(cos_sigma)[..., None] - np.asarray(sin_sigma)[..., None] * ndot
+        d = s - s0
+        neg = np.minimum(s, 0.0)
+        mach = np.asarray(mach, dtype=float)
+        qd = np.asarray(qdyn, dtype=float)
+        cp_max = (_pitot_ratio(mach, gamma) - 1.0) / (0.5 * gamma * mach * mach)
+        scale = (cp_max * qd)[..., None] if np.ndim(qd) or np.ndim(cp_max) else cp_max * qd
+        return scale * np.sum((d * d - neg * neg) * area * (-ndot), axis=-1)
+
     def crossflow_geometry(self, direction, eta, eta_lat):
-        """``n . e_c``, areas, ring ``sin(sigma)`` and ``|n_r|`` of the body rings.
+        """``n . e_c``, areas, ring ``sin(sigma)``, ``|n_r|`` and ``cos(sigma)`` of the rings.
 
         A ring of the bent body is the undeformed ring rotated by ``w'`` in the x-z plane
         and then ``v'`` in the x-y plane (as :meth:`panel_state`), so ``n . e_c`` is the
@@ -460,7 +570,8 @@ class AeroModel3D(AeroModel):
         z = ec[..., 2]
         loc = np.stack([x * c1 + z * s1, y, z * c1 - x * s1], axis=-1)
         ndot = np.einsum("...rk,rpk->...rp", loc, self._xf_n0)
-        return ndot, self._xf_area, sn, self._xf_nr
+        cs = np.sum(t * v, axis=-1)
+        return ndot, self._xf_area, sn, self._xf_nr, cs
 
     def rate_velocity(self, rates=(0.0, 0.0, 0.0), eta_dot=None, eta_lat_dot=None):
         """Surface normal velocity into the fluid (m/s) from body rates and modal rates.

@@ -119,7 +119,9 @@ class ViscousCrossflow:
             return e
         return crossflow_efficiency(vehicle.length / vehicle.diameter)
 
-    def ring_increment(self, ndot, area, sin_sigma, mach, qdyn, eta, n_radial, p, p_base):
+    def ring_increment(
+        self, ndot, area, sin_sigma, mach, qdyn, eta, n_radial, p, p_base, inviscid=None
+    ):
         """Pressure increments (Pa) on body rings.
 
         The ring force is ``F = eta C_dc q sin^2(sigma) D dx`` with the exact planform of
@@ -148,6 +150,10 @@ class ViscousCrossflow:
             Panel pressures without the crossflow (Pa).
         p_base : float or ndarray (...)
             Floor of the leeward suction (Pa).
+        inviscid : ndarray (..., R), optional
+            Crossflow force of each ring (N) that the inviscid pressures already carry
+            (the crossflow drag counted once: only the excess of ``F`` over its positive
+            part is added, never a negative force).
 
         Returns
         -------
@@ -159,6 +165,8 @@ class ViscousCrossflow:
         pb = np.asarray(p_base, dtype=float)[..., None, None] if np.ndim(p_base) else p_base
         planform = np.sum(area * np.abs(n_radial), axis=-1) / math.pi
         force = eta * self.drag_coefficient(mach * s) * qdyn * s * s * planform
+        if inviscid is not None:
+            force = np.maximum(force - np.maximum(inviscid, 0.0), 0.0)
         lee = ndot > 0.0
         a_nd = area * ndot
         a2 = a_nd * ndot

@@ -39,7 +39,8 @@ def model(veh, modes):
 def test_beta_zero_reproduces_the_longitudinal_model(veh, modes, tabulated, windward, crossflow):
     kw = dict(tabulated=tabulated, windward=windward, crossflow=crossflow)
     old = AeroModel(veh, modes, pressure_modifier=JetInteractionModifier(), **kw)
-    new = AeroModel3D(veh, modes, **kw)
+    # the 2-D model's incidence treatment (every panel at its local inclination)
+    new = AeroModel3D(veh, modes, incidence="local-inclination", **kw)
     eta = modes.eta_for_tip_deflection(0.01, veh.length)
     for alpha, q, eta_dot, p0 in [(0.1, 0.2, [0.1, 0.0], 1e6), (-0.3, 0.0, None, None)]:
         jets_old = [JetState(veh.jets["attitude"], p0, 300.0)] if p0 else None
@@ -76,7 +77,10 @@ def test_frames_and_names(model):
     ld = model.loads_altitude(21300.0, 3.0, 0.0, 0.1)
     assert ld.C_Y < 0 and ld.C_MZ > 0
     np.testing.assert_allclose(ld.p_over_q, ld.panel_pressure / ld.dynamic_pressure)
-    np.testing.assert_allclose(ld.cp, ld.p_over_q - ld.p_inf / ld.dynamic_pressure)
+    # cp = (p - p_inf)/q: exactly zero on shadowed cylinder panels, round-off in p/q - p_inf/q
+    np.testing.assert_allclose(
+        ld.cp, ld.p_over_q - ld.p_inf / ld.dynamic_pressure, rtol=1e-7, atol=1e-12
+    )
 
 
 @pytest.mark.parametrize("angles", ["polar", "aircraft"])
@@ -238,7 +242,7 @@ def test_loads_has_one_meaning_in_2d_and_3d(veh, modes):
         veh, modes, pressure_modifier=JetInteractionModifier(), windward="tangent-cone",
         crossflow=True,
     )  # fmt: skip
-    new = AeroModel3D(veh, modes)
+    new = AeroModel3D(veh, modes, incidence="local-inclination")  # the 2-D model's kernels
     eta = modes.eta_for_tip_deflection(0.02, veh.length)
     jet = [JetState(veh.jets["attitude"], 1e6, 300.0)]
     for args in [(3.0, P, T, 0.05), (2.5, P, T, -0.2, 0.3, eta, [0.2, -0.1])]:

@@ -74,8 +74,16 @@ def test_crossflow_normal_force_is_jorgensens_viscous_term(ogive, mach, windward
 def test_crossflow_vanishes_at_zero_incidence_and_is_odd():
     veh = Vehicle.baseline()
     modes = BeamStructure(veh, config=1, f1_hz=25.0).modes(1)
-    on = AeroModel3D(veh, modes, n_x=40, n_phi=16)
-    off = AeroModel3D(veh, modes, n_x=40, n_phi=16, crossflow=False)
+    for inc in ("newtonian-increment", "slender-body"):  # the default and the linear option
+        a0 = AeroModel3D(veh, modes, n_x=40, n_phi=16, incidence=inc)
+        b0 = AeroModel3D(veh, modes, n_x=40, n_phi=16, crossflow=False, incidence=inc)
+        np.testing.assert_array_equal(
+            a0.loads(3.0, P, T, 0.0).panel_pressure, b0.loads(3.0, P, T, 0.0).panel_pressure
+        )
+    # the pure viscous term (on the local-inclination kernels it is added in full)
+    kw = dict(n_x=40, n_phi=16, incidence="local-inclination")
+    on = AeroModel3D(veh, modes, **kw)
+    off = AeroModel3D(veh, modes, crossflow=False, **kw)
     np.testing.assert_array_equal(
         on.loads(3.0, P, T, 0.0).panel_pressure, off.loads(3.0, P, T, 0.0).panel_pressure
     )

@@ -161,11 +161,20 @@ def test_long_time_is_the_steady_state_at_any_amplitude(model, modes, veh, cols,
     )
 
 
-@pytest.mark.parametrize("windward, tol", [("shock-expansion", 2e-3), ("tangent-cone", 1e-2)])
-def test_slow_input_is_quasi_steady(veh, modes, windward, tol):
+@pytest.mark.parametrize(
+    "windward, incidence, tol",
+    [
+        ("shock-expansion", "local-inclination", 2e-3),
+        ("tangent-cone", "local-inclination", 1e-2),
+        ("tangent-cone", "newtonian-increment", 4e-2),
+    ],
+)
+def test_slow_input_is_quasi_steady(veh, modes, windward, incidence, tol):
     # the tangent cone's Cp has zero slope at delta = 0+ (slender-cone behaviour), so the
-    # cylinder's windward panels near delta = 0 lag more at the same rate
-    model = AeroModel3D(veh, modes, n_x=40, n_phi=12, windward=windward)
+    # cylinder's windward panels near delta = 0 lag more at the same rate; the Newtonian
+    # increment (the 3-D default) has zero slope on the whole cylinder at alpha = 0 where the
+    # piston-theory initial response does not, and its steady C_N is ~3x smaller: 2.9 % here
+    model = AeroModel3D(veh, modes, n_x=40, n_phi=12, windward=windward, incidence=incidence)
     errs = []
     for duration in (0.05, 0.5):
         dt = duration / 400
