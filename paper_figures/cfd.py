@@ -553,9 +553,9 @@ def draw_jetswitch(out_dir: str | Path) -> list[Path]:
 
 # ------------------------------------------------------------------ 3-D Euler, body at incidence
 _B3_MODELS = (
-    ("model", "--", "panel model (default)"),
-    ("tangent_wedge", "-.", "tangent wedge, inviscid"),
-    ("tangent_cone", ":", "tangent cone, inviscid"),
+    ("model", "--", "panel model (default, with viscous crossflow)"),
+    ("model_inviscid", "-.", "panel model (default), inviscid part"),
+    ("tangent_cone", ":", "local-inclination tangent cone (former default), inviscid"),
 )
 _B3_TITLE = (
     "rhoCentralFoam, 3-D Euler (inviscid: no viscous crossflow separation), half-domain O-grid, "
@@ -594,14 +594,18 @@ def _body3d(out_dir: Path, stations, sections, loads, cases):
     ax = fig.add_subplot(grid[1, :2])
     for i, a in enumerate(alphas):
         d = sections[(sections["alpha_deg"] == a) & sections["case"].isin(names)]
-        for src, ls, lw in (("cfd", "-", 1.6), ("model", "--", 1.0), ("tangent_cone", ":", 1.2)):
+        for src, ls, lw in (
+            ("cfd", "-", 1.6),
+            ("model_inviscid", "-.", 1.0),
+            ("tangent_cone", ":", 1.2),
+        ):
             e = d[d["source"] == src]
             ax.plot(e["x"] / 3.0, e["dCN_dxi"], ls, color=f"C{i}", lw=lw)
     ax.set_xlabel("x / L")
     ax.set_ylabel(r"sectional normal force $dC_N / d(x/L)$")
     ax.set_title(
-        "solid: CFD (coarse grid), dashed: panel model (default), dotted: tangent cone, "
-        "inviscid; colours: alpha as above",
+        "solid: CFD (coarse grid), dash-dot: panel model (default, inviscid part), dotted: "
+        "local-inclination tangent cone, inviscid; colours: alpha as above",
         fontsize=8,
     )
     ld = loads[loads["case"].isin(names)].sort_values("alpha_deg")

@@ -1134,18 +1134,25 @@ def comparison_models() -> dict:
     """Return the panel models the 3-D Euler is compared with, by label.
 
     ``model``: :class:`~fsji_cases.vehicle.AeroModel3D` at its defaults (the
-    stand-in truth of the studies); ``tangent_wedge`` / ``tangent_cone``: its two
-    local-inclination windward kernels with the viscous-crossflow term switched off
-    (``crossflow=False``: the model's inviscid part, what Euler can check).
+    stand-in truth of the studies); ``model_inviscid``: the same with the
+    viscous-crossflow term switched off (``crossflow=False``: the model's inviscid
+    part, what Euler can check); ``linear_slender``: the linear slender-body incidence
+    treatment, inviscid; ``tangent_wedge`` / ``tangent_cone``: the two windward
+    kernels with every body panel at its local inclination (``incidence=
+    "local-inclination"``, the treatment of the 2-D model and the stand-in's former
+    default), inviscid.
     """
     from fsji_cases.vehicle import Vehicle
     from fsji_cases.vehicle.aero3d import AeroModel3D
 
     v = Vehicle.baseline()
+    local = dict(incidence="local-inclination", crossflow=False)
     return {
         "model": AeroModel3D(v),
-        "tangent_wedge": AeroModel3D(v, windward="shock-expansion", crossflow=False),
-        "tangent_cone": AeroModel3D(v, windward="tangent-cone", crossflow=False),
+        "model_inviscid": AeroModel3D(v, crossflow=False),
+        "linear_slender": AeroModel3D(v, incidence="slender-body", crossflow=False),
+        "tangent_wedge": AeroModel3D(v, windward="shock-expansion", **local),
+        "tangent_cone": AeroModel3D(v, windward="tangent-cone", **local),
     }
 
 

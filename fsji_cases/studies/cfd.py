@@ -44,8 +44,9 @@ Tables written into ``out_dir``:
   ``cfd_body3d_loads``, ``cfd_body3d_grid``, ``cfd_body3d_history``
   (:mod:`fsji_cases.cfd._body3d`): the one 3-D family, Euler of the baseline body at
   Mach 3 and alpha 5, 10, 20 deg on a half-domain O-grid (coarse and medium),
-  against the current panel model (default and its inviscid tangent-wedge /
-  tangent-cone kernels): circumferential Cp at x/L = 0.065, 0.5, 0.9, sectional
+  against the current panel model (default, its inviscid part, the slender-body
+  option and the inviscid local-inclination tangent-wedge / tangent-cone kernels):
+  circumferential Cp at x/L = 0.065, 0.5, 0.9, sectional
   normal force, C_N, C_A, C_m. Euler has no viscous crossflow separation.
 """
 
