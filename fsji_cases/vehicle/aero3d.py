@@ -432,7 +432,9 @@ class AeroModel3D(AeroModel):
         nb = self._n_body
         if sin_d.shape[-1] != self.mesh_.n_panels:
             raise ValueError(
-                f"`sin_d` must have the {self.mesh_.n_panels} panels last; got {sin_d.shape}."
+                f"`sin_d` must have the {self.mesh_.n_panels} panels last; got {sin_d.shape} "
+                f"(with incidence={self.incidence!r} a body panel's pressure depends on its "
+                "body slope; incidence='local-inclination' has panel-independent kernels)."
             )
         s = sin_d[..., :nb]
         ratio = self._body_ratio(mach, gamma)

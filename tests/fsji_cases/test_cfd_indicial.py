@@ -82,9 +82,12 @@ def test_model_panel_matches_unsteady_loads_simulate_for_a_vehicle_panel():
     from fsji_cases.vehicle.unsteady import UnsteadyLoads
 
     # the inviscid indicial path with the kernel model_panel uses (tangent wedge)
+    # the panel-independent kernels (every panel at its local inclination): the single-panel
+    # function has no body slope to take the default incidence treatment's increment from
     model = AeroModel3D(
-        Vehicle.baseline(), n_x=30, n_phi=8, windward="shock-expansion", crossflow=False
-    )
+        Vehicle.baseline(), n_x=30, n_phi=8, windward="shock-expansion", crossflow=False,
+        incidence="local-inclination",
+    )  # fmt: skip
     sim = UnsteadyLoads(model, jet_transient=None)
     n, k, dt, alt, mach = 200, 10, 2e-5, 21300.0, 3.0
     u = pd.DataFrame(

@@ -169,7 +169,9 @@ def test_leeward_weak_jet_stays_in_its_footprint(truth):
     st = model.panel_state(3.0, *_pt(30.0), alpha)
     js = model.jet_states({"attitude": 5e4})[0]
     flow = _flow(model, 30000.0, 3.0, alpha, 0.0, st)
-    _, xi, params, where = model.pressure_modifier.jet_increment(model.mesh, flow, st.p, js)
+    # the jet-off field the modifier reads (with the viscous crossflow), not st.p
+    p_off = off.panel_pressure
+    _, xi, params, where = model.pressure_modifier.jet_increment(model.mesh, flow, p_off, js)
     ahead = xi < -1.1 * params.separation_distance
     assert np.any(ahead) and model.mesh.x[ahead].min() < 0.05  # the nose tip is ahead
     np.testing.assert_array_equal(on.panel_pressure[ahead], off.panel_pressure[ahead])
