@@ -61,10 +61,12 @@ def test_small_incidence_slope_is_slender_body_theory(mach):
 def test_normal_force_follows_jorgensens_body_alone_correlation(mach):
     """C_N(alpha) of the default (viscous crossflow on) against Jorgensen (NASA TR R-474).
 
-    Band 0.85-1.2 of the correlation at 5, 10, 20 deg (measured 0.99-1.13): Jorgensen
-    quotes his method within about 10-20 % of ogive-cylinder data at these conditions,
-    and the Newtonian slope factor (Cp_max / 2, previous test) lowers the potential part.
-    The local-inclination kernels are 2.9-8x the correlation.
+    Band 0.85-1.2 of the correlation at 5, 10, 20 deg (measured 0.99-1.13 on the 60 x 16
+    mesh): the model is not Jorgensen's formula. Its potential part is slender-body theory
+    times Cp_max / 2 (0.83-0.88 here, previous test) and its crossflow part is the Newtonian
+    sin^2 load plus the excess of Allen & Perkins' term over it, so the band allows the
+    15-20 % these two can differ from the correlation's terms; the former local-inclination
+    treatment is 2.9-8x the correlation.
     """
     og = _ogive()
     model = AeroModel3D(og)
