@@ -211,9 +211,13 @@ def test_held_loads_map_truth_coefficients_to_the_flight_simulator_loads():
     # the coupled flight turns the truth's coefficients into the simulator's loads;
     # the 2-D AeroModel (the simulator's own loads model) gives them directly
     from fsji_cases.vehicle.aero import AeroModel
+    from fsji_cases.vehicle.aero3d import AeroModel3D
     from fsji_cases.vehicle.atmosphere import atmosphere
 
-    veh, modes, aero = rom.truth.truth_model(20, 8)
+    veh, modes, _ = rom.truth.truth_model(20, 8)
+    # the truth's kernels with the 2-D model's incidence treatment, so that both give the
+    # same pressures and the test checks the mapping only
+    aero = AeroModel3D(veh, modes, n_x=20, n_phi=8, incidence="local-inclination")
     a2 = AeroModel(veh, modes, n_x=20, n_phi=8, windward="tangent-cone", crossflow=True)
     atm = atmosphere(21300.0)
     for alpha, eta in ((0.03, 0.0), (0.0, 1e-3)):
