@@ -278,13 +278,13 @@ class AeroModel3D(AeroModel):
           ``Cp = Cp_kernel(delta_0) + Cp_max [sin^2 delta^+ - sin^2 delta_0^+]``
           (``^+``: shadowed panels count zero), capped at the pitot pressure. In the
           thin limit the increment is ``2 Cp_max alpha r' cos(phi)``, slender-body
-          theory's linear pressure (Cp_max / 2 of it: 0.92 at Mach 3), and a cylinder
+          theory's linear pressure (Cp_max / 2 of it: 0.88 at Mach 3), and a cylinder
           gets the Newtonian ``sin^2`` crossflow load instead of strip-theory lift.
           The project's 3-D Euler of the baseline body supports it against the other
           two (docs/reproduction.md, CFD section).
         * ``"slender-body"``: ``Cp = Cp_kernel(delta_0) + 4 sin(delta_0) (sin delta -
-          sin delta_0)``, the linear pressure of slender-body theory (Eq. 2 of
-          Jorgensen, NASA TR R-474, in pressure form); no load on a cylinder.
+          sin delta_0)``, the linear pressure of slender-body theory (``4 alpha r'
+          cos(phi)`` in the thin limit); no load on a cylinder.
         * ``"local-inclination"``: every panel at its local inclination with the
           windward / leeward kernels (the 2-D :class:`AeroModel`'s treatment,
           dissertation Sec. 2.1), which gives a cylinder at incidence strip-theory lift.
