@@ -185,7 +185,9 @@ def _mf(out_dir: Path, preds: pd.DataFrame, ci: pd.DataFrame, errors: pd.DataFra
 
 # ------------------------------------------------------------------ Transient 1: step in incidence
 _IND_STYLES = (("cfd", "-", 1.6, "CFD"), ("linear", "--", 1.0, "linear exact (Lomax/Chang)"))
-_IND_STYLES += (("model", ":", 1.6, "local indicial model (UnsteadyLoads)"),)
+_IND_STYLES += (("model", ":", 1.6, "local indicial model (UnsteadyLoads, default blend)"),)
+#: The stations figure also draws the other composition of the model.
+_IND_OPTION = (("effective", "-.", 0.8, "option indicial_state='effective'"),)
 
 
 def _startup_s(row) -> float:
@@ -273,6 +275,7 @@ def _indicial_stations(out_dir: Path, hist: pd.DataFrame, cases: pd.DataFrame):
     from fsji_cases.cfd import RMS_MIN_STATION
 
     n_base = int(cases["n_x"].mode().iloc[0])  # the shipped grid: the one most cases use
+    styles = _IND_STYLES + tuple(o for o in _IND_OPTION if f"p_{o[0]}" in hist.columns)
     fig, axes = plt.subplots(2, 2, figsize=(12, 7.8), layout="constrained")
     handles = []
     for ax, a in zip(axes.ravel(), (5.0, -5.0, 10.0, -10.0), strict=True):
@@ -285,18 +288,17 @@ def _indicial_stations(out_dir: Path, hist: pd.DataFrame, cases: pd.DataFrame):
         d = d[d["station"] >= RMS_MIN_STATION]  # x/c = 0.1: in the table (LE-shock wiggles)
         for i, (st, s) in enumerate(d.groupby("station")):
             col = f"C{i}"
-            for k, ls, lw, _ in _IND_STYLES:
+            for k, ls, lw, _ in styles:
                 ax.plot(1e6 * s["time"], s[f"p_{k}"], ls, color=col, lw=lw)
             handles.append(Line2D([], [], color=col, lw=2, label=f"x/c = {st:g}"))
-        handles += [
-            Line2D([], [], color="k", ls=ls, lw=lw, label=lab) for _, ls, lw, lab in _IND_STYLES
-        ]
+        handles += [Line2D([], [], color="k", ls=ls, lw=lw, label=lab) for _, ls, lw, lab in styles]
         side = "windward" if a > 0 else "leeward"
         ax.set_title(f"Mach 2, step of {a:+g} deg ({side})", fontsize=9)
         ax.set_xlabel(r"time since the step t ($\mu$s)")
         ax.set_ylabel(r"wall $p / p_\infty$ (-)")
     if handles:  # one legend for all panels, below them (inside, it hid curves)
-        fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncol=len(handles))
+        ncol = (len(handles) + 1) // 2
+        fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncol=ncol)
     fig.suptitle(
         "Flat plate given a step in incidence: wall pressure at stations (chord 0.1 m)"
         "\n" + _LABEL.format(kind="2-D planar Euler"),

@@ -61,6 +61,7 @@ from fsji_cases.cfd._indicial import (
     indicial_case,
     indicial_cases,
     indicial_summary,
+    model_columns,
 )
 from fsji_cases.cfd._jetswitch import JetSwitchCase, run_jetswitch, run_jetswitches
 from fsji_cases.cfd._jetswitch_tables import (
@@ -99,6 +100,7 @@ __all__ = [
     "indicial_case",
     "indicial_cases",
     "indicial_summary",
+    "model_columns",
     "jet_force",
     "jetswitch_study_tables",
     "load_body3d",

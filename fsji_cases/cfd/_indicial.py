@@ -270,7 +270,17 @@ def linear_pressure(x, t, mach, dalpha_deg, *, a_inf=None, gamma=1.4):
 
 
 def panel_step_pressure(
-    x, t, mach, s0, s1, *, model=None, a_inf=None, gamma=1.4, min_local_mach=None
+    x,
+    t,
+    mach,
+    s0,
+    s1,
+    *,
+    model=None,
+    a_inf=None,
+    gamma=1.4,
+    min_local_mach=None,
+    indicial_state=None,
 ):
     """``p/p_inf`` of one panel of the local indicial model after a step ``s0 -> s1`` at t = 0.
 
@@ -283,7 +293,9 @@ def panel_step_pressure(
     (``model._pressure_at``: :meth:`AeroModel.steady_pressure_ratio`, tangent wedge /
     Prandtl-Meyer, with ``a_l`` from the Rankine-Hugoniot temperature ratio); local
     piston theory of the model's ``piston_order`` (:meth:`AeroModel._piston`) about it
-    with ``w = U_l(s_eff) sin(asin s1 - asin s_eff)``.
+    with ``w = U_l(s_eff) sin(asin s1 - asin s_eff)`` (``indicial_state="effective"``);
+    or, ``indicial_state="blend"``, ``p_0+ + A (p_ss(s1) - p_0+)`` with ``p_0+`` that
+    piston theory about the state at ``s0`` with ``w = U_l0 sin(asin s1 - asin s0)``.
 
     Parameters
     ----------
@@ -302,14 +314,26 @@ def panel_step_pressure(
     min_local_mach : float, optional
         Floor of the kernel's local Mach number (default
         :data:`fsji_cases.vehicle.unsteady.MIN_LOCAL_MACH`).
+    indicial_state : {"blend", "effective"}, optional
+        The composition of :class:`~fsji_cases.vehicle.unsteady.UnsteadyLoads`
+        (default its default,
+        :data:`~fsji_cases.vehicle.unsteady.DEFAULT_INDICIAL_STATE`).
 
     Returns
     -------
     ndarray
         ``p/p_inf`` broadcast over ``x`` and ``t``.
     """
-    from fsji_cases.vehicle.unsteady import MIN_LOCAL_MACH, indicial_weight
+    from fsji_cases.vehicle.unsteady import (
+        DEFAULT_INDICIAL_STATE,
+        INDICIAL_STATES,
+        MIN_LOCAL_MACH,
+        indicial_weight,
+    )
 
+    state = DEFAULT_INDICIAL_STATE if indicial_state is None else indicial_state
+    if state not in INDICIAL_STATES:
+        raise ValueError(f"`indicial_state` must be one of {INDICIAL_STATES}; got {state!r}.")
     model = _default_model() if model is None else model
     a = _speed_of_sound(gamma=gamma) if a_inf is None else float(a_inf)
     mlm = MIN_LOCAL_MACH if min_local_mach is None else float(min_local_mach)
@@ -327,44 +351,98 @@ def panel_step_pressure(
         u_l = np.sqrt(np.maximum(u_inf**2 + g1 * (a**2 - a_l**2), 0.0))
         return p, a_l, u_l
 
-    _, a_l0, u_l0 = local(np.array([s0]))
+    p_0, a_l0, u_l0 = local(np.array([s0]))
     m_l0 = max(float(u_l0[0] / a_l0[0]), mlm)
     weight = indicial_weight(x, t, m_l0, float(a_l0[0]))
+    if state == "blend":
+        w0 = u_l0 * math.sin(math.asin(s1) - math.asin(s0))
+        p_start = float(model._piston(p_0, a_l0, w0, gamma)[0])
+        p_end = float(local(np.array([s1]))[0][0])
+        return p_start + weight * (p_end - p_start)
     s_eff = np.clip(s0 + weight * (s1 - s0), -1.0, 1.0)
     p, a_l, u_l = local(s_eff.ravel())
     w = u_l * np.sin(math.asin(s1) - np.arcsin(s_eff.ravel()))
     return model._piston(p, a_l, w, gamma).reshape(x.shape)
 
 
-def model_pressure(x, t, mach, dalpha_deg, *, model=None, a_inf=None, gamma=1.4):
+def model_pressure(
+    x, t, mach, dalpha_deg, *, model=None, a_inf=None, gamma=1.4, indicial_state=None
+):
     """``p/p_inf`` of the local indicial model on the flat plate (``s0 = 0 -> sin dalpha``).
 
     :func:`panel_step_pressure` from the plate's initial state (free stream, local
     Mach = ``mach``). At ``t = 0+`` third-order piston theory about the free stream,
-    at ``t >= x/(U - a)`` the steady oblique shock / Prandtl-Meyer value.
+    at ``t >= x/(U - a)`` the steady oblique shock / Prandtl-Meyer value; in between
+    the composition ``indicial_state`` (default that of ``UnsteadyLoads``).
     """
     return panel_step_pressure(
-        x, t, mach, 0.0, math.sin(math.radians(dalpha_deg)), model=model, a_inf=a_inf, gamma=gamma
+        x,
+        t,
+        mach,
+        0.0,
+        math.sin(math.radians(dalpha_deg)),
+        model=model,
+        a_inf=a_inf,
+        gamma=gamma,
+        indicial_state=indicial_state,
     )
 
 
 def weighted_pressure(x, t, mach, dalpha_deg, *, model=None, a_inf=None, gamma=1.4):
-    """Diagnostic (not the model): the model's end values blended by the linear weight.
+    """Blend the model's end values by the linear weight (``indicial_state="blend"``).
 
     ``p = p_0+ + A(x, t) (p_final - p_0+)`` with the model's own ``t = 0+`` value
-    (third-order piston theory) and final value (steady kernel) and the same
-    indicial weight ``A``: what the local indicial model would give if the
-    nonlinear kernels entered only through the two limits and the memory were
-    linear in between. Used to tell the model's nonlinear composition (steady
-    state at ``s_eff`` plus piston theory about it) from its linear memory.
+    (third-order piston theory), final value (steady kernel) and indicial weight
+    ``A``; on the flat plate this is :func:`model_pressure` with
+    ``indicial_state="blend"``, computed here from the three pieces independently
+    of :meth:`UnsteadyLoads.simulate` (a test checks that the two agree).
     """
     from fsji_cases.vehicle.unsteady import indicial_weight
 
     a = _speed_of_sound(gamma=gamma) if a_inf is None else float(a_inf)
     x, t = np.broadcast_arrays(np.asarray(x, float), np.asarray(t, float))
-    p0 = model_pressure(0.0 * x, 0.0 * t, mach, dalpha_deg, model=model, a_inf=a, gamma=gamma)
+    p0 = model_pressure(
+        0.0 * x, 0.0 * t, mach, dalpha_deg, model=model, a_inf=a, gamma=gamma,
+        indicial_state="effective",
+    )  # fmt: skip
     pf = final_pressure(mach, dalpha_deg, gamma)
     return p0 + indicial_weight(x, t, mach, a) * (pf - p0)
+
+
+def model_columns(history: pd.DataFrame, lift: pd.DataFrame, cases: pd.DataFrame):
+    """Recompute the model columns of the shipped tables with today's model, both states.
+
+    The shipped ``p_model`` / ``cn_model`` were written with the model of the day the
+    CFD ran; this recomputes, from the stored stations, times and case set-up,
+    ``p_effective``, ``p_blend`` (:func:`model_pressure` with each
+    ``indicial_state``) and ``p_model`` (today's default), and the surface's
+    ``cn_effective``, ``cn_blend``, ``cn_model`` on the case's uniform wall faces
+    (``n_x`` faces over the chord, as the solver's plate patch).
+
+    Returns
+    -------
+    (DataFrame, DataFrame)
+        Copies of ``history`` and ``lift`` with those columns.
+    """
+    from fsji_cases.vehicle.unsteady import DEFAULT_INDICIAL_STATE, INDICIAL_STATES
+
+    history, lift = history.copy(), lift.copy()
+    for _, c in cases.iterrows():
+        mach, da, a, g = (float(c[k]) for k in ("mach", "dalpha_deg", "a_inf", "gamma"))
+        chord, nx = float(c["chord"]), int(c["n_x"])
+        hm = (history["case"] == c["case"]).to_numpy()
+        lm = (lift["case"] == c["case"]).to_numpy()
+        xs = (np.arange(nx) + 0.5) * chord / nx
+        t = lift.loc[lm, "time"].to_numpy()
+        for st in INDICIAL_STATES:
+            kw = {"a_inf": a, "gamma": g, "indicial_state": st}
+            h = history.loc[hm]
+            history.loc[hm, f"p_{st}"] = model_pressure(h["x"], h["time"], mach, da, **kw)
+            p = model_pressure(xs[None, :], t[:, None], mach, da, **kw)
+            lift.loc[lm, f"cn_{st}"] = _cn(xs, p - 1.0, chord, mach, g)
+    history["p_model"] = history[f"p_{DEFAULT_INDICIAL_STATE}"]
+    lift["cn_model"] = lift[f"cn_{DEFAULT_INDICIAL_STATE}"]
+    return history, lift
 
 
 def piston_exact(mach, dalpha_deg, gamma=1.4) -> float:
@@ -545,6 +623,10 @@ def _rms(a) -> float:
     return float(np.sqrt(np.mean(a * a))) if a.size else float("nan")
 
 
+#: Station (x/c) of the undershoot-lobe metric of :func:`indicial_summary`.
+LOBE_STATION = 0.75
+
+
 def indicial_summary(history: pd.DataFrame, lift: pd.DataFrame, cases: pd.DataFrame):
     """One row per case: the t = 0+ value, the final value, the time to 90 %, model errors.
 
@@ -572,10 +654,21 @@ def indicial_summary(history: pd.DataFrame, lift: pd.DataFrame, cases: pd.DataFr
       the final wave, the later), relative to the step's change ``|p_final_exact -
       1|``; ``rms_p_<k>_transient`` relative to the memory part ``|p_final_exact -
       p0_exact_piston|``; ``k`` = ``model``, ``linear`` and ``weighted``
-      (:func:`weighted_pressure`, a diagnostic); ``rms_cn_model`` /
-      ``rms_cn_linear``: RMS of the c_n error after the start-up relative to the
-      final CFD c_n.
+      and the two ``indicial_state`` compositions ``effective`` and ``blend``
+      (``model`` is today's default of them); ``rms_cn_<k>``: RMS of the c_n
+      error after the start-up relative to the final CFD c_n;
+    - ``lobe_<k>``: depth of the undershoot lobe at :data:`LOBE_STATION` (the
+      largest excursion against the step from the curve's own ``t = 0+`` value,
+      between the first arrival and ``x/(U - a)``; p/p_inf), ``k`` = ``cfd``,
+      ``linear``, ``model``, ``effective``, ``blend``.
+
+    The model columns are recomputed with today's model (:func:`model_columns`)
+    when ``history`` lacks ``p_effective``.
     """
+    from fsji_cases.vehicle.unsteady import INDICIAL_STATES
+
+    if "p_effective" not in history.columns:
+        history, lift = model_columns(history, lift, cases)
     rows = []
     for _, c in cases.iterrows():
         name, mach, da = c["case"], float(c["mach"]), float(c["dalpha_deg"])
@@ -633,13 +726,24 @@ def indicial_summary(history: pd.DataFrame, lift: pd.DataFrame, cases: pd.DataFr
             & (h["time"] >= h["x"] / (u + a))
             & (h["time"] <= t_settle * xh)
         ]
-        p_w = weighted_pressure(hh["x"], hh["time"], mach, da, a_inf=a, gamma=g)
-        for k, pk in (("model", hh["p_model"]), ("linear", hh["p_linear"]), ("weighted", p_w)):
-            err = pk - hh["p_cfd"]
+        for k in ("model", "linear", *INDICIAL_STATES):
+            err = hh[f"p_{k}"] - hh["p_cfd"]
             row[f"rms_p_{k}"] = _rms(err) / abs(p_f - 1.0)
             row[f"rms_p_{k}_transient"] = _rms(err) / abs(p_f - row["p0_exact_piston"])
-        for k in ("model", "linear"):
+        for k in ("model", "linear", *INDICIAL_STATES):
             row[f"rms_cn_{k}"] = _rms(lf[f"cn_{k}"] - lf["cn_cfd"]) / abs(cn_f["cfd"])
+        # the undershoot lobe just after the first arrival at LOBE_STATION: the
+        # extreme excursion against the step's direction from each curve's own
+        # t = 0+ value, between the arrival x/(U + a) and the linear settling x/(U - a)
+        st = h[h["station"] == LOBE_STATION]
+        x_l = float(st["x"].iloc[0])
+        win = st[(st["time"] > x_l / (u + a)) & (st["time"] < x_l / (u - a))]
+        sign = 1.0 if da > 0 else -1.0
+        p0s = {"cfd": p0_cfd, "linear": row["p0_linear"], "model": row["p0_model"]}
+        p0s.update({k: row["p0_model"] for k in INDICIAL_STATES})
+        for k, p0k in p0s.items():
+            ext = float(np.max(sign * (p0k - win[f"p_{k}"]))) if len(win) else float("nan")
+            row[f"lobe_{k}"] = max(ext, 0.0)
         row["cpu_seconds"] = float(c["cpu_seconds"])
         rows.append(row)
     return pd.DataFrame(rows)

@@ -69,6 +69,7 @@ from fsji_cases.cfd import (
     jetswitch_study_tables,
     load_shipped,
     loo_study,
+    model_columns,
     observed_order,
     run_database,
     save_tables,
@@ -228,15 +229,18 @@ def indicial_tables(raw: dict) -> dict[str, pd.DataFrame]:
     """Study tables of the flat plate given a step in incidence (:mod:`fsji_cases.cfd._indicial`).
 
     ``cfd_indicial_history`` (wall p/p_inf at stations vs time: CFD, linear exact,
-    model), ``cfd_indicial_lift`` (c_n vs chords travelled, also normalized by each
-    curve's own final value: ``cn_norm_*``), ``cfd_indicial_summary``
-    (:func:`fsji_cases.cfd._indicial.indicial_summary`) and ``cfd_indicial_cases``.
+    the model in both ``indicial_state`` compositions, recomputed with today's
+    model, and ``p_model`` its default), ``cfd_indicial_lift`` (c_n vs chords
+    travelled, also normalized by each curve's own final value: ``cn_norm_*``),
+    ``cfd_indicial_summary`` (:func:`fsji_cases.cfd._indicial.indicial_summary`) and
+    ``cfd_indicial_cases``.
     Empty when the shipped data hold no indicial cases.
     """
     hist = raw.get("indicial_history")
     if hist is None or hist.empty:
         return {}
     lift, cases = raw["indicial_lift"], raw["indicial_cases"]
+    hist, lift = model_columns(hist, lift, cases)  # today's model, both states
     summary = indicial_summary(hist, lift, cases)
     finals = [f"cn_final_{k}" for k in ("cfd", "linear", "model")]
     lift = lift.merge(summary[["case", *finals]], on="case", how="left")

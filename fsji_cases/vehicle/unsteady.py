@@ -48,6 +48,30 @@ modal-rate normal velocity of :meth:`AeroModel3D.rate_velocity`. Hence:
 * linearized for a flat plate: ``p - p_0 = rho a w0 R`` exactly;
 * slowly varying input: ``e -> 0``, the quasi-steady (today's) model.
 
+That composition is ``indicial_state="effective"``. The default,
+``indicial_state="blend"``, keeps the same weight and the same two limits but lets
+the nonlinear kernels enter only through them: every input step ``k`` carries
+its own memory part, the steady change minus the piston change about the state
+before it,
+``dm_k = [p_ss(s_k) - p_ss(s_{k-1})] - [P3(p_ss(s_{k-1}), a_l, U_l sin(delta_k -
+delta_{k-1})) - p_ss(s_{k-1})]``, and the panel pressure is
+``p = p_ss(s) - sum_k (1 - A_i(t - t_k)) dm_k`` (then piston theory for the
+rates). After one step from a steady state this is ``p_0+ + A (p_final -
+p_0+)``: piston theory at ``t = 0+``, the steady kernel for good, the linear
+weight in between, i.e. the indicial response of the linear theory normalized by
+its two nonlinear end values -- the nonlinear indicial-response formulation of
+Tobak & Schiff (NASA TR R-456, 1976), whose step response depends on the state it
+starts from, and the way normalized indicial functions are scaled to the steady
+values in the Beddoes-Leishman airfoil models (Leishman, J. Aircraft 25, 1988).
+For small steps both states are the linear solution. The choice is made on the
+project's 2-D Euler step-in-incidence transients (Transient 1 of the CFD level):
+at 5-10 deg the effective-state composition puts the undershoot lobe after the
+first arrival 27-85 % off (it evaluates the steady kernel at ``s_eff`` beyond the
+initial state, where ``A < 0``, and piston theory about it), the blend within
+4-17 %; the blend's surface c_n history is the closer one in all ten cases and
+its wall-pressure RMS in the memory window in all but the two Mach 1.5 ones
+(within 3 % of each other there) (``docs/reproduction.md``, Transient 1).
+
 Transient jet interaction: :class:`~fsji_cases.jet_interaction.TransientJI`
 (module :mod:`fsji_cases.jet_interaction._transient` lists its constants).
 
@@ -90,6 +114,8 @@ from fsji_cases.vehicle.aero3d import (
 )
 
 __all__ = [
+    "DEFAULT_INDICIAL_STATE",
+    "INDICIAL_STATES",
     "MIN_LOCAL_MACH",
     "UnsteadyLoads",
     "indicial_pressure_ratio",
@@ -99,6 +125,10 @@ __all__ = [
 
 #: Floor of the local Mach number used in the indicial kernel (not in the pressures).
 MIN_LOCAL_MACH = 1.2
+#: Compositions of the indicial memory with the nonlinear kernels (module docstring).
+INDICIAL_STATES = ("blend", "effective")
+#: The default of :class:`UnsteadyLoads` (chosen on the CFD's Transient 1, module docstring).
+DEFAULT_INDICIAL_STATE = "blend"
 
 _OUT_COEFFS = (*COEFFICIENTS, "CN", "CA", "Cm", "CL", "CD")
 
@@ -186,6 +216,14 @@ class UnsteadyLoads:
     jet_transient : TransientJI or None, default TransientJI()
         Transient jet interaction; None = the steady JI field at every step.
     min_local_mach : float, default MIN_LOCAL_MACH
+    indicial_state : {"blend", "effective"}, default "blend"
+        How the indicial weight meets the nonlinear kernels: ``"blend"``, each
+        input step's memory part (steady change minus piston change about the
+        state before the step) lags with the weight, so a step goes from piston
+        theory to the steady kernel along the linear weight; ``"effective"``, the
+        steady kernel at the adapted inclination ``s_eff`` with piston theory
+        about it (module docstring). Both coincide for small steps and in both
+        limits.
 
     Examples
     --------
@@ -201,7 +239,15 @@ class UnsteadyLoads:
     True
     """
 
-    def __init__(self, model, *, memory=True, jet_transient="default", min_local_mach=None):
+    def __init__(
+        self,
+        model,
+        *,
+        memory=True,
+        jet_transient="default",
+        min_local_mach=None,
+        indicial_state=DEFAULT_INDICIAL_STATE,
+    ):
         if not isinstance(model, AeroModel3D):
             raise ValueError(f"`model` must be an AeroModel3D; got {type(model).__name__}.")
         from fsji_cases.jet_interaction import TransientJI
@@ -222,6 +268,11 @@ class UnsteadyLoads:
         self.min_local_mach = _finite_scalar(mlm, "min_local_mach")
         if self.min_local_mach <= 1.0:
             raise ValueError(f"`min_local_mach` must be > 1; got {min_local_mach!r}.")
+        if indicial_state not in INDICIAL_STATES:
+            raise ValueError(
+                f"`indicial_state` must be one of {INDICIAL_STATES}; got {indicial_state!r}."
+            )
+        self.indicial_state = indicial_state
         mesh = model.mesh_
         self._x = np.maximum(np.asarray(mesh.x, float), 1e-6)
 
@@ -433,7 +484,11 @@ class UnsteadyLoads:
         return kern
 
     def _lagging(self, s, kern):
-        ds = np.diff(s, axis=0, prepend=s[:1])
+        return self._lag_increments(np.diff(s, axis=0, prepend=s[:1]), kern)
+
+    def _lag_increments(self, ds, kern):
+        """``e(t_n) = sum_k kern(t_n - t_k) ds_k``: the lagging part of increments ``ds`` (n, P)."""
+        s = ds
         if not np.any(ds):
             return np.zeros_like(s)
         nz = np.flatnonzero(np.any(ds != 0.0, axis=1))
@@ -446,6 +501,32 @@ class UnsteadyLoads:
         e = fftconvolve(ds, kern, mode="full", axes=0)[: s.shape[0]]
         e[np.abs(e) < 1e-13 * float(np.abs(ds).max())] = 0.0  # FFT round-off is not memory
         return e
+
+    def _blend(self, s, p, a_l, b: _Batch, kern, gamma):
+        """Pressures of ``indicial_state="blend"``: ``p_ss(s) - sum_k (1 - A) dm_k``.
+
+        ``dm_k`` is the memory part of the input step k, the steady change minus the
+        piston change about the state before it (module docstring); ``p`` and ``a_l``
+        are the quasi-steady states of the rows (not modified).
+        """
+        ds = np.diff(s, axis=0)
+        steps = np.flatnonzero(np.any(ds != 0.0, axis=1))
+        if not steps.size:
+            return p
+        prev, new = steps, steps + 1
+        p_prev, a_prev = p[prev], a_l[prev]
+        u2 = (b.mach[prev] * b.a_inf[prev]) ** 2
+        g1 = 2.0 / (gamma - 1.0)
+        u_l = np.sqrt(np.maximum(u2[:, None] + g1 * (b.a_inf[prev, None] ** 2 - a_prev**2), 0.0))
+        w = u_l * np.sin(np.arcsin(np.clip(s[new], -1, 1)) - np.arcsin(np.clip(s[prev], -1, 1)))
+        dm = np.zeros_like(p)
+        dm[new] = (p[new] - p_prev) - (self.model._piston(p_prev, a_prev, w, gamma) - p_prev)
+        e = self._lag_increments(dm, kern)
+        if not np.any(e):
+            return p
+        from fsji_cases.vehicle.aero import P_FLOOR
+
+        return np.maximum(p - e, P_FLOOR * b.p_inf[:, None])
 
     # -- jets ----------------------------------------------------------------------------
     def _jet_increments(self, cols, n, dt, b: _Batch, p_qs, gamma):
@@ -582,8 +663,12 @@ class UnsteadyLoads:
             s = b.sin_d_u[b.inv]
             u_inf = b.mach[0] * b.a_inf[0]
             kern = self.kernel(a_l[0], b.a_inf[0], u_inf, dt, gamma)
-            e = self._lagging(s, kern)
-            rows = np.flatnonzero(np.any(e != 0.0, axis=1))
+            if self.indicial_state == "blend":
+                p = self._blend(s, p, a_l, b, kern, gamma)
+                rows = np.array([], dtype=np.intp)
+            else:
+                e = self._lagging(s, kern)
+                rows = np.flatnonzero(np.any(e != 0.0, axis=1))
             if rows.size:
                 s_eff = np.clip(s[rows] - e[rows], -1.0, 1.0)
                 pe, ae = self._lookup(s_eff, b.mach[rows], b.p_inf[rows], b.a_inf[rows], gamma)

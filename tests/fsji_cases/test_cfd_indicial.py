@@ -73,7 +73,8 @@ def test_piston_exact_is_the_moving_shock_and_the_simple_wave():
     )
 
 
-def test_model_panel_matches_unsteady_loads_simulate_for_a_vehicle_panel():
+@pytest.mark.parametrize("state", ["blend", "effective"])
+def test_model_panel_matches_unsteady_loads_simulate_for_a_vehicle_panel(state):
     import pandas as pd
 
     from fsji_cases.vehicle import Vehicle
@@ -85,7 +86,7 @@ def test_model_panel_matches_unsteady_loads_simulate_for_a_vehicle_panel():
     model = AeroModel3D(
         Vehicle.baseline(), n_x=30, n_phi=8, windward="shock-expansion", crossflow=False
     )
-    sim = UnsteadyLoads(model, jet_transient=None)
+    sim = UnsteadyLoads(model, jet_transient=None, indicial_state=state)
     n, k, dt, alt, mach = 200, 10, 2e-5, 21300.0, 3.0
     u = pd.DataFrame(
         {
@@ -112,13 +113,34 @@ def test_model_panel_matches_unsteady_loads_simulate_for_a_vehicle_panel():
     t = (np.arange(n - k)) * dt
     for i in picks:
         mine = ind.panel_step_pressure(
-            sim._x[i], t, mach, float(s0[i]), float(s1[i]), model=model, a_inf=a_inf
-        )
+            sim._x[i], t, mach, float(s0[i]), float(s1[i]), model=model, a_inf=a_inf,
+            indicial_state=state,
+        )  # fmt: skip
         assert np.ptp(mine) > 1e-3  # a real transient on this panel
         np.testing.assert_allclose(p_over_q[k:, i] * q_over_p, mine, rtol=1e-9)
         # before the step: the steady kernel at s0 (the model's own steady state)
         p0, _ = model._pressure_at(mach, 1.4, np.array([s0[i]]), 1.0, a_inf, True)
         np.testing.assert_allclose(p_over_q[:k, i] * q_over_p, p0[0], rtol=1e-12)
+
+
+@pytest.mark.parametrize(("mach", "da"), [(2.0, 5.0), (2.0, -10.0), (3.0, 5.0)])
+def test_blend_state_is_the_end_values_blended_by_the_linear_weight(mach, da):
+    x = np.linspace(0.005, 0.1, 11)[:, None]
+    t = np.linspace(0.0, 1.2 * 0.1 / (A_INF * (mach - 1.0)), 37)[None, :]
+    blend = ind.model_pressure(x, t, mach, da, indicial_state="blend")
+    # (to 1e-8 on a front sample, where the weight is steep and a_l0 is round-off off a_inf)
+    np.testing.assert_allclose(blend, ind.weighted_pressure(x, t, mach, da), atol=1e-8)
+    eff = ind.model_pressure(x, t, mach, da, indicial_state="effective")
+    # same two limits, different path in between (the finite-amplitude composition)
+    np.testing.assert_allclose(blend[:, 0], eff[:, 0], rtol=1e-12)
+    np.testing.assert_allclose(blend[:, -1], eff[:, -1], rtol=1e-12)
+    assert np.max(np.abs(blend - eff)) > 1e-3
+    # for a tiny step both are the linear solution
+    tiny = [ind.model_pressure(x, t, mach, 1e-3, indicial_state=k) for k in ("blend", "effective")]
+    scale = 1.4 * mach * math.sin(math.radians(1e-3))
+    np.testing.assert_allclose((tiny[0] - 1) / scale, (tiny[1] - 1) / scale, atol=2e-4)
+    with pytest.raises(ValueError, match="indicial_state"):
+        ind.model_pressure(x, t, mach, da, indicial_state="final")
 
 
 def test_linear_lift_on_the_faces_is_the_flat_plate_indicial_lift():
@@ -197,11 +219,46 @@ def test_shipped_indicial_tables_hold_every_case_and_station(shipped):
 
 
 def test_shipped_theory_columns_are_todays_functions(shipped):
+    from fsji_cases.cfd import load_shipped
+
+    raw = load_shipped()["indicial_history"]  # as written when the CFD ran
     h = shipped["cfd_indicial_history"]  # times stored to 6 digits: steep fronts move a bit
     for (m, da), d in h.groupby(["mach", "dalpha_deg"]):
         x, t = d["x"].to_numpy(), d["time"].to_numpy()
         np.testing.assert_allclose(d["p_linear"], ind.linear_pressure(x, t, m, da), rtol=1e-4)
-        np.testing.assert_allclose(d["p_model"], ind.model_pressure(x, t, m, da), rtol=1e-4)
+        # (the cases' a_inf is stored to a few digits: 1e-6 here)
+        np.testing.assert_allclose(d["p_model"], ind.model_pressure(x, t, m, da), rtol=1e-6)
+        for k in ("blend", "effective"):
+            want = ind.model_pressure(x, t, m, da, indicial_state=k)
+            np.testing.assert_allclose(d[f"p_{k}"], want, rtol=1e-6)
+        # the shipped column is the effective-state model of the day, to the stored digits
+        r = raw[(raw["mach"] == m) & (raw["dalpha_deg"] == da)]
+        np.testing.assert_allclose(r["p_model"], d["p_effective"], rtol=1e-4)
+    # the study's surface c_n on uniform faces is the shipped one (all faces) of that model
+    lift = shipped["cfd_indicial_lift"]
+    raw_l = load_shipped()["indicial_lift"]
+    scale = np.abs(lift["cn_cfd"]).max()
+    np.testing.assert_allclose(raw_l["cn_model"], lift["cn_effective"], atol=1e-4 * scale)
+
+
+def test_shipped_transients_choose_the_blend_state(shipped):
+    """The default composition of the indicial model, chosen on Transient 1."""
+    from fsji_cases.vehicle.unsteady import DEFAULT_INDICIAL_STATE
+
+    assert DEFAULT_INDICIAL_STATE == "blend"
+    s = shipped["cfd_indicial_summary"]
+    s = s[s["n_x"] == s["n_x"].mode().iloc[0]]
+    big = s[s["dalpha_deg"].abs() >= 5.0]
+    err = {k: (big[f"lobe_{k}"] / big["lobe_cfd"] - 1.0).abs() for k in ("blend", "effective")}
+    # measured: blend 4-17 % off the CFD's undershoot lobe, effective 27-85 %
+    assert err["blend"].max() < 0.2, err["blend"].tolist()
+    assert err["effective"].min() > 0.25, err["effective"].tolist()
+    assert np.all(err["blend"] < err["effective"])
+    # the surface load history is closer in every case, the wall pressure in all but Mach 1.5
+    assert np.all(s["rms_cn_blend"] <= s["rms_cn_effective"])
+    fast = s["mach"] > 1.5
+    assert np.all(s.loc[fast, "rms_p_blend"] < s.loc[fast, "rms_p_effective"])
+    assert np.all(s["rms_p_blend"] < 1.05 * s["rms_p_effective"])
 
 
 def test_shipped_final_values_are_the_oblique_shock_and_prandtl_meyer(shipped):

@@ -128,6 +128,43 @@ def test_step_starts_at_local_piston_theory(veh, modes):
     np.testing.assert_allclose(pq[k - 1] * qd, old.p, rtol=1e-12)
 
 
+def test_blend_state_superposes_the_memory_parts_of_each_step(veh, modes):
+    model = AeroModel3D(veh, modes, n_x=40, n_phi=12, crossflow=False)
+    dt, n, k1, k2 = 2e-5, 340, 10, 60  # settled 5.2 ms (L/(U - a)) after the second step
+    a1, a2 = math.radians(4.0), math.radians(9.0)
+    idx = np.arange(n)
+    u = _inputs(n, dt, alpha=np.where(idx >= k2, a2, np.where(idx >= k1, a1, 0.0)))
+    sim = UnsteadyLoads(model, jet_transient=None, indicial_state="blend")
+    y, pq = sim.simulate(u, return_pressures=True)
+    qd = 0.5 * 1.4 * ATM.pressure * 9.0
+    st = [model.panel_state(3.0, ATM.pressure, ATM.temperature, a) for a in (0.0, a1, a2)]
+    kern = sim.kernel(st[0].a_l, A_INF, U_INF, dt)  # the kernel of the initial state
+
+    def memory_part(old, new):
+        u_l = np.sqrt(U_INF**2 + 5.0 * (A_INF**2 - old.a_l**2))
+        w = u_l * np.sin(np.arcsin(new.sin_d) - np.arcsin(old.sin_d))
+        return (new.p - old.p) - (model._piston(old.p, old.a_l, w, 1.4) - old.p)
+
+    def lag(j):
+        return kern[min(j, kern.shape[0] - 1)]
+
+    dm1, dm2 = memory_part(st[0], st[1]), memory_part(st[1], st[2])
+    for i in (k1, k1 + 20, k2 - 1, k2, k2 + 30, n - 1):
+        want = st[1].p - lag(i - k1) * dm1 if i < k2 else st[2].p - lag(i - k1) * dm1
+        if i >= k2:
+            want = want - lag(i - k2) * dm2
+        np.testing.assert_allclose(pq[i] * qd, want, rtol=1e-10)
+    # the effective state has the same limits and another path
+    eff = UnsteadyLoads(model, jet_transient=None, indicial_state="effective")
+    y2, pq2 = eff.simulate(u, return_pressures=True)
+    np.testing.assert_allclose(pq2[k1], pq[k1], rtol=1e-12)
+    np.testing.assert_allclose(pq2[-1], pq[-1], rtol=1e-12)
+    assert np.abs(pq2[k1 + 20] - pq[k1 + 20]).max() > 1e-4 * np.abs(pq[k1 + 20]).max()
+    assert np.all(pq > 0.0)
+    with pytest.raises(ValueError, match="indicial_state"):
+        UnsteadyLoads(model, indicial_state="final")
+
+
 @pytest.mark.parametrize(
     "cols, kw",
     [
