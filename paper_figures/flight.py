@@ -1,7 +1,8 @@
 """Figures of the Sec. 7.2 study (Figs. 7.3-7.12), drawn from the saved CSV tables.
 
-Reads ``static_deflection.csv``, ``static_sigma.csv``, ``flight_peaks.csv`` and
-``responses/<case>.csv`` written by :mod:`fsji_cases.studies.flight`.
+Reads ``static_deflection.csv``, ``static_sigma.csv``, ``flight_peaks.csv``,
+``responses/<case>.csv`` and ``flight_gap_sensitivity.csv`` written by
+:mod:`fsji_cases.studies.flight`.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import pandas as pd
 
 from paper_figures._style import savefig, use_agg
 
-__all__ = ["draw", "draw_all", "draw_responses", "draw_static"]
+__all__ = ["draw", "draw_all", "draw_gap", "draw_responses", "draw_static"]
 
 _STATIC_PANELS = (
     ("CL", "lift coefficient $C_L$ (-)"),
@@ -134,9 +135,12 @@ def draw_responses(histories: dict[str, pd.DataFrame], path: Path, title: str, p
 
 
 def draw_all(out_dir: str | Path) -> list[Path]:
-    """Draw Figs. 7.3-7.12 into ``out_dir`` from the study's CSV files."""
+    """Draw Figs. 7.3-7.12 (and the stiffness-gap figure) into ``out_dir`` from the CSV files."""
     out_dir = Path(out_dir)
     written = []
+    if (out_dir / "flight_gap_sensitivity.csv").exists():
+        gap = pd.read_csv(out_dir / "flight_gap_sensitivity.csv")
+        written.append(draw_gap(gap, out_dir / "fig_flight_gap_sensitivity.png"))
     sd = pd.read_csv(out_dir / "static_deflection.csv")
     written.append(
         draw_static(
@@ -202,6 +206,67 @@ def draw_all(out_dir: str | Path) -> list[Path]:
             )
         )
     return written
+
+
+_GAP_LABELS = {
+    "damping_ratio": "modal damping ratio (-)",
+    "n_modes": "bending modes kept (-)",
+    "impulse_scale": "Eq. 7.3 force amplitude / stated (-)",
+    "stiffness_scale": "both bending frequencies / stated 25, 40 Hz (-)",
+}
+_GAP_METRICS = (
+    ("normal_accel", "peak $a_n$"),
+    ("gamma_dot", r"peak $\dot\gamma$"),
+    ("gamma_ddot", r"peak $\ddot\gamma$"),
+)
+
+
+def draw_gap(table: pd.DataFrame, path: Path):
+    """Tables 7.2 / 7.3 percentages against each unstated parameter, beside the dissertation's.
+
+    One column of panels per parameter, Table 7.2 (40 -> 25 Hz) on top and Table 7.3
+    (Configuration 1 -> 2) below; a line per metric and impulse (solid short, dashed
+    long), the dissertation's value of the same colour and style as a thin
+    horizontal line at the right edge; grey vertical line: our default.
+    """
+    plt = use_agg()
+    params = list(dict.fromkeys(table["parameter"]))
+    fig, axes = plt.subplots(
+        2, len(params), figsize=(3.6 * len(params), 6.6), squeeze=False, layout="constrained"
+    )
+    styles = {"short": "-", "long": "--"}
+    for j, name in enumerate(params):
+        for i, tab in enumerate(("Table 7.2", "Table 7.3")):
+            ax = axes[i, j]
+            d = table[(table["parameter"] == name) & (table["table"] == tab)]
+            for k, (metric, label) in enumerate(_GAP_METRICS):
+                col = f"C{k}"
+                for dur, g in d[d["metric"] == metric].groupby("impulse", sort=False):
+                    g = g.sort_values("value")
+                    ls = styles.get(dur, "-")
+                    ax.plot(g["value"], g["ours_pct"], ls, marker="o", ms=3, color=col,
+                            label=f"{label}, {dur} (ours)")  # fmt: skip
+                    ax.axhline(g["dissertation_pct"].iloc[0], color=col, ls=ls, lw=0.7,
+                               alpha=0.6, xmin=0.92)  # fmt: skip
+            default = d.loc[d["is_default"], "value"]
+            if len(default):
+                ax.axvline(float(default.iloc[0]), color="0.6", lw=0.8)
+            ax.set_xlabel(_GAP_LABELS.get(name, name))
+            what = "40 -> 25 Hz" if tab == "Table 7.2" else "Config. 1 -> 2 at 25 Hz"
+            ax.set_ylabel(f"{tab} increase, {what} (%)")
+            ax.grid(alpha=0.3)
+    from matplotlib.lines import Line2D
+
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    handles.append(Line2D([], [], color="0.4", lw=0.7, label="dissertation (tick at the right)"))
+    handles.append(Line2D([], [], color="0.6", lw=0.8, label="our default"))
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 4), fontsize=8)
+    fig.suptitle(
+        "Flexible-vehicle effect (Tables 7.2 / 7.3) against parameters the dissertation does "
+        "not state, Mach 3, 40 kft, one parameter changed at a time",
+        fontsize=9,
+    )
+    return savefig(fig, path)
 
 
 def draw(out_dir) -> list[Path]:

@@ -12,7 +12,12 @@
   and a rigid reference;
 - ``flight_peaks.csv``: peak normal acceleration, gamma_dot, gamma_ddot, final velocity
   of every case; ``table_7_2_flight_percent.csv`` / ``table_7_3_flight_percent.csv``: our
-  percent increases beside the dissertation's.
+  percent increases beside the dissertation's;
+- ``flight_gap_sensitivity.csv`` (figure ``fig_flight_gap_sensitivity.png``): the Table
+  7.2 / 7.3 percentages again with one parameter the dissertation does not state
+  changed at a time (:data:`GAP_PARAMETERS`: modal damping, number of modes, pulse
+  amplitude, a common scale of both vehicles' bending frequencies), beside the
+  dissertation's, to explain why our flexible-vehicle effect is smaller.
 
 Coefficients are normalized as in Sec. 7.2.1: free-stream dynamic pressure, 1 m^2
 reference area and 3 m reference length, moments about the c.g. (1.5 m).
@@ -50,6 +55,10 @@ CAPTIONS = {
     "flight_peaks.csv": "peak normal acceleration, gamma_dot, gamma_ddot and final V per case",
     "table_7_2_*": "percent increase of the peaks from 40 to 25 Hz, ours vs Table 7.2",
     "table_7_3_*": "percent increase of the peaks from Configuration 1 to 2, ours vs Table 7.3",
+    "flight_gap_sensitivity.csv": "Tables 7.2 / 7.3 percentages against parameters the "
+    "dissertation does not state (damping, modes, pulse amplitude, frequency scale)",
+    "fig_flight_gap_sensitivity.png": "Tables 7.2 / 7.3 percentages against the unstated "
+    "parameters, beside the dissertation's values",
     "responses/*": "time history of one response case",
 }
 
@@ -64,6 +73,31 @@ L_REF = 3.0
 TABLE_7_2 = {"short": (13.08, 11.92, 7.10), "long": (23.09, 21.48, 13.13)}
 TABLE_7_3 = {"short": (2.58, 2.34, 2.45), "long": (5.20, 4.77, 3.06)}
 METRICS = ("normal_accel", "gamma_dot", "gamma_ddot")
+
+#: Parameters of Tables 7.2 / 7.3 the dissertation does not state (or states in a way
+#: open to two readings), varied one at a time about our defaults (the first value).
+#: ``damping_ratio``: modal damping of every bending mode (not given; 2 %);
+#: ``n_modes``: bending modes kept (Sec. 7.2 says 3; 1 and 5 show the truncation);
+#: ``impulse_scale``: the Eq. 7.3 force amplitude times this factor (read as the net
+#: impulse, ``I`` = 2500 N s would need 1.57x for the short pulse, 4.71x for the long);
+#: ``stiffness_scale``: both vehicles' first bending frequencies times this factor
+#: (the stated 25 and 40 Hz kept in ratio; a proxy for any structural-model
+#: difference that makes the beam softer relative to the aerodynamic load, such as a
+#: modal normalization or a stiffness reference we cannot check). The mass
+#: distribution is stated (85 kg, uniform), so it is not varied.
+GAP_PARAMETERS = {
+    "damping_ratio": (0.02, 0.005, 0.1),
+    "n_modes": (3, 1, 5),
+    "impulse_scale": (1.0, 0.5, 2.0, 4.0),
+    "stiffness_scale": (1.0, 0.7, 0.5),
+}
+#: The reduced grid of ``--quick`` (short pulse only).
+GAP_PARAMETERS_QUICK = {
+    "damping_ratio": (0.02, 0.1),
+    "n_modes": (3, 1),
+    "impulse_scale": (1.0, 2.0),
+    "stiffness_scale": (1.0, 0.5),
+}
 
 
 @dataclass(frozen=True)
@@ -80,6 +114,12 @@ class FlightSettings:
     n_x: int
     n_phi: int
     output_every: int
+    gap_parameters: tuple = ()
+    gap_durations: tuple = ("short", "long")
+
+
+def _frozen(grid: dict) -> tuple:
+    return tuple((k, tuple(v)) for k, v in grid.items())
 
 
 def settings(quick: bool) -> FlightSettings:
@@ -96,6 +136,8 @@ def settings(quick: bool) -> FlightSettings:
             n_x=40,
             n_phi=26,
             output_every=1,
+            gap_parameters=_frozen(GAP_PARAMETERS_QUICK),
+            gap_durations=("short",),
         )
     return FlightSettings(
         alphas_deg=tuple(np.arange(0.0, 60.1, 2.5)),
@@ -108,6 +150,7 @@ def settings(quick: bool) -> FlightSettings:
         n_x=60,
         n_phi=24,
         output_every=2,
+        gap_parameters=_frozen(GAP_PARAMETERS),
     )
 
 
@@ -213,6 +256,135 @@ def _peaks(df: pd.DataFrame) -> dict:
     }
 
 
+# ---------------------------------------------------------------------------
+# the stiffness gap: Tables 7.2 / 7.3 against the unstated parameters
+# ---------------------------------------------------------------------------
+#: The three elastic cases behind one Table 7.2 / 7.3 column: the stiffer vehicle
+#: (40 Hz), the softer one (25 Hz), Configuration 2 at 25 Hz; times the frequency scale.
+_GAP_ROLES = ("stiff", "soft", "config2")
+
+
+def _gap_spec(st: FlightSettings, parameter: str, value, duration: str, role: str) -> dict:
+    """One response case of the gap sensitivity (plain data; the id names its settings)."""
+    p = {"damping_ratio": 0.02, "n_modes": 3, "impulse_scale": 1.0, "stiffness_scale": 1.0}
+    p[parameter] = value
+    f1 = (max(st.freqs) if role == "stiff" else 25.0) * float(p["stiffness_scale"])
+    sigma = 1.0 if role == "config2" else 0.0
+    cid = (
+        f"{duration}_f{f1:g}_s{sigma:g}_z{float(p['damping_ratio']):g}_m{int(p['n_modes'])}"
+        f"_i{float(p['impulse_scale']):g}"
+    )
+    return {
+        "id": cid,
+        "duration": duration,
+        "f1_hz": f1,
+        "sigma": sigma,
+        "damping_ratio": float(p["damping_ratio"]),
+        "n_modes": int(p["n_modes"]),
+        "impulse_scale": float(p["impulse_scale"]),
+    }
+
+
+def _gap_cases(st: FlightSettings) -> list[tuple[str, object, str, str, dict]]:
+    """(parameter, value, duration, role, spec) of every cell of the sensitivity table."""
+    return [
+        (name, v, dur, role, _gap_spec(st, name, v, dur, role))
+        for name, values in st.gap_parameters
+        for v in values
+        for dur in st.gap_durations
+        for role in _GAP_ROLES
+    ]
+
+
+def _run_gap_case(item) -> dict:
+    """Run one case of the gap sensitivity; return its peaks (no history is kept)."""
+    from dataclasses import replace
+
+    from fsji_cases.vehicle.flight import DACSPulse, FlightCase, FlightLimitWarning, simulate_case
+
+    spec, st = item
+    pulse = DACSPulse.table_7_1(spec["duration"])
+    pulse = replace(pulse, impulse=pulse.impulse * spec["impulse_scale"])
+    case = FlightCase(
+        mach=MACH,
+        altitude=ALTITUDE,
+        f1_hz=spec["f1_hz"],
+        config=1,
+        sigma=spec["sigma"],
+        n_modes=spec["n_modes"],
+        elastic=True,
+        schedule=pulse,
+        t_end=st.t_end,
+        dt=st.dt,
+        start="trim",
+        n_x=st.n_x,
+        n_phi=st.n_phi,
+        damping_ratio=spec["damping_ratio"],
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FlightLimitWarning)
+        df = simulate_case(case)
+    out = dict(spec)
+    out.update(_peaks(df))
+    out["stop_reason"] = df.attrs.get("stop_reason") or "reached t_end"
+    return out
+
+
+def gap_table(cells, peaks: dict) -> pd.DataFrame:
+    """Tabulate the Table 7.2 / 7.3 percentages per varied parameter value.
+
+    Parameters
+    ----------
+    cells : list
+        :func:`_gap_cases` of the settings.
+    peaks : dict
+        Case id -> the peaks of :func:`_run_gap_case`.
+
+    Returns
+    -------
+    DataFrame
+        One row per (parameter, value, table, impulse, metric): ``ours_pct``, the
+        dissertation's ``dissertation_pct``, their ratio ``ratio_to_dissertation``,
+        ``is_default`` (our setting), ``peak_tip_deflection_pct`` (of L, the softer
+        vehicle) and ``stopped`` (a case of the pair left the flight limits early).
+    """
+    ids = {(n, v, d, r): spec["id"] for n, v, d, r, spec in cells}
+    defaults = {k: v[0] for k, v in GAP_PARAMETERS.items()}
+    rows = []
+    done = set()
+    for name, value, dur, _, _ in cells:
+        if (name, value, dur) in done:
+            continue
+        done.add((name, value, dur))
+        pk = {r: peaks[ids[(name, value, dur, r)]] for r in _GAP_ROLES}
+        for table, base, new, ref in (
+            ("Table 7.2", "stiff", "soft", TABLE_7_2),
+            ("Table 7.3", "soft", "config2", TABLE_7_3),
+        ):
+            for i, metric in enumerate(METRICS):
+                vb, vn = pk[base][f"peak_{metric}"], pk[new][f"peak_{metric}"]
+                ours = 100.0 * (vn - vb) / abs(vb)
+                rows.append(
+                    {
+                        "parameter": name,
+                        "value": float(value),
+                        "is_default": bool(value == defaults[name]),
+                        "table": table,
+                        "impulse": dur,
+                        "metric": metric,
+                        "ours_pct": ours,
+                        "dissertation_pct": ref[dur][i],
+                        "ratio_to_dissertation": ours / ref[dur][i],
+                        "f1_soft_hz": pk["soft"]["f1_hz"],
+                        "peak_tip_deflection_pct": 100.0 * pk[new]["peak_tip_deflection"] / L_REF,
+                        "stopped": any(
+                            pk[r]["stop_reason"] != "reached t_end" for r in (base, new)
+                        ),
+                    }
+                )
+    return pd.DataFrame(rows)
+
+
 def _percent_table(peaks: pd.DataFrame, base: dict, new: dict, ref: dict, label: str):
     rows = []
     for dur in ("short", "long"):
@@ -307,4 +479,21 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
     atomic_to_csv(t72, out_dir / "table_7_2_flight_percent.csv")
     atomic_to_csv(t73, out_dir / "table_7_3_flight_percent.csv")
     tables["table_7_2_flight_percent"], tables["table_7_3_flight_percent"] = t72, t73
+
+    # -- the stiffness gap: one unstated parameter at a time ------------------
+    if st.gap_parameters:
+        cells = _gap_cases(st)
+        specs = {spec["id"]: spec for *_, spec in cells}
+        order = list(specs)
+        res = store.map(
+            _run_gap_case,
+            [(specs[k], st) for k in order],
+            [f"gap/{k}.json" for k in order],
+            executor,
+            desc="flight: stiffness-gap sensitivity",
+            unit="case",
+        )
+        gap = gap_table(cells, dict(zip(order, res, strict=True)))
+        atomic_to_csv(gap, out_dir / "flight_gap_sensitivity.csv")
+        tables["flight_gap_sensitivity"] = gap
     return tables

@@ -146,6 +146,8 @@ def test_study_runs_caches_and_draws(tmp_path, monkeypatch):
         n_x=24,
         n_phi=12,
         output_every=2,
+        gap_parameters=(("stiffness_scale", (1.0, 0.5)),),
+        gap_durations=("short",),
     )
     monkeypatch.setattr(study, "settings", lambda quick: tiny)
     with warnings.catch_warnings():
@@ -158,6 +160,7 @@ def test_study_runs_caches_and_draws(tmp_path, monkeypatch):
         "flight_peaks",
         "table_7_2_flight_percent",
         "table_7_3_flight_percent",
+        "flight_gap_sensitivity",
     ):
         assert (tmp_path / f"{name}.csv").exists()
         pd.testing.assert_frame_equal(
@@ -168,10 +171,22 @@ def test_study_runs_caches_and_draws(tmp_path, monkeypatch):
     assert t72["dissertation_pct"].tolist()[:3] == [13.08, 11.92, 7.10]
     assert np.all(np.isfinite(t72["ours_pct"]))
     assert len(list((tmp_path / "responses").glob("*.csv"))) == 8
-    assert len(list(tmp_path.glob("fig_7_*.png"))) == len(report.figures) == 10
+    assert len(list(tmp_path.glob("fig_7_*.png"))) == 10
+    assert (tmp_path / "fig_flight_gap_sensitivity.png").exists() and len(report.figures) == 11
+    # the gap table at our defaults is Tables 7.2 / 7.3 (the same simulations, run again)
+    gap = tables["flight_gap_sensitivity"]
+    assert len(gap) == 2 * 2 * 3  # 2 values x 2 tables x 3 metrics (short pulse only)
+    base = gap[gap["is_default"]]
+    for tab, ref in (("Table 7.2", t72), ("Table 7.3", tables["table_7_3_flight_percent"])):
+        got = base[base["table"] == tab].set_index("metric")["ours_pct"]
+        want = ref[ref["impulse"] == "short"].set_index("metric")["ours_pct"]
+        pd.testing.assert_series_equal(got.sort_index(), want.sort_index(), check_names=False)
+    soft = gap[~gap["is_default"]]
+    assert np.all(soft["f1_soft_hz"] == 12.5) and np.all(np.isfinite(soft["ours_pct"]))
     # rerun: everything comes from the cache, no simulation is repeated
     monkeypatch.setattr(study, "_run_response", lambda item: pytest.fail("re-simulated"))
     monkeypatch.setattr(study, "_static_task", lambda item: pytest.fail("re-swept"))
+    monkeypatch.setattr(study, "_run_gap_case", lambda item: pytest.fail("re-simulated gap"))
     again = study.run(tmp_path, quick=True)
     pd.testing.assert_frame_equal(
         again["table_7_3_flight_percent"], tables["table_7_3_flight_percent"]
