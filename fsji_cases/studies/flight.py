@@ -77,7 +77,7 @@ METRICS = ("normal_accel", "gamma_dot", "gamma_ddot")
 #: Parameters of Tables 7.2 / 7.3 the dissertation does not state (or states in a way
 #: open to two readings), varied one at a time about our defaults (the first value).
 #: ``damping_ratio``: modal damping of every bending mode (not given; 2 %);
-#: ``n_modes``: bending modes kept (Sec. 7.2 says 3; 1 and 5 show the truncation);
+#: ``n_modes``: bending modes kept (Sec. 7.2 says 3; 1 shows the truncation);
 #: ``impulse_scale``: the Eq. 7.3 force amplitude times this factor (read as the net
 #: impulse, ``I`` = 2500 N s would need 1.57x for the short pulse, 4.71x for the long);
 #: ``stiffness_scale``: both vehicles' first bending frequencies times this factor
@@ -86,9 +86,9 @@ METRICS = ("normal_accel", "gamma_dot", "gamma_ddot")
 #: modal normalization or a stiffness reference we cannot check). The mass
 #: distribution is stated (85 kg, uniform), so it is not varied.
 GAP_PARAMETERS = {
-    "damping_ratio": (0.02, 0.005, 0.1),
-    "n_modes": (3, 1, 5),
-    "impulse_scale": (1.0, 0.5, 2.0, 4.0),
+    "damping_ratio": (0.02, 0.1),
+    "n_modes": (3, 1),
+    "impulse_scale": (1.0, 0.5, 2.0),
     "stiffness_scale": (1.0, 0.7, 0.5),
 }
 #: The reduced grid of ``--quick`` (short pulse only).
