@@ -3,7 +3,9 @@
 Measured side by side in one run (default 60 x 16 = 960 body panels, baseline vehicle,
 first bending mode, Mach 3 at 70 kft):
 
-  * "memory"        -- ``UnsteadyLoads(model).simulate`` (indicial aero + transient JI);
+  * "memory"        -- ``UnsteadyLoads(model).simulate`` (indicial aero + transient JI),
+    the default ``indicial_state="blend"``;
+  * "effective"     -- the same with ``indicial_state="effective"`` (the default before);
   * "instantaneous" -- the same vectorized code without memory (``memory=False``,
     ``jet_transient=None``), i.e. today's model at every sample;
   * "loads loop"    -- ``AeroModel3D.loads`` called once per sample (how the
@@ -76,6 +78,7 @@ def main():
     veh = Vehicle.baseline()
     model = AeroModel3D(veh, BeamStructure(veh).modes(1))
     mem = UnsteadyLoads(model)
+    eff = UnsteadyLoads(model, indicial_state="effective")
     inst = UnsteadyLoads(model, memory=False, jet_transient=None)
     unit = model.modes.eta_for_tip_deflection(1.0, veh.length)
     print(f"load average: {os.getloadavg()}")
@@ -83,6 +86,7 @@ def main():
     for name, u in histories(args.dt).items():
         mem.simulate(u)  # warm the kernel tables
         t_mem = _best(lambda u=u: mem.simulate(u), args.repeat)
+        t_eff = _best(lambda u=u: eff.simulate(u), args.repeat)
         t_inst = _best(lambda u=u: inst.simulate(u), args.repeat)
 
         def loop(u=u):
@@ -93,7 +97,8 @@ def main():
 
         t_loop = _best(loop, 1)
         print(
-            f"{name:24s} {len(u):5d} samples: memory {t_mem:7.3f} s | instantaneous "
+            f"{name:24s} {len(u):5d} samples: memory {t_mem:7.3f} s | effective state "
+            f"{t_eff:7.3f} s (blend / effective {t_mem / t_eff:5.2f}) | instantaneous "
             f"{t_inst:7.3f} s (ratio {t_mem / t_inst:5.1f}) | loads loop {t_loop:7.3f} s "
             f"(ratio {t_mem / t_loop:5.2f})"
         )
