@@ -2,9 +2,11 @@
 
 Not a timing benchmark: an analysis script kept beside them because it runs a study
 several times side by side. It reruns the step cases of the sensitivity study
-(Tables 5.3 / 8.2 steps) with ``TransientJI(upstream_time_factor=f)`` for several
-``f`` and prints the Table 5.4, 5.5 and 8.2 rows per ``f``, so a reader sees which
-conclusions depend on the constant. ``f = 2`` is the default (the dissertation's Fig.
+(Tables 5.3 / 8.2 steps) and its jet pulses (Sec. 5.4, Figs. 5.20-5.21: k = 0.01, 0.1,
+1) with ``TransientJI(upstream_time_factor=f)`` for several ``f`` and prints the
+Table 5.4, 5.5 and 8.2 rows and the jet-pulse rows (RE against the quasi-steady
+model, peak ratio, rise time) per ``f``, so a reader sees which conclusions depend
+on the constant. ``f = 2`` is the default (the dissertation's Fig.
 5.22: the separation region forms within about T/8 at k = 1); the shipped 2-D laminar
 slot-jet CFD (Transient 2) fits ``f`` = 10-13.
 
@@ -40,10 +42,15 @@ def main():
             res = sens._run_cases(
                 sens._ch5_cases() + sens._ch8_cases(), st, store, None, f"steps, f = {f:g}"
             )
+            # the jet pulses of Sec. 5.4 / Figs. 5.20-5.21 (the only periodic input
+            # that passes through the jet-interaction memory)
+            jets = [s for s in sens._frequency_cases() if s["what"] == "jet"]
+            fres = sens._run_cases(jets, st, store, None, f"jet pulses, f = {f:g}")
         for name, table in (
             ("table_5_4", sens.table_5_4(res)),
             ("table_5_5", sens.table_5_5(res)),
             ("table_8_2", sens.table_8_2(res)),
+            ("jet_pulses", sens.frequency_summary(jets, fres)),
         ):
             rows.append(table.assign(table=name, upstream_time_factor=f))
     out = pd.concat(rows, ignore_index=True)
