@@ -66,7 +66,7 @@ values in the Beddoes-Leishman airfoil models (Leishman, J. Aircraft 25, 1988).
 For small steps both states are the linear solution. The choice is made on the
 project's 2-D Euler step-in-incidence transients (Transient 1 of the CFD level):
 at 5-10 deg the effective-state composition puts the undershoot lobe after the
-first arrival 27-85 % off (it evaluates the steady kernel at ``s_eff`` beyond the
+first arrival 26-85 % off (it evaluates the steady kernel at ``s_eff`` beyond the
 initial state, where ``A < 0``, and piston theory about it), the blend within
 4-17 %; the blend's surface c_n history is the closer one in all ten cases and
 its wall-pressure RMS in the memory window in all but the two Mach 1.5 ones

@@ -250,7 +250,7 @@ def test_shipped_transients_choose_the_blend_state(shipped):
     s = s[s["n_x"] == s["n_x"].mode().iloc[0]]
     big = s[s["dalpha_deg"].abs() >= 5.0]
     err = {k: (big[f"lobe_{k}"] / big["lobe_cfd"] - 1.0).abs() for k in ("blend", "effective")}
-    # measured: blend 4-17 % off the CFD's undershoot lobe, effective 27-85 %
+    # measured: blend 4-17 % off the CFD's undershoot lobe, effective 26-85 %
     assert err["blend"].max() < 0.2, err["blend"].tolist()
     assert err["effective"].min() > 0.25, err["effective"].tolist()
     assert np.all(err["blend"] < err["effective"])
