@@ -40,7 +40,7 @@ DESCRIPTION = (
     "attitude-jet pulses (Tables 7.1-7.3, Figs. 7.5-7.12)"
 )
 SOURCE = "our engineering-level model (shock-expansion + piston theory aerodynamics, beam modes)"
-RUN_TIME = ("~15 s", "~4 min")
+RUN_TIME = ("~30 s", "~5 min")
 CAPTIONS = {
     "fig_7_3_*": "C_L, C_D, C_m and static margin vs alpha for 0-5 % nose-tip deflection",
     "fig_7_4_*": "the same for mode shapes blended from Configuration 1 to 2 (sigma 0-1)",
