@@ -214,10 +214,11 @@ _GAP_LABELS = {
     "impulse_scale": "Eq. 7.3 force amplitude / stated (-)",
     "stiffness_scale": "both bending frequencies / stated 25, 40 Hz (-)",
 }
+#: Metrics drawn (the CSV also holds gamma_ddot, a central difference whose peak swings
+#: by tens of percent at the softest setting and would flatten the other lines).
 _GAP_METRICS = (
     ("normal_accel", "peak $a_n$"),
     ("gamma_dot", r"peak $\dot\gamma$"),
-    ("gamma_ddot", r"peak $\ddot\gamma$"),
 )
 
 
@@ -225,8 +226,8 @@ def draw_gap(table: pd.DataFrame, path: Path):
     """Tables 7.2 / 7.3 percentages against each unstated parameter, beside the dissertation's.
 
     One column of panels per parameter, Table 7.2 (40 -> 25 Hz) on top and Table 7.3
-    (Configuration 1 -> 2) below; a line per metric and impulse (solid short, dashed
-    long), the dissertation's value of the same colour and style as a thin
+    (Configuration 1 -> 2) below; a line per metric (peak a_n and gamma_dot) and impulse
+    (solid short, dashed long), the dissertation's value of the same colour and style as a thin
     horizontal line at the right edge; grey vertical line: our default.
     """
     plt = use_agg()
@@ -246,8 +247,8 @@ def draw_gap(table: pd.DataFrame, path: Path):
                     ls = styles.get(dur, "-")
                     ax.plot(g["value"], g["ours_pct"], ls, marker="o", ms=3, color=col,
                             label=f"{label}, {dur} (ours)")  # fmt: skip
-                    ax.axhline(g["dissertation_pct"].iloc[0], color=col, ls=ls, lw=0.7,
-                               alpha=0.6, xmin=0.92)  # fmt: skip
+                    ax.axhline(g["dissertation_pct"].iloc[0], color=col, ls=ls, lw=1.6,
+                               xmin=0.9)  # fmt: skip
             default = d.loc[d["is_default"], "value"]
             if len(default):
                 ax.axvline(float(default.iloc[0]), color="0.6", lw=0.8)
@@ -258,7 +259,7 @@ def draw_gap(table: pd.DataFrame, path: Path):
     from matplotlib.lines import Line2D
 
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    handles.append(Line2D([], [], color="0.4", lw=0.7, label="dissertation (tick at the right)"))
+    handles.append(Line2D([], [], color="0.4", lw=1.6, label="dissertation (tick at the right)"))
     handles.append(Line2D([], [], color="0.6", lw=0.8, label="our default"))
     fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 4), fontsize=8)
     fig.suptitle(
