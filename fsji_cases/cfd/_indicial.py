@@ -44,20 +44,23 @@ References and the model (module :mod:`fsji_cases.vehicle.unsteady`)
   leading-edge signal arrives at ``t = x/(U+a)``, Ackeret ``M/B`` after
   ``t = x/(U-a)``);
 - :func:`model_pressure`: the engineering model as :meth:`UnsteadyLoads.simulate`
-  applies it to one panel: ``s_eff = s_0 + A(x, t) (s_1 - s_0)`` with the
-  indicial weight ``A`` of the initial local state, the steady kernel
-  :meth:`AeroModel.steady_pressure_ratio` (tangent wedge / Prandtl-Meyer) at
-  ``s_eff`` and third-order local piston theory :meth:`AeroModel._piston` about
-  it with ``w = U_l(s_eff) sin(delta - delta_eff)``;
+  applies it to one panel, in either ``indicial_state``: ``"blend"`` (default),
+  ``p_0+ + A(x, t) (p_final - p_0+)`` with the indicial weight ``A`` of the
+  initial local state, ``p_0+`` third-order local piston theory
+  :meth:`AeroModel._piston` about the initial state and ``p_final`` the steady
+  kernel :meth:`AeroModel.steady_pressure_ratio` (tangent wedge / Prandtl-Meyer);
+  ``"effective"``, the steady kernel at ``s_eff = s_0 + A (s_1 - s_0)`` and
+  piston theory about it with ``w = U_l(s_eff) sin(delta - delta_eff)``;
 - :func:`piston_exact`: the exact 1-D piston (a shock for compression, a simple
   wave for expansion), the true nonlinear value at ``t = 0+`` that third-order
   piston theory approximates;
-- :func:`weighted_pressure`: a diagnostic, the model's two end values blended by
-  the linear weight (tells the model's nonlinear composition from its memory).
+- :func:`weighted_pressure`: the blend written from its three pieces (end values
+  and the linear weight) independently of the vehicle model's code path.
 
 Tables: :func:`case_tables` / :func:`build_indicial_tables` (shipped:
 ``indicial_history``, ``indicial_lift``, ``indicial_cases``) and
-:func:`indicial_summary` (the study's ``cfd_indicial_summary``). Findings are in
+:func:`indicial_summary` (the study's ``cfd_indicial_summary``; :func:`model_columns`
+recomputes the shipped model columns with today's model). Findings are in
 the "Transient 1" subsection of the CFD section of ``docs/reproduction.md``.
 """
 
