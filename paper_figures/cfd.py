@@ -187,7 +187,7 @@ def _mf(out_dir: Path, preds: pd.DataFrame, ci: pd.DataFrame, errors: pd.DataFra
 _IND_STYLES = (("cfd", "-", 1.6, "CFD"), ("linear", "--", 1.0, "linear exact (Lomax/Chang)"))
 _IND_STYLES += (("model", ":", 1.6, "local indicial model (UnsteadyLoads, default blend)"),)
 #: The stations figure also draws the other composition of the model.
-_IND_OPTION = (("effective", "-.", 0.8, "option indicial_state='effective'"),)
+_IND_OPTION = (("effective", "-.", 0.8, "model, effective state (the former default)"),)
 
 
 def _startup_s(row) -> float:
