@@ -59,10 +59,12 @@ delta_{k-1})) - p_ss(s_{k-1})]``, and the panel pressure is
 rates). After one step from a steady state this is ``p_0+ + A (p_final -
 p_0+)``: piston theory at ``t = 0+``, the steady kernel for good, the linear
 weight in between, i.e. the indicial response of the linear theory normalized by
-its two nonlinear end values -- the nonlinear indicial-response formulation of
-Tobak & Schiff (NASA TR R-456, 1976), whose step response depends on the state it
-starts from, and the way normalized indicial functions are scaled to the steady
-values in the Beddoes-Leishman airfoil models (Leishman, J. Aircraft 25, 1988).
+its two nonlinear end values, in the spirit of the nonlinear indicial response of
+Tobak & Schiff (NASA TR R-456, 1976: the amplitude of a step's response depends on
+the state it starts from; here its time shape stays the weight of the initial
+state) and of normalized indicial functions scaled to the steady values in the
+Beddoes-Leishman airfoil models (Leishman, J. Aircraft 25, 1988); both are named
+for the form, not checked against their data.
 For small steps both states are the linear solution. The choice is made on the
 project's 2-D Euler step-in-incidence transients (Transient 1 of the CFD level):
 at 5-10 deg the effective-state composition puts the undershoot lobe after the
