@@ -514,7 +514,7 @@ def _builtin_registry() -> dict[str, _Entry]:
     from romkit._pod import ModeGroups, MultiFidelityPOD, PODBasis, PODSurrogate
     from romkit._smt import SMTRegressor
     from romkit._sparse import LocalKriging
-    from romkit.dynamics._blocks import Hammerstein, Wiener
+    from romkit.dynamics._blocks import Hammerstein, Wiener, WienerHammerstein
     from romkit.dynamics._convolution import NonlinearCorrection, StepResponseModel
     from romkit.dynamics._effective import EffectiveDynamics
     from romkit.dynamics._narx import NARX
@@ -651,6 +651,13 @@ def _builtin_registry() -> dict[str, _Entry]:
         Wiener: {
             **_sk(),
             **_plain("degree memory dt refine dt_ kernel_ poly_ n_inputs_ n_outputs_", bla_=model),
+        },
+        WienerHammerstein: {
+            **_sk(),
+            **_plain(
+                "degree memory dt refine dt_ kernel_in_ kernel_out_ poly_ output_offset_ "
+                "start_ cost_ n_inputs_ n_outputs_"
+            ),
         },
         TimeVolterra: {
             **_sk(),

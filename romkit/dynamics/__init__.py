@@ -76,6 +76,10 @@ Hammerstein(degree=3, memory=100), Wiener(degree=3, memory=100)
     Block-structured models (a static polynomial before or after an FIR
     filter), identified from free per-power filters / the best linear
     approximation and refined jointly by Gauss-Newton.
+WienerHammerstein(degree=3, memory=50)
+    FIR - static polynomial - FIR (``memory`` one integer or the pair of
+    lags), from a Wiener and a Hammerstein start refined jointly
+    (Levenberg-Marquardt); ``volterra_kernels()`` gives its ``h1, h2``.
 SignalModel, segment_record(u, y, length, hop, warmup)
     The shared base (an abstract class: a model implements ``fit`` and
     ``_predict_one``; it inherits ``predict(u, u_past=None)``, ``score`` R^2 and
@@ -95,7 +99,7 @@ KernelSurrogate(regressor=None, kind="step", dt=1.0)
 from romkit.exceptions import DivergenceWarning, SimulationDivergedError
 
 from ._base import Segments, SignalModel, segment_record
-from ._blocks import Hammerstein, Wiener
+from ._blocks import Hammerstein, Wiener, WienerHammerstein
 from ._convolution import NonlinearCorrection, StepResponseModel
 from ._effective import EffectiveDynamics, IdentifiabilityWarning
 from ._narx import NARX
@@ -123,6 +127,7 @@ __all__ = [
     "check_pairs",
     "lti_response",
     "Wiener",
+    "WienerHammerstein",
     "prior_covariance",
     "resolve_dt",
     "segment_record",

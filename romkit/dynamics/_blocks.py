@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy import optimize
+from sklearn.utils.validation import check_is_fitted
 
 from ._base import SignalModel, _is_count
 from ._signals import check_pairs, lti_response, resolve_dt
@@ -243,3 +244,291 @@ class Wiener(_BlockModel):
     def _predict_one(self, u):
         x = lti_response(self.kernel_, u)
         return np.polynomial.polynomial.polyval(x, self.poly_)
+
+
+def _tc_filter_penalty(g: np.ndarray, lam: float, sigma2: float) -> np.ndarray:
+    """TC-prior penalty ``Pm`` of one filter, scale from the filter's own energy.
+
+    ``K = c K_tc(lam)`` with ``c = |g|^2 / trace(K_tc)`` (the prior's expected
+    energy equals that of the start ``g``), ``|Pm g|^2 = sigma2 g^T K^-1 g``.
+    """
+    from ._regularized import _tc_increments
+
+    M = g.size
+    d = np.maximum(_tc_increments(M, lam), 1e-300)
+    tr = float(np.sum(lam ** np.arange(M, dtype=float)))
+    c = max(float(g @ g), 1e-300) / tr
+    Tinv = np.eye(M) - np.eye(M, k=1)
+    return np.sqrt(sigma2 / c) * (Tinv / np.sqrt(d)[:, None])
+
+
+def _levenberg_marquardt(residual, jac, p, max_iter=100, rtol=1e-10):
+    """Minimize ``|residual(p)|^2`` by Levenberg-Marquardt on the normal equations.
+
+    ``J^T J`` is ``p x p``: much cheaper than a QR factorization of the tall
+    Jacobian (MINPACK) when there are many more samples than parameters.
+    Marquardt's scaling ``mu diag(J^T J)``; a step is kept only if it lowers the cost.
+    """
+    r = residual(p)
+    cost = float(r @ r)
+    mu = 1e-3
+    for _ in range(max_iter):
+        J = jac(p)
+        A, g = J.T @ J, J.T @ r
+        D = np.maximum(np.diag(A), 1e-12 * max(float(np.max(np.diag(A))), 1e-300))
+        while True:
+            try:
+                step = -np.linalg.solve(A + mu * np.diag(D), g)
+            except np.linalg.LinAlgError:
+                step = None
+            if step is not None:
+                r_new = residual(p + step)
+                c_new = float(r_new @ r_new)
+                if np.isfinite(c_new) and c_new < cost:
+                    break
+            mu *= 10.0
+            if mu > 1e12:
+                return p
+        small = np.linalg.norm(step) <= 1e-8 * (np.linalg.norm(p) + 1e-8)
+        p, r, gain = p + step, r_new, cost - c_new
+        cost, mu = c_new, max(mu / 10.0, 1e-12)
+        if small or (gain <= rtol * cost and mu <= 1e-3):
+            break
+    return p
+
+
+class WienerHammerstein(_BlockModel):
+    """FIR filter, static polynomial, FIR filter in series: ``y = c + g2 * f(g1 * u)``.
+
+    ``f(x) = x + c_2 x^2 + ... + c_d x^d`` (``d = degree``; the linear
+    coefficient is 1, the gain sits in the filters), ``g1`` an FIR filter of
+    ``memory[0]`` lags before the nonlinearity and ``g2`` one of ``memory[1]``
+    lags after it. The model has ``m1 + m2 + d`` unknowns; its Volterra kernels
+    are ``h1 = g2 * g1`` and, for ``d >= 2``,
+    ``h2[a, b] = c_2 sum_k g2[k] g1[a - k] g1[b - k]`` (memory ``m1 + m2 - 1``).
+
+    Identification (``refine=True``): two starts, a :class:`Wiener` model
+    (``g1`` from the best linear approximation, ``g2`` a unit pulse) and a
+    :class:`Hammerstein` model (``g1`` a unit pulse, ``g2`` and ``f`` from the
+    rank-one structure of the free per-power filters), each refined jointly
+    (all of ``g1``, ``g2``, ``f`` and ``c``) by Levenberg-Marquardt on the
+    output error with the exact Jacobian; the refined start with the smaller
+    training cost is kept. Each filter carries a TC-prior penalty (decay of the
+    BLA's marginal-likelihood fit, scale from the filter's start), which keeps
+    long memories on band-limited inputs well posed. Only samples whose
+    output depends on inputs inside their record (``t >= m1 + m2 - 2``) enter
+    the fit. The split of the dynamics between the two filters is unique up
+    to a common gain only when both are needed; the filters are reported with
+    ``|g1| = 1`` and the largest tap of ``g1`` positive (the invariant
+    quantities are the kernels ``h1``, ``h2``: :meth:`volterra_kernels`).
+
+    Parameters
+    ----------
+    degree : int, default 3
+        Degree of the static polynomial.
+    memory : int or (int, int), default 50
+        Lags of ``g1`` and ``g2`` (one integer: both).
+    dt : float, default 1.0
+    refine : bool, default True
+        Joint refinement of both starts; False returns the better start as it is.
+
+    Attributes
+    ----------
+    kernel_in_ : ndarray, shape (m1, 1, 1)
+        ``g1``, the filter before the nonlinearity.
+    kernel_out_ : ndarray, shape (m2, 1, 1)
+        ``g2``, the filter after it.
+    poly_ : ndarray, shape (degree,)
+        ``(1, c_2, ..., c_d)``: coefficients of ``x, x^2, ...``.
+    output_offset_ : ndarray, shape (1,)
+    start_ : str
+        ``"wiener"`` or ``"hammerstein"``: the start that was kept.
+    cost_ : dict
+        Training mean squared output error of each refined start.
+    n_inputs_, n_outputs_ : int
+
+    Notes
+    -----
+    Cost: each Levenberg-Marquardt iteration forms the ``n x (m1 + m2 + d)``
+    Jacobian, whose ``g1`` block is ``m1`` FIR filterings of length ``n`` by
+    ``g2`` (``O(n m1 m2)``), and solves the normal equations
+    (``O(n (m1 + m2)^2)``); memory ``O(n (m1 + m2))``. The two starts cost a
+    :class:`Wiener` and a :class:`Hammerstein` fit.
+    """
+
+    def __init__(self, degree=3, memory=50, dt=1.0, refine=True):
+        super().__init__(degree=degree, memory=memory, dt=dt, refine=refine)
+
+    def _memories(self):
+        mem = self.memory
+        pair = (mem, mem) if np.ndim(mem) == 0 else tuple(np.asarray(mem, dtype=object).ravel())
+        if len(pair) != 2 or not all(_is_count(m) and m >= 1 for m in pair):
+            raise ValueError(
+                f"`memory` must be an integer >= 1 or a pair of them (lags of g1, g2); got {mem!r}."
+            )
+        return int(pair[0]), int(pair[1])
+
+    def fit(self, U, Y):
+        """Identify both filters and the polynomial from records.
+
+        Parameters
+        ----------
+        U, Y : array_like (n_steps, 1) or lists of them
+
+        Returns
+        -------
+        self
+        """
+        m1, m2 = self._memories()
+        d = self.degree
+        if not _is_count(d) or d < 1:
+            raise ValueError(f"`degree` must be an integer >= 1; got {d!r}.")
+        d = int(d)
+        saved = self.memory
+        try:
+            # the record checks of the one-filter models, with the total memory
+            self.memory = m1 + m2 - 1
+            u, y, L, _ = self._records(U, Y)
+        finally:
+            self.memory = saved
+        Ys = check_pairs(U, Y)[1]
+        ys = [r[L - 1 :, 0] for r in Ys]
+        starts = self._starts(U, Y, m1, m2, d)
+        best = None
+        self.cost_ = {}
+        for name, (g1, g2, a, c, lam) in starts.items():
+            if self.refine:
+                g1, g2, a, c = self._refine(u, ys, g1, g2, a, c, lam, L)
+            cost = float(np.mean((self._output(u, g1, g2, a, c, L) - y) ** 2))
+            self.cost_[name] = cost
+            if best is None or cost < best[0]:
+                best = (cost, name, g1, g2, a, c)
+        _, self.start_, g1, g2, a, c = best
+        # gauge: |g1| = 1, largest tap of g1 positive (g1 -> s g1, g2 -> g2 / s,
+        # c_k -> c_k / s^(k-1) leaves the model unchanged)
+        s = float(np.linalg.norm(g1))
+        s = s if s > 0 else 1.0
+        s *= np.sign(g1[np.argmax(np.abs(g1))]) or 1.0
+        g1, g2 = g1 / s, g2 * s
+        a = a * s ** np.arange(d, dtype=float)
+        self.kernel_in_ = g1.reshape(m1, 1, 1)
+        self.kernel_out_ = g2.reshape(m2, 1, 1)
+        self.poly_ = np.asarray(a, float)
+        self.output_offset_ = np.array([float(c)])
+        return self
+
+    def _starts(self, U, Y, m1, m2, d):
+        """Wiener and Hammerstein starts as ``(g1, g2, poly, offset, lam)``."""
+        wie = Wiener(degree=d, memory=m1, dt=self.dt, refine=True).fit(U, Y)
+        lam = float(wie.bla_.hyperparameters_[0]["lam1"])
+        pulse1, pulse2 = np.zeros(m1), np.zeros(m2)
+        pulse1[0] = pulse2[0] = 1.0
+        ham = Hammerstein(degree=d, memory=m2, dt=self.dt, refine=True).fit(U, Y)
+        return {
+            "wiener": (wie.kernel_[:, 0, 0], pulse2, wie.poly_[1:], wie.poly_[0], lam),
+            "hammerstein": (
+                pulse1,
+                ham.kernel_[:, 0, 0],
+                ham.poly_,
+                float(ham.output_offset_[0]),
+                lam,
+            ),
+        }
+
+    @staticmethod
+    def _output(u, g1, g2, a, c, L):
+        out = []
+        for r in u:
+            x = np.convolve(r, g1)[: r.size]
+            v = np.polynomial.polynomial.polyval(x, np.r_[0.0, a])
+            out.append(np.convolve(v, g2)[L - 1 : r.size])
+        return np.concatenate(out) + c
+
+    def _refine(self, u, ys, g1, g2, a, c, lam, L):
+        from scipy.signal import oaconvolve
+
+        m1, m2, d = g1.size, g2.size, a.size
+        y = np.concatenate(ys)
+        sigma2 = float(np.mean((self._output(u, g1, g2, a, c, L) - y) ** 2))
+        # weak priors (about one sample's worth per lag against n data rows)
+        P1 = _tc_filter_penalty(g1, lam, sigma2) if m1 > 1 else None
+        P2 = _tc_filter_penalty(g2, lam, sigma2) if m2 > 1 else None
+
+        def split(p):
+            return p[:m1], p[m1 : m1 + m2], np.r_[1.0, p[m1 + m2 : m1 + m2 + d - 1]], p[-1]
+
+        def pen(p):
+            g1_, g2_ = p[:m1], p[m1 : m1 + m2]
+            parts = [P @ g for P, g in ((P1, g1_), (P2, g2_)) if P is not None]
+            return np.concatenate(parts) if parts else np.zeros(0)
+
+        def residual(p):
+            g1_, g2_, a_, c_ = split(p)
+            return np.r_[self._output(u, g1_, g2_, a_, c_, L) - y, pen(p)]
+
+        def jac(p):
+            g1_, g2_, a_, _ = split(p)
+            da = np.polynomial.polynomial.polyder(np.r_[0.0, a_])
+            blocks = []
+            for r in u:
+                n = r.size
+                x = np.convolve(r, g1_)[:n]
+                v = np.polynomial.polynomial.polyval(x, np.r_[0.0, a_])
+                fp = np.polynomial.polynomial.polyval(x, da)
+                # d y / d g1[j] = g2 * (f'(x) u[. - j])
+                Ush = _lagged(np.r_[np.zeros(m1 - 1), r], m1)
+                J1 = oaconvolve(fp[:, None] * Ush, g2_[:, None], axes=0)[L - 1 : n]
+                J2 = _lagged(v, m2)[m1 - 1 :]
+                Jp = [np.convolve(x ** (k + 1), g2_)[L - 1 : n] for k in range(1, d)]
+                blocks.append(np.column_stack([J1, J2] + Jp + [np.ones(n - L + 1)]))
+            top = np.vstack(blocks)
+            rows = []
+            if P1 is not None:
+                rows.append(np.hstack([P1, np.zeros((m1, top.shape[1] - m1))]))
+            if P2 is not None:
+                rows.append(
+                    np.hstack([np.zeros((m2, m1)), P2, np.zeros((m2, top.shape[1] - m1 - m2))])
+                )
+            return np.vstack([top] + rows)
+
+        # gauge: g1 -> s g1, g2 -> g2 / s, c_k -> c_k / s^(k-1) leaves the model
+        # unchanged; a residual row holds |g1|^2 at its start value (zero at the
+        # solution, so its weight biases nothing)
+        s0 = max(float(g1 @ g1), 1e-300)
+        w = np.sqrt(max(sigma2 * y.size, 1e-300)) / s0
+
+        def res_gauged(p):
+            return np.r_[residual(p), w * (p[:m1] @ p[:m1] - s0)]
+
+        def jac_gauged(p):
+            row = np.zeros(p.size)
+            row[:m1] = 2.0 * w * p[:m1]
+            return np.vstack([jac(p), row])
+
+        p = _levenberg_marquardt(res_gauged, jac_gauged, np.r_[g1, g2, a[1:], c])
+        g1, g2, a, c = split(p)
+        return g1, g2, a, float(c)
+
+    def volterra_kernels(self):
+        """First- and second-order Volterra kernels of the identified model.
+
+        Returns
+        -------
+        h1 : ndarray, shape (m1 + m2 - 1,)
+            ``g2 * g1``.
+        h2 : ndarray, shape (m1 + m2 - 1, m1 + m2 - 1)
+            ``c_2 sum_k g2[k] g1[a - k] g1[b - k]`` (zeros for ``degree=1``).
+        """
+        check_is_fitted(self)
+        g1, g2 = self.kernel_in_[:, 0, 0], self.kernel_out_[:, 0, 0]
+        L = g1.size + g2.size - 1
+        G = np.zeros((g2.size, L))
+        for k in range(g2.size):
+            G[k, k : k + g1.size] = g1
+        c2 = self.poly_[1] if self.poly_.size > 1 else 0.0
+        return np.convolve(g1, g2), c2 * np.einsum("k,ka,kb->ab", g2, G, G)
+
+    def _predict_one(self, u):
+        x = lti_response(self.kernel_in_, u)
+        v = np.polynomial.polynomial.polyval(x, np.r_[0.0, self.poly_])
+        return lti_response(self.kernel_out_, v) + self.output_offset_

@@ -36,6 +36,7 @@ BUILD = {
     dyn.RegularizedVolterra: (lambda: dyn.RegularizedVolterra(memory=10), (U, Y)),
     dyn.Hammerstein: (lambda: dyn.Hammerstein(degree=2, memory=10), (U, Y)),
     dyn.Wiener: (lambda: dyn.Wiener(degree=2, memory=10), (U, Y)),
+    dyn.WienerHammerstein: (lambda: dyn.WienerHammerstein(degree=2, memory=(6, 4)), (U, Y)),
 }
 
 
