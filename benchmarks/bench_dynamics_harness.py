@@ -28,6 +28,9 @@ record-length dependent ones listed in ``SETTINGS``):
             (order 3: decoupled cubic kernel of the first-order memory);
   Ham / Wie Hammerstein / Wiener, cubic polynomial, FIR of the TC memory, Gauss-Newton
             refinement (single-input single-output data sets only);
+  WH        WienerHammerstein(degree=3), both FIR filters of the TC memory (a user's
+            upper bound, not the true 30 / 20 taps), Wiener and Hammerstein starts
+            refined jointly;
   NARX      romkit.dynamics.NARX() with its defaults (ylag = ulag = 2, degree 2, BIC,
             simulation-error refinement);
   NARX3     romkit.dynamics.NARX(ylag=3, ulag=3, degree=3): the recommended setting for
@@ -64,6 +67,7 @@ from romkit.dynamics import (
     StepResponseModel,
     TimeVolterra,
     Wiener,
+    WienerHammerstein,
     segment_record,
 )
 
@@ -78,6 +82,7 @@ METHODS = (
     "TC3",
     "Ham",
     "Wie",
+    "WH",
     "NARX",
     "NARX3",
     "SysIdentPy",
@@ -301,6 +306,10 @@ def methods(bench, quick, with_sysidentpy):
     )
     out["Wie"] = (
         lambda: Wiener(degree=3, memory=s["memory"]).fit(bench.train.U, bench.train.Y),
+        lambda m, u: m.predict(u),
+    )
+    out["WH"] = (
+        lambda: WienerHammerstein(degree=3, memory=s["memory"]).fit(bench.train.U, bench.train.Y),
         lambda m, u: m.predict(u),
     )
     # NARX models need the initial outputs: their predict takes (model, u, y)

@@ -617,7 +617,8 @@ def _builtin_registry() -> dict[str, _Entry]:
             **_sk(),
             **_plain(
                 "order kernel ridge n_freq band_hz memory tail input_ref dt n_iter warmup causal "
-                "offset _qfactors _ref acausal_fraction_ dt_ frequencies_ input_offset_ kernel1_ "
+                "offset holdout holdout_rmse_ _qfactors _ref acausal_fraction_ dt_ frequencies_ "
+                "input_offset_ kernel1_ "
                 "kernel1_freq_ kernel1_two_sided_ kernel2_ kernel2_freq_ kernel2_two_sided_ "
                 "lags_ n_fft_ n_freq_ n_inputs_ n_maneuvers_ n_outputs_ n_steps_ n_unknowns_ "
                 "output_offset_ rank_deficiency_ solver_ tail_change_",

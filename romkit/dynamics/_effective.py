@@ -11,7 +11,7 @@ from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
 from romkit._warn import user_stacklevel
-from romkit.exceptions import IdentifiabilityWarning
+from romkit.exceptions import IdentifiabilityWarning, OrderWarning
 from romkit.utils import Interval, Options, validate_params
 
 from ._base import SignalModel, _is_count
@@ -196,6 +196,15 @@ class EffectiveDynamics(SignalModel):
         Sec. 6.3.1): there the two-sided kernels are much more accurate (MSD of
         Sec. 6.3, A0 = 1: EDV free-run RMSE 9e-6 two-sided vs 5e-4 causal), while
         the causal part is the model for long records (Silverbox).
+    holdout : float or None, default 0.2
+        With ``order=2``: share of the maneuvers held out (every
+        ``round(1 / holdout)``-th one) to check that the second-order kernel
+        helps. Orders 1 and 2 are refitted on the other maneuvers with the same
+        settings and scored (free-run RMSE of :meth:`predict`) on the held-out
+        ones; when order 2 is not better an :class:`OrderWarning` gives both
+        RMSEs (:attr:`holdout_rmse_`). The returned model is always the fit on
+        every maneuver. ``None`` or 0: no check (it costs about one more fit of
+        each order).
 
     Attributes
     ----------
@@ -237,6 +246,10 @@ class EffectiveDynamics(SignalModel):
     rank_deficiency_ : int
         Largest number of unexcited directions in a bin (primal, ``ridge == 0``;
         0 otherwise).
+    holdout_rmse_ : dict or None
+        ``{"order1": ..., "order2": ...}``: held-out RMSE of the check (see
+        ``holdout``); None for order 1, without a check, or when the maneuvers
+        left after the hold-out do not determine the kernels.
     n_inputs_, n_outputs_, n_steps_ : int
 
     Examples
@@ -266,6 +279,7 @@ class EffectiveDynamics(SignalModel):
         warmup=0,
         causal=True,
         offset="fit",
+        holdout=0.2,
     ):
         self.order = order
         self.kernel = kernel
@@ -281,6 +295,7 @@ class EffectiveDynamics(SignalModel):
         self.warmup = warmup
         self.causal = causal
         self.offset = offset
+        self.holdout = holdout
 
     # ------------------------------------------------------------ validation
     #: declarative constraints of the data-independent scalar parameters (checked in ``fit``;
@@ -294,6 +309,7 @@ class EffectiveDynamics(SignalModel):
         "causal": ["boolean"],
         "ridge": [Interval(float, 0, None, closed="left")],
         "n_iter": [Interval(int, 1, None, integral_floats=True)],
+        "holdout": [Interval(float, 0, 1, closed="left"), None],
     }
 
     def _check_params(self) -> float:
@@ -458,7 +474,44 @@ class EffectiveDynamics(SignalModel):
         self._warn_rank(solver, int(counts.max()))
         kern = reconstruct_kernels(terms, passes.coef, g.P, g.memory, g.n_out, g.n_in, self.order)
         self._store(kern, g, off, passes, dt, int(counts.max()))
+        self.holdout_rmse_ = None
+        if self.order == 2 and self.holdout:
+            self.holdout_rmse_ = self._holdout_check(Us, Ys)
         return self
+
+    def _holdout_check(self, Us, Ys):
+        """Order 2 against order 1 on held-out maneuvers; warns when order 2 is not better."""
+        from sklearn.base import clone
+
+        step = max(2, int(round(1.0 / self.holdout)))
+        held = [i for i in range(len(Us)) if i % step == step - 1]
+        if not held:
+            return None
+        rest = [i for i in range(len(Us)) if i % step != step - 1]
+        rmse = {}
+        for order in (1, 2):
+            sub = clone(self).set_params(order=order, holdout=None)
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", IdentifiabilityWarning)
+                    sub.fit([Us[i] for i in rest], [Ys[i] for i in rest])
+                pred = sub.predict([Us[i] for i in held])
+            except ValueError:  # the remaining maneuvers do not determine the kernels
+                return None
+            err = np.concatenate([(p - Ys[i]).ravel() for p, i in zip(pred, held)])
+            rmse[f"order{order}"] = float(np.sqrt(np.mean(err**2)))
+        if rmse["order2"] >= rmse["order1"]:
+            warnings.warn(
+                OrderWarning(
+                    f"order 2 does not predict the {len(held)} held-out maneuvers (every "
+                    f"{step}th) better than order 1 (RMSE {rmse['order2']:.4g} vs "
+                    f"{rmse['order1']:.4g}, both fitted on the other {len(rest)}): the "
+                    "second-order kernel does not help on this data; order=1 is the "
+                    "simpler model."
+                ),
+                stacklevel=user_stacklevel(),
+            )
+        return rmse
 
     def _solve_passes(self, solver: PerBinSolver, y, g: _Grid) -> _Passes:
         """Solve the per-bin systems; with ``tail="fit"`` impute tail and warm-up, repeat.

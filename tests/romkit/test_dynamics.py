@@ -1,5 +1,7 @@
 """Known-truth tests for romkit.dynamics (Sec. 2.2, Eq. 2.3-2.19, Eq. 6.1)."""
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy import signal
@@ -643,3 +645,70 @@ def test_reference_and_step_size_lengths_are_checked_by_name():
     # a scalar reference is broadcast to every input
     ed = EffectiveDynamics(input_ref=0.5, tail="zero").fit([u + 0.5 for u in U], Y)
     np.testing.assert_allclose(ed.predict(U[0] + 0.5), Y[0], atol=1e-9)
+
+
+def _maneuvers(simulate, amplitude, n_maneuvers, rng, n=128, active=64):
+    """Maneuvers from rest: random input for ``active`` samples, then rest until the end."""
+    U, Y = [], []
+    for _ in range(n_maneuvers):
+        u = np.zeros((n, 1))
+        u[:active, 0] = amplitude * rng.standard_normal(active)
+        U.append(u)
+        Y.append(simulate(u) + 0.01 * rng.standard_normal((n, 1)))
+    return U, Y
+
+
+def _duffing(u, dt=0.1, c=0.5, k3=1.0):
+    """``x'' + c x' + x + k3 x^3 = u`` from rest, RK4 with the input held over a sample."""
+    x = v = 0.0
+    out = np.empty(len(u))
+    for i, F in enumerate(np.asarray(u, float).reshape(-1)):
+        out[i] = x
+        for _ in range(4):
+            h = dt / 4
+
+            def f(x_, v_, F_=F):
+                return v_, F_ - c * v_ - x_ - k3 * x_**3
+
+            a1, b1 = f(x, v)
+            a2, b2 = f(x + h / 2 * a1, v + h / 2 * b1)
+            a3, b3 = f(x + h / 2 * a2, v + h / 2 * b2)
+            a4, b4 = f(x + h * a3, v + h * b3)
+            x += h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+            v += h / 6 * (b1 + 2 * b2 + 2 * b3 + b4)
+    return out[:, None]
+
+
+def test_effective_dynamics_order_warning_from_its_own_holdout():
+    from romkit.datasets._core import _wh_simulate
+    from romkit.dynamics import OrderWarning
+
+    rng = np.random.default_rng(4)
+    kw = dict(order=2, tail="zero", ridge=1e-6, n_freq=12)
+    # a cubic spring in a feedback loop: no quadratic kernel carries it
+    U, Y = _maneuvers(_duffing, 3.0, 300, rng)
+    with pytest.warns(OrderWarning, match=r"order 2 does not predict the 60 held-out maneuvers"):
+        m = EffectiveDynamics(**kw).fit(U, Y)
+    r = m.holdout_rmse_
+    assert r["order2"] >= r["order1"] > 0
+    # on fresh maneuvers order 2 is no better either (what the warning is for)
+    Ut, Yt = _maneuvers(_duffing, 3.0, 40, rng)
+    m1 = EffectiveDynamics(**{**kw, "order": 1}).fit(U, Y)
+    assert m1.holdout_rmse_ is None
+    assert m.rmse(Ut, Yt) >= 0.98 * m1.rmse(Ut, Yt)
+
+    # a quadratic between two filters: order 2 helps, no warning
+    U, Y = _maneuvers(lambda u: _wh_simulate(u, 0.5), 1.0, 300, rng)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", OrderWarning)
+        wh = EffectiveDynamics(**kw).fit(U, Y)
+    assert wh.holdout_rmse_["order2"] < 0.9 * wh.holdout_rmse_["order1"]
+    # the check can be switched off and the fitted model does not depend on it
+    off = EffectiveDynamics(**kw, holdout=None).fit(U, Y)
+    assert off.holdout_rmse_ is None
+    np.testing.assert_array_equal(off.kernel2_, wh.kernel2_)
+    # fewer maneuvers than the hold-out step: nothing to hold out, no check
+    few = EffectiveDynamics(**{**kw, "ridge": 1e-3}).fit(U[:4], Y[:4])
+    assert few.holdout_rmse_ is None
+    with pytest.raises(ValueError, match="holdout"):
+        EffectiveDynamics(order=2, holdout=1.5).fit(U, Y)
