@@ -28,9 +28,10 @@ record-length dependent ones listed in ``SETTINGS``):
             (order 3: decoupled cubic kernel of the first-order memory);
   Ham / Wie Hammerstein / Wiener, cubic polynomial, FIR of the TC memory, Gauss-Newton
             refinement (single-input single-output data sets only);
-  WH        WienerHammerstein(degree=3), both FIR filters of the TC memory (a user's
-            upper bound, not the true 30 / 20 taps), Wiener and Hammerstein starts
-            refined jointly;
+  WH        WienerHammerstein(degree=3), both FIR filters of ``wh`` lags (WH: the TC
+            memory 49, a user's upper bound, not the true 30 / 20 taps; Silverbox 100,
+            Duffing 60, so that the fit stays within minutes), Wiener and Hammerstein
+            starts refined jointly;
   NARX      romkit.dynamics.NARX() with its defaults (ylag = ulag = 2, degree 2, BIC,
             simulation-error refinement);
   NARX3     romkit.dynamics.NARX(ylag=3, ulag=3, degree=3): the recommended setting for
@@ -93,13 +94,17 @@ METHODS = (
 # memories of the TC models; causal=False (the documented choice for test records of the
 # training length, i.e. maneuvers) for the MSD, the causal default on long records
 SETTINGS = {
-    "silverbox": dict(length=256, hop=64, warmup=128, band_hz=48.0, ridge=1e-3, memory=200, m2=10),
+    "silverbox": dict(
+        length=256, hop=64, warmup=128, band_hz=48.0, ridge=1e-3, memory=200, m2=10, wh=100
+    ),
     "msd_case1": dict(length=None, band_hz=50.0, ridge=1e-6, memory=100, m2=15, causal=False),
     "msd_case2": dict(length=None, band_hz=50.0, ridge=1e-6, memory=100, m2=15, causal=False),
     "wiener_hammerstein": dict(
-        length=128, hop=32, warmup=49, band_hz=0.15, ridge=0.0, memory=49, m2=12
+        length=128, hop=32, warmup=49, band_hz=0.15, ridge=0.0, memory=49, m2=12, wh=49
     ),
-    "duffing": dict(length=256, hop=64, warmup=128, band_hz=1.0, ridge=1e-3, memory=150, m2=10),
+    "duffing": dict(
+        length=256, hop=64, warmup=128, band_hz=1.0, ridge=1e-3, memory=150, m2=10, wh=60
+    ),
 }
 
 
@@ -309,7 +314,7 @@ def methods(bench, quick, with_sysidentpy):
         lambda m, u: m.predict(u),
     )
     out["WH"] = (
-        lambda: WienerHammerstein(degree=3, memory=s["memory"]).fit(bench.train.U, bench.train.Y),
+        lambda: WienerHammerstein(degree=3, memory=s["wh"]).fit(bench.train.U, bench.train.Y),
         lambda m, u: m.predict(u),
     )
     # NARX models need the initial outputs: their predict takes (model, u, y)

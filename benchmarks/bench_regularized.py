@@ -1,7 +1,7 @@
 """Cost of RegularizedVolterra's fit, before and after the factored marginal likelihood.
 
 Usage: python benchmarks/bench_regularized.py [--n 8000] [--memory 150] [--before full]
-       [--orders 1,2] [--grid]
+       [--orders 1,2] [--grid] [--grid-only] [--models TC3,Hammerstein,...]
 
 Data: the first ``n`` samples of the Silverbox training record (``load_silverbox``). For
 order 1 and order 2 (``memory2`` default 20) the default call is timed, and the call
@@ -13,7 +13,9 @@ second Cholesky per evaluation, with the default BLAS threads. ``--before estima
 fit used (same optimizer, same starts); ``--before full`` runs the whole dense fit
 (minutes on a loaded machine). Results of the two paths are compared (prediction on the
 test record, negative log marginal likelihood). ``--grid`` prints fit time against ``n``
-and memory for the dynamic models (TC, TC2, ED, NARX).
+and memory for the dynamic models (TC, TC2, TC3, ED, NARX, Hammerstein, Wiener,
+Wiener-Hammerstein), with the peak memory the fit allocates (``tracemalloc``, MB);
+``--models`` picks rows by the start of their name.
 """
 
 from __future__ import annotations
@@ -26,7 +28,14 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from romkit.datasets import load_silverbox
-from romkit.dynamics import NARX, EffectiveDynamics, RegularizedVolterra
+from romkit.dynamics import (
+    NARX,
+    EffectiveDynamics,
+    Hammerstein,
+    RegularizedVolterra,
+    Wiener,
+    WienerHammerstein,
+)
 from romkit.dynamics._regularized import _neg_log_marginal, _normal_equations, _pairs
 
 
@@ -157,26 +166,45 @@ def target(n, memory, before, orders=(1, 2)):
         )
 
 
-def grid(ns=(2000, 8000), memories=(50, 150)):
+def grid(ns=(2000, 8000), memories=(50, 150), only=()):
+    import tracemalloc
+    import warnings
+
     bench = load_silverbox()
-    print(f"load {os.getloadavg()[0]:.1f}; fit time in s (Silverbox training samples)")
+    print(f"load {os.getloadavg()[0]:.1f}; fit time in s (peak MB) (Silverbox training samples)")
     models = {
         "TC (order 1)": lambda m: RegularizedVolterra(memory=m),
         "TC2 (order 2, memory2 20)": lambda m: RegularizedVolterra(order=2, memory=m),
+        "TC3 (order 3, memory2 20, cubic memory m)": lambda m: RegularizedVolterra(
+            order=3, memory=m
+        ),
         "ED (order 1, memory m)": lambda m: EffectiveDynamics(memory=m),
         "NARX (ylag = ulag = m / 25, degree 3)": lambda m: NARX(
             ylag=m // 25, ulag=m // 25, degree=3
         ),
+        "Hammerstein (degree 3, memory m)": lambda m: Hammerstein(memory=m),
+        "Wiener (degree 3, memory m)": lambda m: Wiener(memory=m),
+        "WH (degree 3, memory (m/2, m/2 + 1))": lambda m: WienerHammerstein(
+            memory=(m // 2, m // 2 + 1)
+        ),
     }
-    print(f"{'model':<40}" + "".join(f"  n={n:<5} m={m:<4}" for n in ns for m in memories))
+    print(f"{'model':<42}" + "".join(f"  n={n:<5} m={m:<9}" for n in ns for m in memories))
     for name, make in models.items():
-        row = f"{name:<40}"
+        if only and not any(name.startswith(o) for o in only):
+            continue
+        row = f"{name:<42}"
         for n in ns:
             for m in memories:
                 U, Y = bench.train.U[0][:n], bench.train.Y[0][:n]
+                tracemalloc.start()
                 t0 = time.perf_counter()
-                make(m).fit(U, Y)
-                row += f"  {time.perf_counter() - t0:13.2f}"
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    make(m).fit(U, Y)
+                dt = time.perf_counter() - t0
+                peak = tracemalloc.get_traced_memory()[1] / 1e6
+                tracemalloc.stop()
+                row += f"  {dt:7.2f} ({peak:5.0f})"
         print(row, flush=True)
 
 
@@ -187,10 +215,13 @@ def main():
     ap.add_argument("--before", choices=("estimate", "full"), default="estimate")
     ap.add_argument("--orders", default="1,2", help="comma-separated, e.g. 1")
     ap.add_argument("--grid", action="store_true")
+    ap.add_argument("--grid-only", action="store_true", help="the grid without the target run")
+    ap.add_argument("--models", default="", help="comma-separated name starts for --grid")
     a = ap.parse_args()
-    target(a.n, a.memory, a.before, tuple(int(o) for o in a.orders.split(",")))
-    if a.grid:
-        grid()
+    if not a.grid_only:
+        target(a.n, a.memory, a.before, tuple(int(o) for o in a.orders.split(",")))
+    if a.grid or a.grid_only:
+        grid(only=tuple(m.strip() for m in a.models.split(",") if m.strip()))
 
 
 if __name__ == "__main__":

@@ -33,7 +33,7 @@ from romkit.utils import atomic_to_csv
 
 DESCRIPTION = (
     "Sec. 6.3: nonlinear mass-spring-damper, seven dynamic models of Table 6.11 "
-    "(CV, NCF, Vol, ED, EDC, EDV, EDVC), Figs. 6.10-6.26"
+    "(CV, NCF, Vol, ED, EDC, EDV, EDVC) and NARX beside them, Figs. 6.10-6.26"
 )
 SOURCE = "our simulation of the Sec. 6.3 system (no CFD involved)"
 RUN_TIME = ("~20 s", "~15 s idle, ~6 min on a loaded machine")
@@ -47,7 +47,8 @@ CAPTIONS = {
     "fig_*_models_*": "CV, NCF, Vol, ED, EDV against the reference on one test signal",
     "fig_*_corrected_*": "steady-state corrected EDC, EDVC against the reference",
     "fig_*_errors_*": "relative error of the seven models over the test signals",
-    "summary.csv": "median, quartiles and rank of each model's error per case (Table 6.11)",
+    "summary.csv": "median, quartiles and rank of each model's error per case (Table 6.11; "
+    "rank_with_narx ranks NARX beside the seven)",
     "errors.csv": "relative error per case, model and test signal",
     "high_frequency.csv": "power above 4 f relative to the reference (NCF's added content)",
     "ed_processing.csv": "linear ED on the linear spring for each processing option",
@@ -59,11 +60,19 @@ CAPTIONS = {
 #: Table 6.11, in the dissertation's order.
 MODELS = ("CV", "NCF", "Vol", "ED", "EDC", "EDV", "EDVC")
 TIME_DOMAIN = ("CV", "NCF", "Vol")
+#: Beyond Table 6.11: polynomial NARX with output feedback, ranked beside the seven
+#: (``rank_with_narx`` in ``summary.csv``; ``rank`` stays the Table 6.11 ranking).
+EXTRA_MODELS = ("NARX",)
+#: NARX settings: the documented choice for a cubic restoring force (three output and
+#: input lags, degree 3), identified on the same 500 Hz training signals as ED / EDV
+NARX_SETTINGS = {"ylag": 3, "ulag": 3, "degree": 3}
 
 __all__ = [
     "DESCRIPTION",
+    "EXTRA_MODELS",
     "GROUPS",
     "MODELS",
+    "NARX_SETTINGS",
     "CaseModelResult",
     "case_signals",
     "run",
@@ -148,7 +157,7 @@ class _SteadyModel:
 # ---------------------------------------------------------------------------
 #: Models identified together: EDC / EDVC share the kernels of ED / EDV (the
 #: steady-state correction acts on the prediction only), so each pair is one fit.
-GROUPS = (("CV",), ("NCF",), ("Vol",), ("ED", "EDC"), ("EDV", "EDVC"))
+GROUPS = (("CV",), ("NCF",), ("Vol",), ("ED", "EDC"), ("EDV", "EDVC"), ("NARX",))
 
 
 @dataclass(frozen=True)
@@ -218,6 +227,16 @@ def _effective_dynamics(config: MSDStudyConfig, case_index: int, order: int):
     return est.fit(list(u_train[:, :, None]), list(y_train[:, :, None]))
 
 
+def _narx(config: MSDStudyConfig, case_index: int):
+    """Fit NARX (:data:`NARX_SETTINGS`) on the case's training signals (500 Hz)."""
+    from romkit.dynamics import NARX
+
+    force_train = case_signals(config, case_index, "train")
+    y_train = _reference(config, force_train)
+    u_train = force_train[:, :: config.decimation]
+    return NARX(**NARX_SETTINGS).fit(list(u_train[:, :, None]), list(y_train[:, :, None]))
+
+
 def run_case_models(task: _Task) -> list[CaseModelResult]:
     """Identify one model group for one case and evaluate it on the test signals.
 
@@ -233,7 +252,13 @@ def run_case_models(task: _Task) -> list[CaseModelResult]:
     ref = _reference(config, force_test)
     preds: dict[str, np.ndarray] = {}
     first = task.models[0]
-    if first in TIME_DOMAIN:
+    if first == "NARX":
+        # free run from rest (every signal starts at rest, as for the other models)
+        est = _narx(config, task.case_index)
+        preds[first] = np.stack(
+            [np.asarray(est.predict(u[:, None]))[:, 0] for u in force_test[:, ::dec]]
+        )
+    elif first in TIME_DOMAIN:
         for model in task.models:
             est = _time_domain_model(config, model)
             preds[model] = np.stack(
@@ -595,7 +620,7 @@ def run(
             )
         )
         histories.append(pd.DataFrame({**base, "t": t, "series": "Ref", "value": ref0}))
-        for model in MODELS:
+        for model in MODELS + EXTRA_MODELS:
             res = results[ci, model]
             rows.append(
                 pd.DataFrame(
@@ -634,7 +659,10 @@ def run(
         mean="mean",
         max="max",
     ).reset_index()
-    summary["rank"] = summary.groupby("case")["median"].rank(method="min").astype(int)
+    # rank: Table 6.11's seven models; rank_with_narx: with the models beyond it
+    table = summary[summary.model.isin(MODELS)]
+    summary["rank"] = table.groupby("case")["median"].rank(method="min").astype(int).astype("Int64")
+    summary["rank_with_narx"] = summary.groupby("case")["median"].rank(method="min").astype(int)
     hf = pd.concat(hf_rows, ignore_index=True)
     hf_median = hf.groupby(["case", "model"])["hf_ratio"].median().rename("hf_ratio_median")
     summary = summary.merge(hf_median.reset_index(), on=["case", "model"], how="left")

@@ -262,7 +262,7 @@ def _tc_filter_penalty(g: np.ndarray, lam: float, sigma2: float) -> np.ndarray:
     return np.sqrt(sigma2 / c) * (Tinv / np.sqrt(d)[:, None])
 
 
-def _levenberg_marquardt(residual, jac, p, max_iter=100, rtol=1e-10):
+def _levenberg_marquardt(residual, jac, p, max_iter=50, rtol=1e-10):
     """Minimize ``|residual(p)|^2`` by Levenberg-Marquardt on the normal equations.
 
     ``J^T J`` is ``p x p``: much cheaper than a QR factorization of the tall

@@ -57,8 +57,8 @@ def test_tables_written_and_consistent(tiny_run):
         )
     errors = tables["errors"]
     assert list(errors.columns) == ["case", "A0", "A1", "model", "signal", "error"]
-    assert len(errors) == 3 * 7 * TINY.n_test
-    assert set(errors["model"]) == set(study.MODELS)
+    assert len(errors) == 3 * 8 * TINY.n_test
+    assert set(errors["model"]) == set(study.MODELS) | {"NARX"}
     assert np.all(np.isfinite(errors["error"])) and np.all(errors["error"] >= 0)
     # the time-domain models are accurate on the smallest case even on these short records
     small = errors[errors["A0"] == 0.1].groupby("model")["error"].median()
@@ -69,6 +69,18 @@ def test_tables_written_and_consistent(tiny_run):
     e = errors.groupby(["case", "model"])["error"]
     np.testing.assert_allclose(s["median"].sort_index(), e.median().sort_index())
     np.testing.assert_allclose(s["q3"].sort_index(), e.quantile(0.75).sort_index())
+    # rank: Table 6.11's seven models only; rank_with_narx: all eight
+    summ = tables["summary"]
+    assert summ.loc[summ.model == "NARX", "rank"].isna().all()
+    for _, g in summ.groupby("case"):
+        seven = g[g.model.isin(study.MODELS)]
+        assert sorted(seven["rank"].astype(int)) == sorted(
+            seven["median"].rank(method="min").astype(int)
+        )
+        assert sorted(g["rank_with_narx"]) == sorted(g["median"].rank(method="min").astype(int))
+    # the MSD data are a polynomial recursion that a degree-3 NARX contains: it is
+    # the most accurate model on every case (free run from rest like the others)
+    assert (summ.loc[summ.model == "NARX", "rank_with_narx"] == 1).all()
 
 
 def test_reference_in_time_histories_matches_simulation(tiny_run):

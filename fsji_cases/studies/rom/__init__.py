@@ -210,8 +210,8 @@ CAPTIONS = {
     "amplitude, normal acceleration and the loads, per model",
     "coupled_jet_step_errors.csv": "L2 relative error of the linear and NCF coupled responses "
     "against the truth's",
-    "model_ranking.csv": "steady-only, linear, NCF, ED and EDC models ranked by their median RE "
-    "over the verification cases (ED/EDC: beyond the dissertation)",
+    "model_ranking.csv": "steady-only, linear, NCF, ED, EDC and NARX models ranked by their "
+    "median RE over the verification cases (ED/EDC/NARX: beyond the dissertation)",
 }
 
 

@@ -19,7 +19,7 @@ from fsji_cases.studies.rom.config import SOURCE_NOTE, Settings, piece_store
 from fsji_cases.studies.rom.steps import STEP_INPUTS
 from fsji_cases.studies.rom.truth import steady_truth, truth_model, unsteady_truth
 from fsji_cases.vehicle.atmosphere import atmosphere
-from romkit.dynamics import EffectiveDynamics
+from romkit.dynamics import NARX, EffectiveDynamics
 from romkit.utils import atomic_to_csv
 
 __all__ = [
@@ -30,6 +30,7 @@ __all__ = [
     "VERIFY_OUTPUTS",
     "anchored_steady",
     "fig_6_9_claims",
+    "fit_narx",
     "model_ranking",
     "random_maneuvers",
     "run_effective_dynamics",
@@ -54,8 +55,9 @@ TABLE_6_7_DISSERTATION = {
 #: outputs compared in the verification (the dissertation's figures show lift and moment)
 VERIFY_OUTPUTS = ("C_Z", "C_MY")
 #: models compared: steady-only ROM, linear convolution (Eq. 6.1), NCF (Eq. 2.4-2.6),
-#: effective dynamics (ED, Eq. 2.10) and ED with the steady correction (EDC)
-VERIFY_MODELS = ("steady", "linear", "unsteady", "ed", "edc")
+#: effective dynamics (ED, Eq. 2.10), ED with the steady correction (EDC) and, beyond the
+#: dissertation, a polynomial NARX with output feedback from the same maneuvers as ED
+VERIFY_MODELS = ("steady", "linear", "unsteady", "ed", "edc", "narx")
 
 
 def _free_stream_speed(condition) -> float:
@@ -152,11 +154,19 @@ def _verify_task(task) -> pd.DataFrame:
     y_ss, y_ncf, y_lin = steady_fn(u), ncf.predict(u), linear.predict(u)
     names_out = list(VERIFY_OUTPUTS)
     cols = [names.index(o) for o in names_out]
-    y_ed = y_edc = None
+    y_ed = y_edc = y_narx = None
     if ed is not None:
         y_ed = ed.predict(u)
         edc = clone(ed).set_params(steady_model=lambda v: steady_fn(v)[:, cols])
         y_edc = edc.fit(task["ed_U"], task["ed_Y"]).predict(u)
+    narx = task.get("narx")
+    if narx is not None:
+        # free run from rest: the reference input before the record, the truth's steady
+        # loads at it as the initial outputs (what the linear and NCF models are given)
+        lag = narx.max_lag_
+        y_narx = narx.predict(
+            u, u_past=np.tile(u_ref, (lag, 1)), y_past=np.tile(y0[cols], (lag, 1))
+        )
     rows = []
     t = np.arange(len(u)) * s.dt
     for name in VERIFY_OUTPUTS:
@@ -176,6 +186,7 @@ def _verify_task(task) -> pd.DataFrame:
                     "unsteady": y_ncf[:, j],
                     "ed": np.nan if y_ed is None else y_ed[:, names_out.index(name)],
                     "edc": np.nan if y_edc is None else y_edc[:, names_out.index(name)],
+                    "narx": np.nan if y_narx is None else y_narx[:, names_out.index(name)],
                 }
             )
         )
@@ -287,6 +298,16 @@ def run_effective_dynamics(out_dir: Path, s: Settings, executor=None):
     return EffectiveDynamics(order=1, ridge=1e-8, dt=s.dt).fit(U, Y), U, Y
 
 
+def fit_narx(U, Y) -> NARX:
+    """NARX with romkit's defaults from the effective-dynamics maneuvers (beyond the dissertation).
+
+    ``romkit.dynamics.NARX()`` (two output and input lags, degree 2, BIC term
+    selection, free-run refinement) of C_Z and C_MY on the maneuvers of
+    :func:`run_effective_dynamics`, each simulated from its first measured outputs.
+    """
+    return NARX().fit(U, Y)
+
+
 def fig_6_9_claims(errors: pd.DataFrame) -> pd.DataFrame:
     """Check the Sec. 6.2.3 claims about Fig. 6.9 (a)-(d) on the two chirp maneuvers.
 
@@ -332,6 +353,7 @@ def model_ranking(errors: pd.DataFrame) -> pd.DataFrame:
         "unsteady": "NCF (Eq. 6.1 + 2.4-2.6)",
         "ed": "ED (Eq. 2.10)",
         "edc": "EDC (ED + steady correction)",
+        "narx": "NARX (output feedback, romkit defaults)",
     }
     rows = []
     for m in VERIFY_MODELS:
@@ -356,14 +378,15 @@ def model_ranking(errors: pd.DataFrame) -> pd.DataFrame:
 def run_verification(out_dir: Path, s: Settings, ks, steady, executor=None, ed=None):
     """Sec. 6.2.3: the NCF, linear, steady-only (and ED/EDC) models against the truth.
 
-    ``ed``: optional ``(EffectiveDynamics, U, Y)`` from :func:`run_effective_dynamics`.
+    ``ed``: optional ``(EffectiveDynamics, U, Y)`` from :func:`run_effective_dynamics`;
+    with it, a NARX (:func:`fit_narx`) from the same maneuvers is compared too.
     """
     store = piece_store(out_dir, s, "verification")
     cases = verification_inputs(s)
     names_ = [f"verification_{i}.csv" for i in range(len(cases))]
     extra = {}
     if ed is not None:
-        extra = {"ed": ed[0], "ed_U": ed[1], "ed_Y": ed[2]}
+        extra = {"ed": ed[0], "ed_U": ed[1], "ed_Y": ed[2], "narx": fit_narx(ed[1], ed[2])}
     tasks = [
         {"settings": s, "label": label, "u": u, "ks": ks, "steady": steady} | extra
         for label, u in cases
