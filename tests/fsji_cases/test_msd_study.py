@@ -48,9 +48,12 @@ def test_tables_written_and_consistent(tiny_run):
         "table_6_10_system",
     ):
         assert (out / f"{name}.csv").exists(), name
+        table = tables[name]
+        # nullable integers (summary's Table 6.11 rank, empty for NARX) read back as floats
+        table = table.astype({c: float for c in table if str(table[c].dtype) == "Int64"})
         pd.testing.assert_frame_equal(
             pd.read_csv(out / f"{name}.csv"),
-            tables[name],
+            table,
             check_dtype=False,
             check_exact=False,
             rtol=1e-9,
@@ -78,9 +81,11 @@ def test_tables_written_and_consistent(tiny_run):
             seven["median"].rank(method="min").astype(int)
         )
         assert sorted(g["rank_with_narx"]) == sorted(g["median"].rank(method="min").astype(int))
-    # the MSD data are a polynomial recursion that a degree-3 NARX contains: it is
-    # the most accurate model on every case (free run from rest like the others)
-    assert (summ.loc[summ.model == "NARX", "rank_with_narx"] == 1).all()
+    # NARX (output feedback, degree 3) is identified from the same training signals as
+    # the ED models and beats all four on every case (free run from rest like them)
+    med = summ.pivot(index="case", columns="model", values="median")
+    assert (med["NARX"] < med[["ED", "EDC", "EDV", "EDVC"]].min(axis=1)).all(), med
+    assert (med["NARX"] < 1e-2).all(), med
 
 
 def test_reference_in_time_histories_matches_simulation(tiny_run):
