@@ -19,7 +19,7 @@ from fsji_cases.studies.rom.config import SOURCE_NOTE, Settings, piece_store
 from fsji_cases.studies.rom.steps import STEP_INPUTS
 from fsji_cases.studies.rom.truth import steady_truth, truth_model, unsteady_truth
 from fsji_cases.vehicle.atmosphere import atmosphere
-from romkit.dynamics import NARX, EffectiveDynamics
+from romkit.dynamics import NARX, EffectiveDynamics, SimulationDivergedError
 from romkit.utils import atomic_to_csv
 
 __all__ = [
@@ -164,9 +164,12 @@ def _verify_task(task) -> pd.DataFrame:
         # free run from rest: the reference input before the record, the truth's steady
         # loads at it as the initial outputs (what the linear and NCF models are given)
         lag = narx.max_lag_
-        y_narx = narx.predict(
-            u, u_past=np.tile(u_ref, (lag, 1)), y_past=np.tile(y0[cols], (lag, 1))
-        )
+        try:
+            y_narx = narx.predict(
+                u, u_past=np.tile(u_ref, (lag, 1)), y_past=np.tile(y0[cols], (lag, 1))
+            )
+        except SimulationDivergedError:  # reported as an infinite error, never as NaN
+            y_narx = np.full((len(u), len(cols)), np.inf)
     rows = []
     t = np.arange(len(u)) * s.dt
     for name in VERIFY_OUTPUTS:
@@ -304,6 +307,8 @@ def fit_narx(U, Y) -> NARX:
     ``romkit.dynamics.NARX()`` (two output and input lags, degree 2, BIC term
     selection, free-run refinement) of C_Z and C_MY on the maneuvers of
     :func:`run_effective_dynamics`, each simulated from its first measured outputs.
+    A verification free run that diverges (:class:`~romkit.dynamics.SimulationDivergedError`)
+    is kept as an infinite prediction, so its RE is ``inf`` in the tables.
     """
     return NARX().fit(U, Y)
 
