@@ -514,7 +514,7 @@ def _builtin_registry() -> dict[str, _Entry]:
     from romkit._pod import ModeGroups, MultiFidelityPOD, PODBasis, PODSurrogate
     from romkit._smt import SMTRegressor
     from romkit._sparse import LocalKriging
-    from romkit.dynamics._blocks import Hammerstein, Wiener
+    from romkit.dynamics._blocks import Hammerstein, Wiener, WienerHammerstein
     from romkit.dynamics._convolution import NonlinearCorrection, StepResponseModel
     from romkit.dynamics._effective import EffectiveDynamics
     from romkit.dynamics._narx import NARX
@@ -617,7 +617,8 @@ def _builtin_registry() -> dict[str, _Entry]:
             **_sk(),
             **_plain(
                 "order kernel ridge n_freq band_hz memory tail input_ref dt n_iter warmup causal "
-                "offset _qfactors _ref acausal_fraction_ dt_ frequencies_ input_offset_ kernel1_ "
+                "offset holdout holdout_rmse_ _qfactors _ref acausal_fraction_ dt_ frequencies_ "
+                "input_offset_ kernel1_ "
                 "kernel1_freq_ kernel1_two_sided_ kernel2_ kernel2_freq_ kernel2_two_sided_ "
                 "lags_ n_fft_ n_freq_ n_inputs_ n_maneuvers_ n_outputs_ n_steps_ n_unknowns_ "
                 "output_offset_ rank_deficiency_ solver_ tail_change_",
@@ -651,6 +652,13 @@ def _builtin_registry() -> dict[str, _Entry]:
         Wiener: {
             **_sk(),
             **_plain("degree memory dt refine dt_ kernel_ poly_ n_inputs_ n_outputs_", bla_=model),
+        },
+        WienerHammerstein: {
+            **_sk(),
+            **_plain(
+                "degree memory dt refine dt_ kernel_in_ kernel_out_ poly_ output_offset_ "
+                "start_ cost_ n_inputs_ n_outputs_"
+            ),
         },
         TimeVolterra: {
             **_sk(),

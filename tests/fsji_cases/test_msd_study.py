@@ -48,17 +48,20 @@ def test_tables_written_and_consistent(tiny_run):
         "table_6_10_system",
     ):
         assert (out / f"{name}.csv").exists(), name
+        table = tables[name]
+        # nullable integers (summary's Table 6.11 rank, empty for NARX) read back as floats
+        table = table.astype({c: float for c in table if str(table[c].dtype) == "Int64"})
         pd.testing.assert_frame_equal(
             pd.read_csv(out / f"{name}.csv"),
-            tables[name],
+            table,
             check_dtype=False,
             check_exact=False,
             rtol=1e-9,
         )
     errors = tables["errors"]
     assert list(errors.columns) == ["case", "A0", "A1", "model", "signal", "error"]
-    assert len(errors) == 3 * 7 * TINY.n_test
-    assert set(errors["model"]) == set(study.MODELS)
+    assert len(errors) == 3 * 8 * TINY.n_test
+    assert set(errors["model"]) == set(study.MODELS) | {"NARX"}
     assert np.all(np.isfinite(errors["error"])) and np.all(errors["error"] >= 0)
     # the time-domain models are accurate on the smallest case even on these short records
     small = errors[errors["A0"] == 0.1].groupby("model")["error"].median()
@@ -69,6 +72,20 @@ def test_tables_written_and_consistent(tiny_run):
     e = errors.groupby(["case", "model"])["error"]
     np.testing.assert_allclose(s["median"].sort_index(), e.median().sort_index())
     np.testing.assert_allclose(s["q3"].sort_index(), e.quantile(0.75).sort_index())
+    # rank: Table 6.11's seven models only; rank_with_narx: all eight
+    summ = tables["summary"]
+    assert summ.loc[summ.model == "NARX", "rank"].isna().all()
+    for _, g in summ.groupby("case"):
+        seven = g[g.model.isin(study.MODELS)]
+        assert sorted(seven["rank"].astype(int)) == sorted(
+            seven["median"].rank(method="min").astype(int)
+        )
+        assert sorted(g["rank_with_narx"]) == sorted(g["median"].rank(method="min").astype(int))
+    # NARX (output feedback, degree 3) is identified from the same training signals as
+    # the ED models and beats all four on every case (free run from rest like them)
+    med = summ.pivot(index="case", columns="model", values="median")
+    assert (med["NARX"] < med[["ED", "EDC", "EDV", "EDVC"]].min(axis=1)).all(), med
+    assert (med["NARX"] < 1e-2).all(), med
 
 
 def test_reference_in_time_histories_matches_simulation(tiny_run):
