@@ -45,7 +45,10 @@ html_static_path = ["_static"]
 html_css_files = ["gallery.css"]  # long code lines wrap (the gallery cells overflowed)
 
 autosummary_generate = True
-autodoc_default_options = {"members": True, "inherited-members": False}
+# no "inherited-members" key here: Sphinx 9 lets a non-string default replace the
+# directive's own value, so ``inherited-members: False`` switched off the template's
+# ``:inherited-members:`` (score, rmse of SignalModel were missing from every page)
+autodoc_default_options = {"members": True}
 autodoc_typehints = "none"
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False

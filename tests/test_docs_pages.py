@@ -96,9 +96,86 @@ def test_wrapped_signature_terms_of_module_docstrings_are_joined():
     assert lines == ["Classes", "-------", "Model(a=1, b=2)", "    What it does."]
 
 
-def test_members_inherited_from_scikit_learn_are_skipped():
+def test_members_inherited_from_scikit_learn_are_skipped_except_score():
     from romkit import Kriging
 
     skip = build_pages.skip_foreign_members
-    assert skip(None, "class", "score", Kriging.score, False, {}) is True
+    assert skip(None, "class", "score", Kriging.score, False, {}) is None
+    assert skip(None, "class", "get_params", Kriging.get_params, False, {}) is True
+    assert skip(None, "class", "set_score_request", Kriging.set_score_request, False, {}) is True
     assert skip(None, "class", "fit", Kriging.fit, False, {}) is None
+
+
+def _conf_settings() -> dict:
+    """The plain-literal assignments of ``docs/conf.py`` (read without running it)."""
+    import ast
+
+    tree = ast.parse((DOCS / "conf.py").read_text())
+    settings = {}
+    for node in tree.body:
+        if isinstance(node, ast.Assign | ast.AnnAssign):
+            target = node.targets[0] if isinstance(node, ast.Assign) else node.target
+            if isinstance(target, ast.Name) and node.value is not None:
+                try:
+                    settings[target.id] = ast.literal_eval(node.value)
+                except ValueError:
+                    pass
+    return settings
+
+
+def test_class_pages_show_inherited_members(tmp_path):
+    """A one-page Sphinx build with the site's templates, autodoc options and hooks.
+
+    ``score`` and ``rmse`` of ``SignalModel`` appear on the ``EffectiveDynamics``
+    page, scikit-learn's ``score`` on the ``Kriging`` page, its plumbing nowhere.
+    """
+    sphinx_app = pytest.importorskip("sphinx.application")
+    pytest.importorskip("numpydoc")
+    settings = _conf_settings()
+    (tmp_path / "conf.py").write_text(
+        "import sys\n"
+        f"sys.path.insert(0, {str(DOCS / '_ext')!r})\n"
+        "from build_pages import plain_text_docstrings, skip_foreign_members\n"
+        "extensions = ['sphinx.ext.autodoc', 'sphinx.ext.autosummary', 'numpydoc']\n"
+        f"templates_path = [{str(DOCS / '_templates')!r}]\n"
+        "autosummary_generate = True\n"
+        f"autodoc_default_options = {settings['autodoc_default_options']!r}\n"
+        f"autodoc_typehints = {settings['autodoc_typehints']!r}\n"
+        f"numpydoc_show_class_members = {settings['numpydoc_show_class_members']!r}\n"
+        "numpydoc_class_members_toctree = False\n"
+        "def setup(app):\n"
+        "    app.connect('autodoc-skip-member', skip_foreign_members)\n"
+        "    app.connect('autodoc-process-docstring', plain_text_docstrings, priority=900)\n"
+    )
+    (tmp_path / "index.rst").write_text(
+        "API\n===\n\n.. autosummary::\n   :toctree: generated/\n\n"
+        "   romkit.dynamics.EffectiveDynamics\n   romkit.Kriging\n"
+    )
+    import io
+
+    out, warnings = tmp_path / "_build", io.StringIO()
+    app = sphinx_app.Sphinx(
+        str(tmp_path),
+        str(tmp_path),
+        str(out),
+        str(out / ".doctrees"),
+        "html",
+        status=None,
+        warning=warnings,
+        freshenv=True,
+    )
+    app.build()
+    assert warnings.getvalue() == ""  # the site builds with -W
+
+    def members(page: str, cls: str) -> set[str]:
+        import re
+
+        html = (out / "generated" / page).read_text(encoding="utf-8")
+        return set(re.findall(rf'id="{re.escape(cls)}\.(\w+)"', html))
+
+    dyn = members("romkit.dynamics.EffectiveDynamics.html", "romkit.dynamics.EffectiveDynamics")
+    assert {"fit", "predict", "score", "rmse"} <= dyn
+    krig = members("romkit.Kriging.html", "romkit.Kriging")
+    assert {"fit", "predict", "score"} <= krig
+    for plumbing in ("get_params", "set_params", "set_score_request", "get_metadata_routing"):
+        assert plumbing not in dyn | krig

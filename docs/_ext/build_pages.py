@@ -150,23 +150,32 @@ def strip_cdn_scripts(app, docname, source):
         )
 
 
+#: Members inherited from scikit-learn that a class page still shows: what a user calls
+#: on a fitted estimator (the parameter and metadata-routing plumbing is left out).
+FOREIGN_MEMBERS_SHOWN = frozenset({"score"})
+
+
 def skip_foreign_members(app, what, name, obj, skip, options):
     """Leave out members a class inherits from scikit-learn / the standard library.
 
-    ``score``, ``get_params`` and the ``set_*_request`` methods are documented by
-    scikit-learn; members defined here without a docstring of their own (an
-    override of ``Executor.submit``, say) are left out too.
+    Members inherited from this project's own classes (``SignalModel.score``,
+    ``SignalModel.rmse``) are shown on every subclass page, and so is scikit-learn's
+    ``score`` (:data:`FOREIGN_MEMBERS_SHOWN`); ``get_params`` and the
+    ``set_*_request`` methods are documented by scikit-learn. Members defined here
+    without a docstring of their own (an override of ``Executor.submit``, say) are
+    left out too.
     """
     if skip or what not in ("class", "exception"):
         return None
     module = _defining_module(obj)
     if module and not module.startswith(_OURS):
-        return True
+        return None if name in FOREIGN_MEMBERS_SHOWN and module.startswith("sklearn") else True
     if callable(obj) and getattr(obj, "__doc__", None) is None:
         return True
     return None
 
 
+_FOREIGN_ROLE = re.compile(r":(?:ref|term|doc):`([^`<]*?)\s*(?:<[^`>]*>)?`")
 _BACKTICKS = re.compile(r"(`+)[^`]*?\1")
 _TRAILING_UNDERSCORE = re.compile(r"(?<![\\\w])([A-Za-z]\w*?)_(?=[\s,;:.)\]]|$)")
 
@@ -194,8 +203,16 @@ def plain_text_docstrings(app, what, name, obj, options, lines):
     * ``|alpha|`` outside backticks is an absolute value, not an RST
       substitution: the bars are escaped;
     * in module docstrings, a class signature wrapped over several lines (a
-      definition-list term) is joined into one line.
+      definition-list term) is joined into one line;
+    * a docstring inherited from scikit-learn keeps the text of its ``:ref:`` and
+      ``:term:`` cross-references (they point into scikit-learn's site) and is
+      otherwise left as scikit-learn wrote it.
     """
+    if what != "module" and _defining_module(obj).startswith("sklearn"):
+        # a docstring inherited from scikit-learn: its cross-references point into
+        # scikit-learn's own site (``:ref:`r2_score```), unresolved here
+        lines[:] = [_FOREIGN_ROLE.sub(r"\1", line) for line in lines]
+        return
     if what == "module":
         joined: list[str] = []
         for line in lines:
