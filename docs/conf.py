@@ -68,6 +68,7 @@ sphinx_gallery_conf = {
 
 
 sys.path.insert(0, str(DOCS / "_ext"))
+import quick_figures  # noqa: E402
 from build_pages import (  # noqa: E402
     plain_text_docstrings,
     skip_foreign_members,
@@ -76,7 +77,17 @@ from build_pages import (  # noqa: E402
     write_api_pages,
 )
 
-split_reproduction(DOCS / "reproduction.md", DOCS / "reproduction")
+# the figures and checked claims of each study's quick run, appended to its page (the
+# runs resume from their cache under _build; FSJI_DOCS_QUICK_RUNS=0 leaves them out)
+if os.environ.get(quick_figures.ENV_SWITCH, "1") != "0":
+    quick_runs = quick_figures.build(
+        DOCS / "reproduction.md",
+        run_root=DOCS / "_build" / "quick_runs",
+        image_root=DOCS / "reproduction" / "figures",
+    )
+else:
+    quick_runs = {}
+split_reproduction(DOCS / "reproduction.md", DOCS / "reproduction", extra=quick_runs)
 write_api_pages(DOCS / "api")
 
 

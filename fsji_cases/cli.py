@@ -33,8 +33,16 @@ def _fmt_seconds(s: float) -> str:
     return f"{s / 3600:.1f} h"
 
 
+def _conditions(times: dict) -> str:
+    """How the times were measured, said once when both modes were measured alike."""
+    notes = {m: str(n).split(":", 1)[-1].strip() for m, n in times.get("notes", {}).items()}
+    if notes and len(set(notes.values())) == 1:
+        return next(iter(notes.values()))
+    return times["conditions"]
+
+
 def _plan(names: list[str], quick: bool) -> list[str]:
-    """One line per study with its measured (or, if not measured, estimated) run time."""
+    """One line per study with its run time measured on one core (or "not measured")."""
     from fsji_cases.studies import run_times, study_info
 
     times = run_times()
@@ -43,8 +51,7 @@ def _plan(names: list[str], quick: bool) -> list[str]:
     for name in names:
         t = times[mode].get(name)
         if t is None:
-            est = study_info(name).get("RUN_TIME", ("?", "?"))[0 if quick else 1]
-            lines.append(f"  {name:12s} not measured (estimate: {est})")
+            lines.append(f"  {name:12s} {'not measured':>9s}")
             missing.append(name)
         else:
             total += float(t)
@@ -54,20 +61,22 @@ def _plan(names: list[str], quick: bool) -> list[str]:
     elif len(missing) == len(names):
         lines.append(f"  {'total':12s} not measured")
     else:
-        lines.append(f"  {'total':12s} {_fmt_seconds(total):>9s} + the studies not measured")
+        lines.append(f"  {'total':12s} {_fmt_seconds(total):>9s} + {', '.join(missing)}")
     if times["conditions"]:
-        lines.append(f"  (measured {times['conditions']})")
+        lines.append(f"  (measured {_conditions(times)})")
+    for name in missing:
+        est = study_info(name).get("RUN_TIME", ("?", "?"))[0 if quick else 1]
+        lines.append(f"  {name} {mode}: not measured; a rough earlier estimate: {est}")
     return lines
 
 
 def _run_times() -> str:
     lines = ["measured run time of each study, quick / full:"]
     quick, full = _plan(available_studies(), True), _plan(available_studies(), False)
-    for q, f in zip(quick, full, strict=True):
-        if q.startswith("  ("):
-            lines.append(q)
-        else:
-            lines.append(f"{q:<40s} / {f.strip().split(None, 1)[1]}")
+    n = len(available_studies()) + 1  # the study lines and the total
+    for q, f in zip(quick[:n], full[:n], strict=True):
+        lines.append(f"{q:<40s} / {f.strip().split(None, 1)[1]}")
+    lines += list(dict.fromkeys(quick[n:] + full[n:]))  # the conditions line once
     lines.append(
         "`fsji reproduce` without a study name prints this plan and runs nothing; "
         "`fsji reproduce all` runs every study, `fsji reproduce --quick` every quick run. "

@@ -19,13 +19,16 @@ def _slug(title: str) -> str:
     return "-".join(words[:3]) or "section"
 
 
-def split_reproduction(src: Path, out: Path):
+def split_reproduction(src: Path, out: Path, extra: dict[str, str] | None = None):
     """Cut ``reproduction.md`` into ``reproduction/<slug>.md`` pages and an index.
 
     The text before the first ``##`` heading and the ``Summary`` section form
     the index page; every other ``##`` section becomes a page whose headings
-    move up one level. Pages are rewritten only when their text changed.
+    move up one level, followed by ``extra[<its heading>]`` if given (the quick
+    run's figures, see ``quick_figures.build``). Pages are rewritten only when
+    their text changed.
     """
+    extra = extra or {}
     text = src.read_text(encoding="utf-8")
     parts = re.split(r"^## ", text, flags=re.M)
     intro, sections = parts[0], parts[1:]
@@ -42,7 +45,7 @@ def split_reproduction(src: Path, out: Path):
             slug += "-2"
         seen.add(slug)
         body = re.sub(r"^#(#+) ", r"\1 ", body, flags=re.M)
-        pages.append((slug, f"# {title.strip()}\n{body}"))
+        pages.append((slug, f"# {title.strip()}\n{body}{extra.get(title.strip(), '')}"))
     toc = "\n".join(slug for slug, _ in pages)
     index = (
         "# Reproduction of the dissertation\n\n"

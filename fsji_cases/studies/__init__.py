@@ -135,11 +135,11 @@ def study_info(name: str) -> dict:
 
 
 def run_times() -> dict:
-    """Return the measured run times: ``{"conditions": str, "quick": {...}, "full": {...}}``.
+    """Return the measured run times: ``{"conditions", "notes", "quick", "full"}``.
 
     Seconds per study, measured by ``benchmarks/time_studies.py`` (serial, one
     core, a fresh output folder); a study missing from ``quick`` or ``full`` was
-    not measured in that mode.
+    not measured in that mode; ``notes`` has the conditions of each mode.
     """
     import json
 
@@ -150,6 +150,7 @@ def run_times() -> dict:
         data = {}
     return {
         "conditions": data.get("conditions", ""),
+        "notes": dict(data.get("notes", {})),
         "quick": dict(data.get("quick", {})),
         "full": dict(data.get("full", {})),
     }
