@@ -388,7 +388,8 @@ def check_bounds(bounds, name: str = "bounds") -> np.ndarray:
 
 def _to_unit_box(X: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``(X - lower) / (upper - lower)``, without overflow when a width exceeds float max."""
-    width = b[:, 1] - b[:, 0]
+    with np.errstate(over="ignore"):  # an infinite width takes the halved path below
+        width = b[:, 1] - b[:, 0]
     if np.all(np.isfinite(width)):
         return (X - b[:, 0]) / width
     half = 0.5 * b  # bounds near +-1.8e308: widths overflow, halved ones do not
@@ -397,7 +398,8 @@ def _to_unit_box(X: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _from_unit_box(U: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``lower + U (upper - lower)``, without overflow when a width exceeds float max."""
-    width = b[:, 1] - b[:, 0]
+    with np.errstate(over="ignore"):  # an infinite width takes the halved path below
+        width = b[:, 1] - b[:, 0]
     if np.all(np.isfinite(width)):
         return b[:, 0] + U * width
     half = 0.5 * b

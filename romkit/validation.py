@@ -300,7 +300,8 @@ def _row_norm(a: np.ndarray) -> np.ndarray:
     rows near 1e-160 underflow to zero. Those rows (only those, so that other
     results stay bit-identical) are recomputed scaled by their largest entry.
     """
-    n = np.linalg.norm(a, axis=-1)
+    with np.errstate(over="ignore", under="ignore"):  # such rows are redone below
+        n = np.linalg.norm(a, axis=-1)
     redo = ~((n > 1e-150) & (n < 1e150)) & np.any(a != 0, axis=-1)
     if np.any(redo):
         s = np.max(np.abs(a), axis=-1, keepdims=True)
