@@ -16,6 +16,7 @@ def _data(n=30, seed=0):
     return X, Y
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 def test_per_output_kriging_equals_independent_fits():
     X, Y = _data()
     per = loads_rom.PerOutputKriging(Kriging(poly=1)).fit(X, Y)
@@ -137,6 +138,7 @@ def test_verification_errors_and_table_6_7():
     assert t67.loc[0, "dissertation_pct"] == 35.0 and t67.loc[0, "k_bar"] == 0.1
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 def test_steady_study_end_to_end_small(tmp_path):
     s = rom.Settings(sizes=(20, 24), modes=(3, 6), n_x=16, n_phi=8, n_starts=1, select_max_n=20)
     tables, model = rom.run_steady(tmp_path, s)

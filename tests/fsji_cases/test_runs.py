@@ -240,6 +240,7 @@ def test_killed_serial_run_resumes_from_finished_pieces(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
+        proc.stdout.close()
     done = sorted(int(p.name[1]) for p in out.glob("cache/*/p*.csv.sha256"))
     assert 2 <= len(done) < 6  # results were saved as each task finished
     rerun = subprocess.run(

@@ -386,6 +386,7 @@ FITS = {
 }
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 @pytest.mark.parametrize("cls", list(FITS), ids=lambda c: c.__name__)
 def test_predict_before_fit_and_feature_count_change(cls):
     fit, predict = FITS[cls]
@@ -428,6 +429,7 @@ def test_bad_parameters_are_named(cls):
     ],
     ids=["return_std", "cokriging_std", "remove_mean", "scramble", "strict", "causal", "nan"],
 )
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 def test_boolean_flags_accept_bool_only(call):
     with pytest.raises(ValueError, match="must be (a bool|True or False)"):
         call()
@@ -599,6 +601,7 @@ def test_model_at_takes_exactly_one_condition():
             ks.model_at(bad)
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 def test_kernel_surrogate_and_cokriging_keep_feature_names():
     cols = ["mach", "altitude"]
     df = pd.DataFrame(X, columns=cols)

@@ -54,6 +54,7 @@ def test_fast_is_eq_2_35_and_2_36():
     np.testing.assert_allclose(m.predict(XE), ye, atol=1e-6)
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 def test_predict_std_and_loo_composition():
     m = _fit_forrester(rho="mle")
     mean, std = m.predict(XT, return_std=True)
@@ -125,6 +126,7 @@ def _field_problem():
         ("fast", {"poly_diff": 1}, 0.7),
     ],
 )
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 def test_multifidelity_field_beats_single_fidelity(mode, kw, factor):
     Xc, Pc, Xe, Pe, Xt, Pt = _field_problem()
     basis = PODBasis(energy=1 - 1e-10)

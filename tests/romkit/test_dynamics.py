@@ -195,6 +195,7 @@ def test_time_volterra_mimo_cross_kernels():
 
 
 # --------------------------------------------------------------- EffectiveDynamics
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.IdentifiabilityWarning")  # short records
 @pytest.mark.parametrize("kind", ["impulse", "step"])
 def test_edv_recovers_exact_second_order_volterra_siso(kind):
     L, n = 5, 24
@@ -218,6 +219,7 @@ def test_edv_recovers_exact_second_order_volterra_siso(kind):
     np.testing.assert_allclose(ed.frequencies_[1], 1 / (2 * n * DT))
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.IdentifiabilityWarning")  # short records
 def test_edv_mimo_cross_terms_exact():
     L, n = 3, 12
     h1, h2 = random_kernels(L, 2, 2)
@@ -433,6 +435,7 @@ def test_edv_tail_fit_on_records_cut_mid_motion():
         EffectiveDynamics(order=2, warmup=2, tail="zero").fit(U, Y)
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.IdentifiabilityWarning")  # short records
 @pytest.mark.parametrize("n_man, ridge", [(30, 0.0), (8, 1e-3)])
 def test_tail_fit_operator_cache_matches_recomputation(monkeypatch, n_man, ridge):
     import romkit.dynamics._perbin as perbin

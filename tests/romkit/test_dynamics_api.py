@@ -43,6 +43,7 @@ def resting(n_man, n, L):
     return U
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.IdentifiabilityWarning")  # short records
 def test_defaults_are_exact_on_records_that_end_at_rest_where_mirror_is_not():
     L, n = 4, 20
     sim = volterra(*kernels(L))
@@ -163,6 +164,7 @@ def test_score_is_r2_and_rmse_is_the_free_run_error():
         model.rmse(U, Y, skip=60)
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.IdentifiabilityWarning")  # short records
 def test_past_input_context_continues_a_record():
     h1, h2 = kernels(5)
     sim = volterra(h1, h2)

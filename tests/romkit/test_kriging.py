@@ -151,6 +151,7 @@ def test_optimization_improves_likelihood_and_is_deterministic(data2d):
     assert inside.any()
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.IllConditionedWarning")  # start scan
 def test_default_start_scan_beats_every_isotropic_theta():
     rng = np.random.default_rng(9)
     X = rng.uniform(-2, 2, (60, 4))
@@ -162,6 +163,7 @@ def test_default_start_scan_beats_every_isotropic_theta():
         assert k.log_likelihood_ >= kg.log_likelihood_ - 1e-9
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 def test_theta_bounds_are_respected(data2d):
     X, Y = data2d
     k = Kriging(theta_bounds=(1.0, 200.0)).fit(X, Y[:, 2])
@@ -385,6 +387,7 @@ def test_unfitted_raises():
 
 
 # ---------------------------------------------------------------- sklearn
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 @parametrize_with_checks([Kriging()], expected_failed_checks=lambda est: K.EXPECTED_FAILED_CHECKS)
 def test_sklearn_estimator_checks(estimator, check):
     check(estimator)

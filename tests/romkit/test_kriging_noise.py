@@ -275,6 +275,7 @@ def test_calibration_report():
         calibration_report(k, Xt)
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 def test_pod_noise_per_mode_group():
     from romkit import PODSurrogate
 

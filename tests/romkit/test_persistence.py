@@ -127,6 +127,8 @@ def _assert_same_state(a, b, path="model"):
         assert a == b, path
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.IllConditionedWarning")  # start scan
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_round_trip_every_public_estimator(name, tmp_path):
     build, predict = CASES[name]

@@ -556,6 +556,7 @@ def test_object_arrays_of_models_round_trip(tmp_path):
     assert [m.n_components for m in out["models"]] == [1, 2]
 
 
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")  # third-party GP
 def test_gaussian_process_random_state_is_saved_as_plain_state(tmp_path):
     gpr = GaussianProcessRegressor(random_state=np.random.RandomState(5)).fit(X, X[:, 0])
     gpr._rng.standard_normal()  # a cached Gaussian: has_gauss = 1
@@ -838,6 +839,7 @@ def register_fsji_types(loads_rom, transforms):
     )
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 def test_existing_cases_still_load_with_expected_class(tmp_path):
     for name in ("Kriging", "SVMBoundary", "PODSurrogate"):
         model = CASES[name][0]()

@@ -191,6 +191,7 @@ def test_bad_basis_parameters_name_the_parameter(kwargs, match):
         PODBasis(**kwargs).fit(_snapshots())
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 def test_surrogate_closed_form_loo_matches_refit_at_fixed_theta():
     pytest.importorskip("romkit._kriging")
     from romkit import Kriging
@@ -216,6 +217,7 @@ def test_surrogate_closed_form_loo_matches_refit_at_fixed_theta():
     np.testing.assert_allclose(closed.predictions, refit.predictions, rtol=1e-8, atol=1e-9)
 
 
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 def test_surrogate_rank_deficient_fields_all_modes_kept():
     # 20 fields of rank 3 with the default basis (all 20 modes): the 17 round-off modes
     # must not reach the Kriging (its per-output normalization would blow them up to

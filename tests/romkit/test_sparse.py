@@ -106,5 +106,6 @@ def test_public_name():
     [LocalKriging(), LocalKriging(n_neighbors=60, n_fit=50)],
     expected_failed_checks=lambda est: S.EXPECTED_FAILED_CHECKS,
 )
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
 def test_sklearn_estimator_checks(estimator, check):
     check(estimator)

@@ -183,6 +183,7 @@ def test_worker_processes_exit_when_the_parent_is_killed(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
+        proc.stdout.close()
         for p in locals().get("pids", []):
             try:
                 os.kill(p, signal.SIGKILL)
