@@ -179,3 +179,56 @@ def test_class_pages_show_inherited_members(tmp_path):
     assert {"fit", "predict", "score"} <= krig
     for plumbing in ("get_params", "set_params", "set_score_request", "get_metadata_routing"):
         assert plumbing not in dyn | krig
+
+
+def test_each_study_gets_the_reproduction_section_that_names_it():
+    quick_figures = pytest.importorskip("quick_figures")
+    text = (
+        "## Summary\n`fsji reproduce msd`, `fsji reproduce ji`\n"
+        "## Dynamics models\nsee `fsji reproduce msd`\n"
+        "## Sec. 6.3: mass-spring-damper (`fsji reproduce msd`)\nText.\n"
+        "## Jet interaction\n`fsji reproduce ji` and `fsji reproduce ji --quick`\n"
+        "## Vehicle\n`fsji reproduce ji`\n"
+    )
+    pages = quick_figures.study_sections(text, ["msd", "ji", "rom"])
+    assert pages == {  # the heading wins, else the most mentions; never the Summary
+        "msd": "Sec. 6.3: mass-spring-damper (`fsji reproduce msd`)",
+        "ji": "Jet interaction",
+    }
+
+
+def test_quick_run_caption_lists_what_differs_from_the_full_run():
+    from dataclasses import dataclass
+
+    quick_figures = pytest.importorskip("quick_figures")
+
+    @dataclass(frozen=True)
+    class Inner:
+        t_end: float = 0.5
+        n: int = 2
+
+    @dataclass(frozen=True)
+    class Settings:
+        quick: bool = True
+        sizes: tuple = (20, 40)
+        alphas: tuple = tuple(float(a) for a in range(0, 65, 5))
+        same: int = 3
+        sim: Inner = Inner()
+
+    full = Settings(False, (20, 40, 80), tuple(range(0, 61)), 3, Inner(2.5, 2))
+    assert quick_figures.settings_difference(Settings(), full) == [
+        "`sizes`: (20, 40) (full: (20, 40, 80))",
+        "`alphas`: 13 values from 0 to 60 (full: 61 values from 0 to 60)",
+        "`sim.t_end`: 0.5 (full: 2.5)",
+    ]
+
+
+def test_split_pages_end_with_the_quick_run_section(tmp_path):
+    src = tmp_path / "reproduction.md"
+    src.write_text(SOURCE)
+    out = tmp_path / "pages"
+    title = "Sec. 6.3: nonlinear mass-spring-damper (`fsji reproduce msd`)"
+    build_pages.split_reproduction(src, out, extra={title: "\n## Figures of the quick run\n"})
+    msd = (out / "msd.md").read_text()
+    assert msd.index("## Choices") < msd.index("## Figures of the quick run")
+    assert "quick run" not in (out / "co-kriging-and.md").read_text()

@@ -133,7 +133,8 @@ def test_sweep_panels_without_data_say_so(tables, saved, tmp_path):
 
 
 def test_every_file_of_the_study_has_a_caption_for_the_results_index(tables):
-    figs.draw(tables)
+    if len(list(tables.glob("fig_*.png"))) < len(figs.FIGURES):  # drawn above unless run alone
+        figs.draw(tables)
     files = [p.name for p in tables.iterdir() if p.suffix in (".csv", ".png")]
     assert len(files) == 10 + len(figs.FIGURES)
     missing = [f for f in files if not _caption(sensitivity.CAPTIONS, f)]
