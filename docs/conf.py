@@ -45,7 +45,10 @@ html_static_path = ["_static"]
 html_css_files = ["gallery.css"]  # long code lines wrap (the gallery cells overflowed)
 
 autosummary_generate = True
-autodoc_default_options = {"members": True, "inherited-members": False}
+# no "inherited-members" key here: Sphinx 9 lets a non-string default replace the
+# directive's own value, so ``inherited-members: False`` switched off the template's
+# ``:inherited-members:`` (score, rmse of SignalModel were missing from every page)
+autodoc_default_options = {"members": True}
 autodoc_typehints = "none"
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
@@ -65,6 +68,7 @@ sphinx_gallery_conf = {
 
 
 sys.path.insert(0, str(DOCS / "_ext"))
+import quick_figures  # noqa: E402
 from build_pages import (  # noqa: E402
     plain_text_docstrings,
     skip_foreign_members,
@@ -73,7 +77,17 @@ from build_pages import (  # noqa: E402
     write_api_pages,
 )
 
-split_reproduction(DOCS / "reproduction.md", DOCS / "reproduction")
+# the figures and checked claims of each study's quick run, appended to its page (the
+# runs resume from their cache under _build; FSJI_DOCS_QUICK_RUNS=0 leaves them out)
+if os.environ.get(quick_figures.ENV_SWITCH, "1") != "0":
+    quick_runs = quick_figures.build(
+        DOCS / "reproduction.md",
+        run_root=DOCS / "_build" / "quick_runs",
+        image_root=DOCS / "reproduction" / "figures",
+    )
+else:
+    quick_runs = {}
+split_reproduction(DOCS / "reproduction.md", DOCS / "reproduction", extra=quick_runs)
 write_api_pages(DOCS / "api")
 
 

@@ -19,13 +19,16 @@ def _slug(title: str) -> str:
     return "-".join(words[:3]) or "section"
 
 
-def split_reproduction(src: Path, out: Path):
+def split_reproduction(src: Path, out: Path, extra: dict[str, str] | None = None):
     """Cut ``reproduction.md`` into ``reproduction/<slug>.md`` pages and an index.
 
     The text before the first ``##`` heading and the ``Summary`` section form
     the index page; every other ``##`` section becomes a page whose headings
-    move up one level. Pages are rewritten only when their text changed.
+    move up one level, followed by ``extra[<its heading>]`` if given (the quick
+    run's figures, see ``quick_figures.build``). Pages are rewritten only when
+    their text changed.
     """
+    extra = extra or {}
     text = src.read_text(encoding="utf-8")
     parts = re.split(r"^## ", text, flags=re.M)
     intro, sections = parts[0], parts[1:]
@@ -42,7 +45,7 @@ def split_reproduction(src: Path, out: Path):
             slug += "-2"
         seen.add(slug)
         body = re.sub(r"^#(#+) ", r"\1 ", body, flags=re.M)
-        pages.append((slug, f"# {title.strip()}\n{body}"))
+        pages.append((slug, f"# {title.strip()}\n{body}{extra.get(title.strip(), '')}"))
     toc = "\n".join(slug for slug, _ in pages)
     index = (
         "# Reproduction of the dissertation\n\n"
@@ -150,23 +153,32 @@ def strip_cdn_scripts(app, docname, source):
         )
 
 
+#: Members inherited from scikit-learn that a class page still shows: what a user calls
+#: on a fitted estimator (the parameter and metadata-routing plumbing is left out).
+FOREIGN_MEMBERS_SHOWN = frozenset({"score"})
+
+
 def skip_foreign_members(app, what, name, obj, skip, options):
     """Leave out members a class inherits from scikit-learn / the standard library.
 
-    ``score``, ``get_params`` and the ``set_*_request`` methods are documented by
-    scikit-learn; members defined here without a docstring of their own (an
-    override of ``Executor.submit``, say) are left out too.
+    Members inherited from this project's own classes (``SignalModel.score``,
+    ``SignalModel.rmse``) are shown on every subclass page, and so is scikit-learn's
+    ``score`` (:data:`FOREIGN_MEMBERS_SHOWN`); ``get_params`` and the
+    ``set_*_request`` methods are documented by scikit-learn. Members defined here
+    without a docstring of their own (an override of ``Executor.submit``, say) are
+    left out too.
     """
     if skip or what not in ("class", "exception"):
         return None
     module = _defining_module(obj)
     if module and not module.startswith(_OURS):
-        return True
+        return None if name in FOREIGN_MEMBERS_SHOWN and module.startswith("sklearn") else True
     if callable(obj) and getattr(obj, "__doc__", None) is None:
         return True
     return None
 
 
+_FOREIGN_ROLE = re.compile(r":(?:ref|term|doc):`([^`<]*?)\s*(?:<[^`>]*>)?`")
 _BACKTICKS = re.compile(r"(`+)[^`]*?\1")
 _TRAILING_UNDERSCORE = re.compile(r"(?<![\\\w])([A-Za-z]\w*?)_(?=[\s,;:.)\]]|$)")
 
@@ -194,8 +206,16 @@ def plain_text_docstrings(app, what, name, obj, options, lines):
     * ``|alpha|`` outside backticks is an absolute value, not an RST
       substitution: the bars are escaped;
     * in module docstrings, a class signature wrapped over several lines (a
-      definition-list term) is joined into one line.
+      definition-list term) is joined into one line;
+    * a docstring inherited from scikit-learn keeps the text of its ``:ref:`` and
+      ``:term:`` cross-references (they point into scikit-learn's site) and is
+      otherwise left as scikit-learn wrote it.
     """
+    if what != "module" and _defining_module(obj).startswith("sklearn"):
+        # a docstring inherited from scikit-learn: its cross-references point into
+        # scikit-learn's own site (``:ref:`r2_score```), unresolved here
+        lines[:] = [_FOREIGN_ROLE.sub(r"\1", line) for line in lines]
+        return
     if what == "module":
         joined: list[str] = []
         for line in lines:
