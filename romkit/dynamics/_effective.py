@@ -500,7 +500,9 @@ class EffectiveDynamics(SignalModel):
                 return None
             err = np.concatenate([(p - Ys[i]).ravel() for p, i in zip(pred, held)])
             rmse[f"order{order}"] = float(np.sqrt(np.mean(err**2)))
-        if rmse["order2"] >= rmse["order1"]:
+        # both at round-off of the held-out outputs: nothing to choose between them
+        scale = np.sqrt(np.mean(np.concatenate([Ys[i].ravel() for i in held]) ** 2))
+        if rmse["order2"] >= rmse["order1"] and rmse["order2"] > 1e-9 * scale:
             warnings.warn(
                 OrderWarning(
                     f"order 2 does not predict the {len(held)} held-out maneuvers (every "

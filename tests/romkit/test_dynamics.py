@@ -277,7 +277,7 @@ def test_dual_and_primal_agree_with_ridge():
     sim = volterra_truth(h1, h2)
     U = [RNG.standard_normal((n, 1)) for _ in range(30)]
     Y = [sim(u) for u in U]
-    kw = dict(order=2, ridge=1e-3, tail="mirror", offset=None)
+    kw = dict(order=2, ridge=1e-3, tail="mirror", offset=None, holdout=None)
     primal = EffectiveDynamics(**kw).fit(U, Y)  # 12 unknowns < 30
     assert primal.solver_ == "primal"
     with pytest.warns(IdentifiabilityWarning, match="12 unknown kernel coefficients.*only 8"):
@@ -573,7 +573,9 @@ def test_edv_time_prediction_bounded_and_equal_to_frequency_product():
     n = 32
     U = drifting_multisines(60, n)
     Y = cubic_oscillator(U)
-    ed = EffectiveDynamics(order=2, kernel="step", tail="fit", n_iter=10, ridge=1e-12, causal=False)
+    ed = EffectiveDynamics(
+        order=2, kernel="step", tail="fit", n_iter=10, ridge=1e-12, causal=False, holdout=None
+    )
     ed.fit(U[:, :, None], Y[:, :, None])
     u_test = drifting_multisines(3, n)
     y_test = cubic_oscillator(u_test)
@@ -711,7 +713,8 @@ def test_effective_dynamics_order_warning_from_its_own_holdout():
     assert off.holdout_rmse_ is None
     np.testing.assert_array_equal(off.kernel2_, wh.kernel2_)
     # fewer maneuvers than the hold-out step: nothing to hold out, no check
-    few = EffectiveDynamics(**{**kw, "ridge": 1e-3}).fit(U[:4], Y[:4])
+    with pytest.warns(IdentifiabilityWarning):  # 4 maneuvers, 14 unknowns per bin
+        few = EffectiveDynamics(**{**kw, "ridge": 1e-3}).fit(U[:4], Y[:4])
     assert few.holdout_rmse_ is None
     with pytest.raises(ValueError, match="holdout"):
         EffectiveDynamics(order=2, holdout=1.5).fit(U, Y)
