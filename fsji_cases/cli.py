@@ -8,7 +8,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from fsji_cases.studies import available_studies, study_info
+from fsji_cases import __version__
+from fsji_cases.errors import FoamNotFoundError, OutputInUseError
+from fsji_cases.studies import available_studies, reproduce, run_times, study_info
 
 #: Exit code of a run stopped by Ctrl-C (128 + SIGINT), as shells report it.
 EXIT_INTERRUPTED = 130
@@ -20,8 +22,6 @@ def _version() -> str:
 
         return version("fsji-romkit")
     except PackageNotFoundError:  # running from a source tree
-        from fsji_cases import __version__
-
         return __version__
 
 
@@ -35,8 +35,6 @@ def _fmt_seconds(s: float) -> str:
 
 def _plan(names: list[str], quick: bool) -> list[str]:
     """One line per study with its measured (or, if not measured, estimated) run time."""
-    from fsji_cases.studies import run_times, study_info
-
     times = run_times()
     mode = "quick" if quick else "full"
     total, missing, lines = 0.0, [], []
@@ -142,7 +140,7 @@ SCHEDULER_TIMEOUT = 5
 
 def _make_executor(args):
     """Build the executor of ``--workers`` / ``--scheduler`` (a scheduler must answer soon)."""
-    from romkit.utils import make_executor
+    from romkit.utils import make_executor  # lazy: numpy; `fsji list` / `--version` stay fast
 
     if not args.scheduler:
         return make_executor(args.workers, None)
@@ -197,8 +195,6 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     if args.command == "list":
-        from fsji_cases.studies import study_info
-
         for name in available_studies():
             print(f"{name:12s} {study_info(name)['DESCRIPTION']}")
         return 0
@@ -240,7 +236,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _clean(names: list[str], args) -> int:
-    from fsji_cases.studies._resume import clean_caches
+    from fsji_cases.studies._resume import clean_caches  # lazy: pandas, only `fsji clean`
 
     total = 0
     for name in names:
@@ -253,10 +249,8 @@ def _clean(names: list[str], args) -> int:
 
 
 def _reproduce(names: list[str], args) -> int:
-    from fsji_cases.cfd import FoamNotFoundError
-    from fsji_cases.studies import reproduce
+    # lazy: pandas and numpy, only for a run; `fsji list` / `--version` stay fast
     from fsji_cases.studies._index import write_index
-    from fsji_cases.studies._resume import OutputInUseError
     from romkit.utils import terminate_executor
 
     executor = _make_executor(args)

@@ -3,12 +3,15 @@
 A simulator or a study that must tell "the state left a model's validity range"
 (a stop, or a divergence label) from a genuine bad input catches
 :class:`ModelRangeError` and reads its fields; rewording a message cannot
-change a result.
+change a result. :class:`FoamNotFoundError` (no OpenFOAM for a CFD rerun) and
+:class:`OutputInUseError` (another run holds the output folder) live here too, so
+the command line can catch them without importing the CFD driver or the
+resume machinery.
 """
 
 from __future__ import annotations
 
-__all__ = ["ModelRangeError"]
+__all__ = ["FoamNotFoundError", "ModelRangeError", "OutputInUseError"]
 
 
 class ModelRangeError(ValueError):
@@ -50,3 +53,11 @@ class ModelRangeError(ValueError):
 
 def _rebuild(message, model, quantity, value, low, high):
     return ModelRangeError(message, model=model, quantity=quantity, value=value, low=low, high=high)
+
+
+class FoamNotFoundError(RuntimeError):
+    """OpenFOAM (or foamlib) is not installed; the message says how to install it."""
+
+
+class OutputInUseError(RuntimeError):
+    """Another run holds the lock of the output folder."""

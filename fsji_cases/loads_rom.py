@@ -26,15 +26,14 @@ import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from romkit import ColumnGroupRegressor
+from romkit import ColumnGroupRegressor, Kriging
+from romkit.dynamics import NonlinearCorrection
 from romkit.utils import check_array, check_estimator
 
 __all__ = ["PerOutputKriging", "SteadyLoadsROM", "VaryingOutputs", "ncf_model", "step_responses"]
 
 
 def _default_kriging():
-    from romkit import Kriging
-
     return Kriging(poly=1)
 
 
@@ -295,8 +294,6 @@ def ncf_model(kernel_surrogate, condition, steady, y0, input_ref, delta=None):
     tuple of (StepResponseModel, NonlinearCorrection)
         The linear convolution model (Eq. 6.1) and the corrected one.
     """
-    from romkit.dynamics import NonlinearCorrection
-
     linear = kernel_surrogate.model_at(condition, y0=y0, input_ref=input_ref)
     return linear, NonlinearCorrection(linear, steady, delta=delta).fit()
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from romkit.utils import Interval, check_array, check_positive, check_random_state, check_scalar
+from romkit.validation import mae_peak_to_peak
 
 __all__ = [
     "MSDStudyConfig",
@@ -454,8 +455,6 @@ def record_mae_peak_to_peak(y_true, y_pred) -> float:
     float
         ``mean(|y_pred - y_true|) / ptp(y_true)``.
     """
-    from romkit.validation import mae_peak_to_peak
-
     r = check_array(y_true, "y_true")
     p = check_array(y_pred, "y_pred")
     if p.shape != r.shape:

@@ -51,7 +51,7 @@ import numpy as np
 import pandas as pd
 
 from fsji_cases.cfd import _foam
-from romkit.utils import atomic_to_csv, atomic_write_json, check_positive
+from romkit.utils import SerialExecutor, atomic_to_csv, atomic_write_json, check_positive
 
 R_AIR = 287.05
 _R_UNIVERSAL = 8314.47
@@ -735,8 +735,6 @@ def submit_cases(runner, cases, root, executor=None, *, nice: int = 19) -> list:
     :func:`fsji_cases.cfd._jetswitch.run_jetswitches` use it. Results are in the
     order of ``cases``.
     """
-    from romkit.utils import SerialExecutor
-
     cases = list(cases)
     names = [c.name for c in cases]
     if len(set(names)) != len(names):

@@ -38,6 +38,8 @@ from fsji_cases.cfd._validation import (
     planar_reference,
     vehicle_axisymmetric_case,
 )
+from fsji_cases.vehicle import AeroModel, Vehicle
+from romkit.utils import atomic_write_bytes
 
 #: Planar profile surfaces: (profile, alpha_deg, side), Mach 3.
 PLANAR_SET = (
@@ -203,8 +205,6 @@ def _case_row(r: CaseResult) -> dict:
 
 def build_tables(results: dict[str, list[CaseResult]]) -> dict[str, pd.DataFrame]:
     """Compact tables of a finished database (what ships in ``fsji_cases/cfd/data``)."""
-    from fsji_cases.vehicle import AeroModel, Vehicle
-
     # jet switch / total-BC groups: tables of their own (not CaseResult lists)
     jetswitch_tables = _jetswitch_tables.build_jetswitch_tables(results)
     results = {k: v for k, v in results.items() if k not in _jetswitch_tables.GROUPS}
@@ -344,8 +344,6 @@ def axisym_loads_row(mach, x, p_ratio, models, gamma=1.4) -> dict:
 
 def save_tables(tables: dict[str, pd.DataFrame], folder) -> None:
     """Write the tables as ``<name>.csv.gz`` (atomically) into ``folder``."""
-    from romkit.utils import atomic_write_bytes
-
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     for name, df in tables.items():

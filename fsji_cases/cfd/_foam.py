@@ -21,6 +21,8 @@ import shutil
 import subprocess
 from pathlib import Path
 
+from fsji_cases.errors import FoamNotFoundError
+
 INSTALL_HINT = (
     "OpenFOAM (rhoCentralFoam, blockMesh) was not found. Install it, e.g. on Debian/Ubuntu "
     "`sudo apt-get update && sudo apt-get install openfoam` (v1912 in Debian 12), "
@@ -34,10 +36,6 @@ _CANDIDATES = (
     "/opt/openfoam*/etc/bashrc",
     "/opt/OpenFOAM/OpenFOAM-*/etc/bashrc",
 )
-
-
-class FoamNotFoundError(RuntimeError):
-    """OpenFOAM (or foamlib) is not installed; the message says how to install it."""
 
 
 def _bashrc_candidates() -> list[str]:

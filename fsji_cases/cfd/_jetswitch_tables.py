@@ -33,6 +33,7 @@ from fsji_cases.cfd._slotjet import (
     X_REL,
     model_profile,
 )
+from fsji_cases.jet_interaction import FreeStream, JetConditions, SemiEmpiricalJI, TransientJI
 
 # ------------------------------------------------------------------ compact tables
 #: Stations of the shipped x-t histories (every second X_REL station: even mm, 2 mm apart).
@@ -103,8 +104,6 @@ def switch_tables(results: list[SwitchResult]) -> dict[str, pd.DataFrame]:
         ``jetswitch_history`` (p/p_inf on :data:`HISTORY_X_REL`, times thinned as
         :data:`HISTORY_DENSE` / :data:`HISTORY_STRIDE`).
     """
-    from fsji_cases.jet_interaction import FreeStream, JetConditions, SemiEmpiricalJI
-
     rows, states, forces, hist = [], [], [], []
     for r in results:
         c, b = r.case, r.case.base
@@ -275,8 +274,6 @@ def model_fields(
     ndarray
         ``p/p_inf``, shape ``(len(times), len(x_rel))``.
     """
-    from fsji_cases.jet_interaction import TransientJI
-
     tji = TransientJI(
         upstream_time_factor=upstream_time_factor,
         front_width=MODEL_FRONT_WIDTH,

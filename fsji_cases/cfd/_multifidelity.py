@@ -23,10 +23,14 @@ silenced inside the leave-one-out loop, the errors say how good the fits are.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pandas as pd
 
-from fsji_cases.cfd._slotjet import X_REL, design, model_profile
+from fsji_cases.cfd._slotjet import DESIGN_BOUNDS, X_REL, design, model_profile
+from romkit import CoKriging, Kriging, MultiFidelityPOD, PODSurrogate, ThetaBoundWarning
+from romkit.validation import bootstrap_median_ci
 
 
 def functionals(x_rel=X_REL) -> np.ndarray:
@@ -43,35 +47,19 @@ def functionals(x_rel=X_REL) -> np.ndarray:
 
 
 def _fit_predict(method, Xc, Pc, Xe, Pe, Xt):
-    import warnings
-
-    from romkit import CoKriging, Kriging, MultiFidelityPOD, PODSurrogate
-
     with warnings.catch_warnings():
         # 7-point designs: theta often ends on a bound (said in the docstring)
-        from romkit import ThetaBoundWarning
-
         warnings.simplefilter("ignore", ThetaBoundWarning)
-        return _fit_predict_inner(
-            method, Xc, Pc, Xe, Pe, Xt, CoKriging, Kriging, MultiFidelityPOD, PODSurrogate
-        )
-
-
-def _fit_predict_inner(
-    method, Xc, Pc, Xe, Pe, Xt, CoKriging, Kriging, MultiFidelityPOD, PODSurrogate
-):
-    if method == "kriging":
-        m = PODSurrogate(regressor=Kriging(poly=0))
-        return m.fit(Xe, Pe).predict(Xt)
-    if method == "fused":
-        m = MultiFidelityPOD(cokriging=CoKriging(rho="ls", poly=0, poly_diff=0))
-        return m.fit(Xc, Pc, Xe, Pe).predict(Xt)
+        if method == "kriging":
+            m = PODSurrogate(regressor=Kriging(poly=0))
+            return m.fit(Xe, Pe).predict(Xt)
+        if method == "fused":
+            m = MultiFidelityPOD(cokriging=CoKriging(rho="ls", poly=0, poly_diff=0))
+            return m.fit(Xc, Pc, Xe, Pe).predict(Xt)
     raise ValueError(f"unknown method {method!r}")
 
 
 def _normalize(X):
-    from fsji_cases.cfd._slotjet import DESIGN_BOUNDS
-
     lo = np.array([v[0] for v in DESIGN_BOUNDS.values()])
     hi = np.array([v[1] for v in DESIGN_BOUNDS.values()])
     return (np.asarray(X, float) - lo) / (hi - lo)
@@ -151,8 +139,6 @@ def loo_study(X_exp, P_exp, *, n_cheap: int = 200, seed: int = 7):
 
 def ci_table(errors: pd.DataFrame, *, level: float = 0.95) -> pd.DataFrame:
     """Median error and bootstrap interval per method and metric (Table 4.2 layout)."""
-    from romkit.validation import bootstrap_median_ci
-
     frames = []
     for method, d in errors.groupby("method", sort=False):
         ci = bootstrap_median_ci(

@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from fsji_cases.cfd._cases import R_AIR, JetSlot, WallCase
+from fsji_cases.jet_interaction import FreeStream, JetConditions, SemiEmpiricalJI
 
 #: Slot-jet expensive design: Latin-hypercube size and seed; flow-through times
 #: (the laminar separation creeps upstream for ~5 passages, measured).
@@ -129,8 +130,6 @@ def cfd_profile(wall, x_rel=X_REL) -> np.ndarray:
 
 def model_profile(mach: float, pr: float, width: float, x_rel=X_REL, model=None) -> np.ndarray:
     """Cheap level: the semi-empirical JI centreline profile ``p/p_inf`` (2-D use, slot width)."""
-    from fsji_cases.jet_interaction import FreeStream, JetConditions, SemiEmpiricalJI
-
     model = SemiEmpiricalJI() if model is None else model
     flow = FreeStream(mach, P_INF_JET, T_INF_JET)
     jet = JetConditions.from_pressure_ratio(pr, P_INF_JET, T0_JET, width)

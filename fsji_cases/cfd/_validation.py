@@ -28,6 +28,7 @@ import pandas as pd
 
 from fsji_cases import gasdynamics as gd
 from fsji_cases.cfd._cases import WallCase
+from fsji_cases.vehicle import AeroModel, Vehicle
 
 #: Free stream of the validation cases: 21.3 km standard atmosphere (the vehicle's
 #: design point). In inviscid flow p/p_inf depends only on Mach and gamma.
@@ -96,8 +97,6 @@ def panel_kernel_ratio(mach, theta, windward="shock-expansion", gamma=1.4) -> np
     3-D panel model) with ``windward`` = "shock-expansion" (tangent wedge) or
     "tangent-cone"; leeward inclinations get the Prandtl-Meyer expansion.
     """
-    from fsji_cases.vehicle import AeroModel, Vehicle
-
     model = AeroModel(Vehicle.baseline(), n_x=6, n_phi=4, windward=windward)
     return model.steady_pressure_ratio(mach, np.asarray(theta, dtype=float), gamma)
 
@@ -125,8 +124,6 @@ def ogive_outline(vehicle=None, n: int = 81, length: float | None = None):
     x, r : ndarray
         The last nose point is the ogive-cylinder junction.
     """
-    from fsji_cases.vehicle import Vehicle
-
     v = Vehicle.baseline() if vehicle is None else vehicle
     ln = v.nose_length
     length = 2.0 * ln if length is None else float(length)
@@ -188,8 +185,6 @@ def planar_profile_case(
         breaks = ()
         tip = half_angle_deg
     elif profile == "ogive":
-        from fsji_cases.vehicle import Vehicle
-
         v = Vehicle.baseline()
         x, y = ogive_outline(v)
         breaks = (float(v.nose_length),)
@@ -279,8 +274,6 @@ def vehicle_axisymmetric_case(
     break at the ogive-cylinder and cylinder-flare junctions, the nose block holds
     three times the cell density of the rest (as the panel mesh does).
     """
-    from fsji_cases.vehicle import Vehicle
-
     v = Vehicle.baseline() if vehicle is None else vehicle
     ln, xf, length = v.nose_length, v.flare_start, v.length
     s = np.linspace(0.0, 1.0, 60)

@@ -244,6 +244,7 @@ def reproduce(name: str, out_dir, *, quick: bool = False, executor=None, **optio
     are not printed but collected: :attr:`StudyReport.warnings` has one entry per
     kind, and ``out_dir/warnings.csv`` the same table.
     """
+    # lazy: numpy and pandas; the CLI imports this package for `fsji list` / `--version`
     from fsji_cases.studies._resume import recording_stores, reused_count, study_lock
     from fsji_cases.studies._warnings import collecting, summarize, write_table
     from romkit.utils import atomic_write_json

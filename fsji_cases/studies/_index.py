@@ -19,6 +19,8 @@ import numpy as np
 import pandas as pd
 
 from fsji_cases.studies import CACHE_DIR, LAST_RUN, STUDIES, load_study
+from fsji_cases.studies._warnings import WARNINGS_FILE
+from romkit.utils import atomic_write_text
 
 __all__ = ["dissertation_number", "write_index"]
 
@@ -88,8 +90,6 @@ def _cell(text) -> str:
 
 
 def _caption(captions: dict, rel: str) -> str:
-    from fsji_cases.studies._warnings import WARNINGS_FILE
-
     if rel == WARNINGS_FILE:  # every study writes it (see reproduce)
         return "warnings the run raised, one row per kind: count, what it means, where"
     for pattern, text in captions.items():
@@ -236,8 +236,6 @@ def write_index(out_root) -> Path:
     pathlib.Path
         The index file.
     """
-    from romkit.utils import atomic_write_text
-
     out_root = Path(out_root)
     lines = [
         "# Reproduced results",

@@ -39,11 +39,18 @@ from pathlib import Path
 
 import pandas as pd
 
+import fsji_cases
+import romkit
+from fsji_cases.errors import OutputInUseError
+from fsji_cases.studies._progress import progress_bar
+from fsji_cases.studies._warnings import RecordingTask, reemit
 from romkit.utils import (
     atomic_save_npz,
     atomic_to_csv,
+    atomic_write_bytes,
     atomic_write_json,
     atomic_write_text,
+    executor_map,
 )
 
 __all__ = [
@@ -74,10 +81,6 @@ class PieceWarning(UserWarning):
     """A cached piece was incomplete or corrupt and is recomputed."""
 
 
-class OutputInUseError(RuntimeError):
-    """Another run holds the lock of the output folder."""
-
-
 def reused_count() -> int:
     """Return the number of cached pieces reused by :class:`PieceStore` objects in this process.
 
@@ -102,9 +105,6 @@ def code_digest() -> str:
     are hashed (an edited comment also starts new folders; ``fsji clean`` removes
     the old ones).
     """
-    import fsji_cases
-    import romkit
-
     h = hashlib.sha256()
     for pkg in (fsji_cases, romkit):
         root = Path(pkg.__file__).resolve().parent
@@ -274,8 +274,6 @@ class PieceStore:
         elif p.suffix == ".npz":
             atomic_save_npz(p, **obj)
         else:
-            from romkit.utils import atomic_write_bytes
-
             atomic_write_bytes(p, obj)
         digest, size = _digest(p)
         atomic_write_text(c, f"{digest} {size}\n")
@@ -349,9 +347,6 @@ class PieceStore:
         list
             One result per task, in the order of ``tasks``.
         """
-        from fsji_cases.studies._warnings import RecordingTask, reemit
-        from romkit.utils import executor_map
-
         tasks, names = list(tasks), list(names)
         if len(tasks) != len(names):
             raise ValueError(
@@ -411,8 +406,6 @@ class PieceStore:
             if desc is None:
                 executor_map(task, items, executor, on_result=arrived)
             else:
-                from fsji_cases.studies._progress import progress_bar
-
                 with progress_bar(len(todo), desc, unit=unit) as bar:
                     executor_map(task, items, executor, on_result=arrived, progress=bar.update)
         return results

@@ -31,8 +31,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from fsji_cases.errors import ModelRangeError
 from fsji_cases.studies._resume import PieceStore
 from fsji_cases.vehicle.builder import VEHICLE_NAMES, vehicle_model
+from fsji_cases.vehicle.flight import (
+    FlightLimitWarning,
+    FlightSimulationError,
+    FlightSimulator,
+    RectangularPulse,
+)
+from fsji_cases.vehicle.structure import f1_for_stiffness_percent
 from romkit.stability import arma_stability, dmd_stability
 from romkit.utils import SerialExecutor
 
@@ -137,8 +145,6 @@ QUICK = SimSettings(t_end=0.5, dt=1.0e-3, output_every=2, n_modes=2, n_x=20, n_p
 
 def f1_hz(stiffness_pct: float) -> float:
     """First bending frequency (Hz) for a stiffness in % of baseline (Table 7.4)."""
-    from fsji_cases.vehicle.structure import f1_for_stiffness_percent
-
     return f1_for_stiffness_percent(stiffness_pct, base_hz=F1_AT_100_PCT)
 
 
@@ -154,9 +160,6 @@ def _diverged(exc: Exception) -> bool:
     (a :class:`~fsji_cases.errors.ModelRangeError` on a state quantity; a Mach
     number below the aero range is a bad start, not a divergence).
     """
-    from fsji_cases.errors import ModelRangeError
-    from fsji_cases.vehicle.flight import FlightSimulationError
-
     if isinstance(exc, FlightSimulationError):
         return True
     return isinstance(exc, ModelRangeError) and exc.quantity in ("altitude", "alpha")
@@ -180,8 +183,6 @@ def simulate_pair(vehicle_name: str, altitude_km: float, mach: float, stiffness_
         blew up (non-finite, or out of the models' range within one step) is
         ``None`` with the note.
     """
-    from fsji_cases.vehicle.flight import FlightLimitWarning, FlightSimulator, RectangularPulse
-
     veh, modes, aero = _model(vehicle_name, f1_hz(stiffness_pct), s.n_modes, s.n_x, s.n_phi)
     pulse = RectangularPulse(
         force=s.pulse_force, x=s.pulse_x, t_start=s.pulse_start, duration=s.pulse_duration

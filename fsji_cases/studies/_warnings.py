@@ -18,6 +18,8 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from romkit.utils import atomic_to_csv
+
 #: File name of the warning table in a study's output folder.
 WARNINGS_FILE = "warnings.csv"
 
@@ -224,8 +226,6 @@ def write_table(kinds: list[WarningKind], out_dir) -> Path:
     Into ``out_dir``; one row per kind, header only when the run raised none.
     """
     import pandas as pd
-
-    from romkit.utils import atomic_to_csv
 
     df = pd.DataFrame(
         {

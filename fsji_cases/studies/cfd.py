@@ -61,6 +61,7 @@ from fsji_cases.cfd import (
     INSTALL_HINT,
     P_INF_JET,
     FoamNotFoundError,
+    body3d_study,
     build_tables,
     ci_table,
     foam_available,
@@ -70,10 +71,12 @@ from fsji_cases.cfd import (
     load_shipped,
     loo_study,
     observed_order,
+    rerun_body3d,
     run_database,
     save_tables,
     separation_onset,
 )
+from fsji_cases.vehicle import Vehicle
 from romkit.utils import atomic_to_csv
 
 DESCRIPTION = (
@@ -192,8 +195,6 @@ def planar_errors(surface: pd.DataFrame) -> pd.DataFrame:
 
 def axisym_errors(surface: pd.DataFrame) -> pd.DataFrame:
     """RMS relative error of the panel kernels against CFD on nose, cylinder and flare."""
-    from fsji_cases.vehicle import Vehicle
-
     v = Vehicle.baseline()
     parts = {
         "nose": (0.02 * v.nose_length, v.nose_length),
@@ -305,8 +306,6 @@ def body3d_tables(out_dir: Path, executor=None, *, rerun: bool = False, quick: b
     (:func:`fsji_cases.cfd.body3d_study`) is evaluated now, so the comparison follows
     the model.
     """
-    from fsji_cases.cfd import body3d_study, rerun_body3d, save_tables
-
     raw = None
     if rerun:
         raw = rerun_body3d(out_dir / "cache" / "cfd_cases", executor, quick=quick)

@@ -28,8 +28,23 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from fsji_cases.jet_interaction import (
+    FlowStraighteningProfile,
+    JetInteractionModifier,
+    MomentumEnergy,
+    SemiEmpiricalJI,
+    ThrustEnergy,
+    amplification_factors,
+    fit_linear_svm,
+    flat_plate_case,
+    flat_plate_distributions,
+    flat_plate_summary,
+)
 from fsji_cases.studies._resume import PieceStore
+from fsji_cases.vehicle.aero import AeroModel
+from fsji_cases.vehicle.atmosphere import atmosphere
 from fsji_cases.vehicle.builder import vehicle_model
+from fsji_cases.vehicle.flight import FlightLimitWarning, FlightSimulator, JetPressureSchedule
 from romkit.utils import atomic_to_csv, atomic_write_bytes
 
 DESCRIPTION = (
@@ -125,15 +140,6 @@ def _table(store: PieceStore, out_dir: Path, name: str, make) -> pd.DataFrame:
 # ----------------------------------------------------------------- part 2
 def flat_plate_tables(out_dir: Path, *, quick: bool = False) -> dict[str, pd.DataFrame]:
     """Tables of the flat-plate verification (Sec. 4.1); cached in ``out_dir/cache``."""
-    from fsji_cases.jet_interaction import (
-        MomentumEnergy,
-        SemiEmpiricalJI,
-        ThrustEnergy,
-        flat_plate_case,
-        flat_plate_distributions,
-        flat_plate_summary,
-    )
-
     st = settings(quick)
     store = PieceStore(out_dir, st)
     tables = {}
@@ -216,8 +222,6 @@ def _vehicle_aero(name: str, n_x: int, n_phi: int):
 def _amplification_task(task) -> list[dict]:
     """One vehicle and angle of attack over all deflections and jet pressures (picklable)."""
     name, alpha_deg, tips, p0s, n_x, n_phi = task
-    from fsji_cases.jet_interaction import amplification_factors
-    from fsji_cases.vehicle.atmosphere import atmosphere
 
     veh, modes, aero = _vehicle_aero(name, n_x, n_phi)
     atm = atmosphere(AMP_ALTITUDE)
@@ -265,13 +269,6 @@ def _amplification_task(task) -> list[dict]:
 
 
 def _sensitivity_variants() -> dict:
-    from fsji_cases.jet_interaction import (
-        FlowStraighteningProfile,
-        JetInteractionModifier,
-        SemiEmpiricalJI,
-        ThrustEnergy,
-    )
-
     return {
         "default": JetInteractionModifier(),
         "free-stream conditions (no local p_1, M_1)": JetInteractionModifier(
@@ -293,10 +290,6 @@ def _sensitivity_variants() -> dict:
 
 def amplification_sensitivity(quick: bool) -> pd.DataFrame:
     """K_F at a few angles of attack (undeformed, 1 MPa) for each modelling choice."""
-    from fsji_cases.jet_interaction import amplification_factors
-    from fsji_cases.vehicle.aero import AeroModel
-    from fsji_cases.vehicle.atmosphere import atmosphere
-
     g = amplification_grid(quick)
     atm = atmosphere(AMP_ALTITUDE)
     p, T = float(atm.pressure), float(atm.temperature)
@@ -331,8 +324,6 @@ def amplification_sensitivity(quick: bool) -> pd.DataFrame:
 
 def svm_table(amp: pd.DataFrame) -> pd.DataFrame:
     """Linear-SVM boundaries (K > 1 vs K < 1) of every amplification factor, raw units."""
-    from fsji_cases.jet_interaction import fit_linear_svm
-
     rows = []
     for (name,), df in amp.groupby(["vehicle"]):
         for col in K_COLUMNS:
@@ -425,8 +416,6 @@ def flight_settings(quick: bool) -> dict:
 def _flight_task(spec) -> pd.DataFrame:
     """One Table 4.4 flight (picklable): ``(kind, combo, settings)``."""
     import warnings
-
-    from fsji_cases.vehicle.flight import FlightLimitWarning, FlightSimulator, JetPressureSchedule
 
     kind, combo, st = spec
     opts = FLIGHT_COMBOS[combo]

@@ -60,6 +60,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from fsji_cases.studies._resume import PieceStore
+from romkit import Kriging, PODBasis, PODSurrogate
+from romkit.sampling import latin_hypercube
+from romkit.utils import atomic_to_csv
+from romkit.validation import (
+    bootstrap_median_ci,
+    leave_one_out,
+    normalized_l2_error,
+    relative_error,
+)
+
 DESCRIPTION = (
     "Kriging + closed-form leave-one-out on an analytic pressure field: POD surrogate, "
     "bootstrap median CIs (Table 4.2/6.4 shape; demonstration, not a dissertation number)"
@@ -149,10 +160,6 @@ def functionals(n_s: int, n_phi: int) -> np.ndarray:
 # --------------------------------------------------------------------------
 def _run_piece(task: dict) -> dict:
     """Fit the POD + Kriging surrogate for one design size; LOO and hold-out errors."""
-    from romkit import Kriging, PODBasis, PODSurrogate
-    from romkit.sampling import latin_hypercube
-    from romkit.validation import leave_one_out, normalized_l2_error, relative_error
-
     n, cfg = task["n_train"], task["config"]
     n_s, n_phi = cfg["n_s"], cfg["n_phi"]
     X = latin_hypercube(n, BOUNDS, optimization="maximin", random_state=1000 + n)
@@ -228,10 +235,6 @@ def run(out_dir: Path, *, quick: bool = False, executor=None) -> dict[str, pd.Da
     dict of str to pandas.DataFrame
         ``loo_errors``, ``loo_median_ci``, ``holdout``, ``energy_ratio``.
     """
-    from fsji_cases.studies._resume import PieceStore
-    from romkit.utils import atomic_to_csv
-    from romkit.validation import bootstrap_median_ci
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     st = settings(quick)

@@ -60,8 +60,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from fsji_cases.jet_interaction import TransientJI
 from fsji_cases.studies._resume import PieceStore
+from fsji_cases.vehicle import atmosphere
+from fsji_cases.vehicle.aero3d import jet_thrust_loads
 from fsji_cases.vehicle.builder import vehicle_model
+from fsji_cases.vehicle.unsteady import UnsteadyLoads
 from romkit.utils import atomic_to_csv
 
 DESCRIPTION = (
@@ -225,8 +229,6 @@ def step_case(name, vehicle="baseline", *, alpha=0.0, tip=0.0, jet=0.0, **base):
 
 
 def _thrust_coefficients(model, p0, alpha, p_inf, qdyn):
-    from fsji_cases.vehicle.aero3d import jet_thrust_loads
-
     if p0 == 0:
         return 0.0, 0.0
     f, m = jet_thrust_loads(model, {"attitude": p0}, p_inf)
@@ -237,12 +239,8 @@ def _thrust_coefficients(model, p0, alpha, p_inf, qdyn):
 
 def simulate_case(spec: dict, st: SensitivitySettings) -> pd.DataFrame:
     """Simulate one case (step, sinusoid or pulse train) and return its load history."""
-    from fsji_cases.vehicle import atmosphere
-    from fsji_cases.vehicle.unsteady import UnsteadyLoads
-
     model = _model(spec["vehicle"], st)
     memory = spec.get("memory", True)
-    from fsji_cases.jet_interaction import TransientJI
 
     tji = TransientJI(upstream_time_factor=st.upstream_time_factor) if memory else None
     sim = UnsteadyLoads(model, memory=memory, jet_transient=tji)

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from fsji_cases.vehicle.aero import JetState
 from fsji_cases.vehicle.atmosphere import atmosphere_fast
 
 __all__ = [
@@ -50,12 +51,6 @@ class PointForce:
     normal: float
     axial: float = 0.0
     name: str = "jet"
-
-
-def _jet_state_class():
-    from fsji_cases.vehicle.aero import JetState
-
-    return JetState
 
 
 def ideal_jet_thrust(jet, p_inf: float) -> tuple[float, float]:
@@ -256,8 +251,9 @@ class JetPressureSchedule:
         """Return the active jets at time ``t``."""
         end = math.inf if self.duration is None else self.t_start + self.duration
         if self.t_start <= t < end:
-            js = _jet_state_class()
-            return [js(self.nozzle, self.pressure_ratio * self.p_ref, self.T0, gamma=self.gamma)]
+            return [
+                JetState(self.nozzle, self.pressure_ratio * self.p_ref, self.T0, gamma=self.gamma)
+            ]
         return []
 
 

@@ -292,13 +292,13 @@ def test_cli_unwritable_out_is_one_line(tmp_path, capsys):
 
 
 def test_cli_ctrl_c_is_one_line_and_exit_130(tmp_path, monkeypatch, capsys):
-    import fsji_cases.studies as studies
+    import fsji_cases.cli as cli
     from fsji_cases.cli import main
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(studies, "reproduce", interrupted)
+    monkeypatch.setattr(cli, "reproduce", interrupted)
     assert main(["reproduce", "kriging", "--out", str(tmp_path)]) == 130
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["fsji: interrupted; rerun the same command to resume"]

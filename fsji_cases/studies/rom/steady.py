@@ -17,7 +17,7 @@ import pandas as pd
 
 import romkit
 from fsji_cases.envelope import FSJI_INPUTS, fsji_clustered_sample
-from fsji_cases.loads_rom import PerOutputKriging, SteadyLoadsROM
+from fsji_cases.loads_rom import PerOutputKriging, SteadyLoadsROM, VaryingOutputs
 from fsji_cases.studies.rom.config import SOURCE_NOTE, Settings, kriging, piece_store
 from fsji_cases.studies.rom.truth import SteadyTruth, steady_task, steady_truth
 from romkit import PODBasis, PODSurrogate
@@ -121,8 +121,6 @@ def register_model_types():
     as a label of the fixed table ``{"cp": None, "log_pq": (to_log_pq, from_log_pq)}``.
     Idempotent. Returns ``SteadyLoadsROM`` (the class a model file must hold).
     """
-    from fsji_cases.loads_rom import PerOutputKriging, SteadyLoadsROM, VaryingOutputs
-
     romkit.register_model_type(
         PerOutputKriging,
         {
