@@ -7,14 +7,13 @@ import copy
 import numpy as np
 from sklearn.base import BaseEstimator, MultiOutputMixin, RegressorMixin, clone
 from sklearn.utils.metaestimators import available_if
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import check_is_fitted
 
+from romkit._multioutput import validate_fit_data, validate_predict_data
 from romkit.utils import (
     Interval,
     Options,
     check_estimator,
-    check_numeric,
-    check_same_rows,
     check_scalar,
 )
 
@@ -158,13 +157,8 @@ class ColumnGroupRegressor(MultiOutputMixin, RegressorMixin, BaseEstimator):
         -------
         self
         """
-        check_same_rows(check_numeric(X, "X"), check_numeric(y, "y"))
-        X, y = validate_data(
-            self, X, y, multi_output=True, y_numeric=True, dtype=np.float64, ensure_min_samples=2
-        )
+        X, Y = validate_fit_data(self, X, y)
         base = self._base()
-        self._single = np.ndim(y) == 1
-        Y = np.asarray(y, dtype=float).reshape(X.shape[0], -1)
         self.groups_ = self._groups(Y)
         self.estimators_ = [
             clone(base).fit(X, Y[:, g[0]] if g.size == 1 else Y[:, g]) for g in self.groups_
@@ -197,10 +191,7 @@ class ColumnGroupRegressor(MultiOutputMixin, RegressorMixin, BaseEstimator):
         numpy.ndarray of shape (n, n_outputs) (``(n,)`` for a 1-D training ``y``)
         numpy.ndarray, same shape, only with ``return_std``
         """
-        check_is_fitted(self)
-        return_std = check_scalar(return_std, "return_std", "boolean", owner=type(self).__name__)
-        check_numeric(X, "X")
-        X = validate_data(self, X, reset=False, dtype=np.float64)
+        X, return_std = validate_predict_data(self, X, return_std, owner=type(self).__name__)
         if not return_std:
             return self._gather([e.predict(X) for e in self.estimators_])
         outs = [e.predict(X, return_std=True) for e in self.estimators_]

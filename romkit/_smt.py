@@ -12,9 +12,8 @@ import io
 
 import numpy as np
 from sklearn.base import BaseEstimator, MultiOutputMixin, RegressorMixin
-from sklearn.utils.validation import check_is_fitted, validate_data
 
-from romkit.utils import check_numeric, check_same_rows, check_scalar
+from romkit._multioutput import validate_fit_data, validate_predict_data
 
 __all__ = ["SMTRegressor"]
 
@@ -130,13 +129,8 @@ class SMTRegressor(MultiOutputMixin, RegressorMixin, BaseEstimator):
         -------
         self
         """
-        check_same_rows(check_numeric(X, "X"), check_numeric(y, "y"))
-        X, y = validate_data(
-            self, X, y, multi_output=True, y_numeric=True, dtype=np.float64, ensure_min_samples=2
-        )
+        X, Y = validate_fit_data(self, X, y)
         model = self._build()
-        self._single = np.ndim(y) == 1
-        Y = np.asarray(y, dtype=float).reshape(X.shape[0], -1)
         model.set_training_values(X, Y)
         with contextlib.redirect_stdout(io.StringIO()):
             model.train()
@@ -158,10 +152,7 @@ class SMTRegressor(MultiOutputMixin, RegressorMixin, BaseEstimator):
         mean : ndarray of shape (n,) or (n, n_outputs)
         std : ndarray, same shape, only when ``return_std`` is True
         """
-        check_is_fitted(self)
-        return_std = check_scalar(return_std, "return_std", "boolean", owner="SMTRegressor.predict")
-        check_numeric(X, "X")
-        X = validate_data(self, X, reset=False, dtype=np.float64)
+        X, return_std = validate_predict_data(self, X, return_std, owner="SMTRegressor.predict")
         mean = np.asarray(self.model_.predict_values(X), dtype=float)
         if self._single:
             mean = mean[:, 0]
