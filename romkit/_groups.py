@@ -17,7 +17,12 @@ from romkit.utils import (
     check_scalar,
 )
 
-__all__ = ["ColumnGroupRegressor", "check_groups"]
+__all__ = ["ColumnGroupRegressor", "check_groups", "group_modes"]
+
+#: ``mode_groups="auto"``: at most this many groups of modes ...
+AUTO_MAX_GROUPS = 8
+#: ... each spanning at most this factor in amplitude variance
+GROUP_VARIANCE_RATIO = 3.0
 
 
 def check_groups(groups, n_outputs: int, owner: str = "ColumnGroupRegressor") -> list[np.ndarray]:
@@ -61,6 +66,51 @@ def check_groups(groups, n_outputs: int, owner: str = "ColumnGroupRegressor") ->
     return out
 
 
+def group_modes(amplitudes, mode_groups="auto") -> list[np.ndarray]:
+    """Split modal amplitudes into groups of similar energy, each fitted by its own regressor.
+
+    The modes are sorted by the variance of their amplitudes over the training
+    samples and cut into consecutive groups whose variances lie within a
+    factor :data:`GROUP_VARIANCE_RATIO` of the group's first mode; the last
+    allowed group takes all remaining modes. With a Kriging regressor each
+    group gets its own correlation model: the dominant modes no longer share
+    the theta that the many low-energy modes (each normalized to unit
+    variance) pull towards noise, and modes of similar energy still share one
+    fit. On the 5-D field benchmark (``benchmarks/bench_cokriging.py
+    --field-defaults --quick``) this reached 1.13x (MultiFidelityPOD) and
+    0.96x (PODSurrogate) the field error of one model per mode at 6.0x and
+    4.3x the cost of one shared fit; one shared model had 7.9x and 18.6x the
+    per-mode error.
+
+    Parameters
+    ----------
+    amplitudes : numpy.ndarray of shape (n_samples, n_modes)
+        Modal amplitudes in field units (scaled, ``PODBasis.transform``).
+    mode_groups : "auto", "separate" or int >= 1
+        Largest number of groups (``"auto"``: :data:`AUTO_MAX_GROUPS`; ``1``:
+        all modes in one group); ``"separate"``: one group per mode.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        Column indices (ascending) per group, most energetic group first.
+    """
+    m = amplitudes.shape[1]
+    if mode_groups == "separate":
+        return [np.array([j]) for j in range(m)]
+    max_groups = AUTO_MAX_GROUPS if mode_groups == "auto" else int(mode_groups)
+    var = np.var(amplitudes, axis=0)
+    order = np.argsort(-var, kind="stable")
+    groups, chunk = [], []
+    for j in order:
+        if chunk and len(groups) < max_groups - 1 and var[j] * GROUP_VARIANCE_RATIO < var[chunk[0]]:
+            groups.append(np.sort(np.array(chunk)))
+            chunk = []
+        chunk.append(j)
+    groups.append(np.sort(np.array(chunk)))
+    return groups
+
+
 def _has_loo(self) -> bool:
     ests = getattr(self, "estimators_", None)
     if ests is not None:
@@ -89,7 +139,7 @@ class ColumnGroupRegressor(MultiOutputMixin, RegressorMixin, BaseEstimator):
     groups : "separate", "auto", int >= 1 or sequence of sequences of int, default "separate"
         ``"separate"``: one regressor per column; ``"auto"`` or an int: at most
         8 (or that many) groups of columns of similar variance
-        (:func:`romkit._pod.group_modes`); a sequence: explicit column indices
+        (:func:`romkit._groups.group_modes`); a sequence: explicit column indices
         per group, covering every column exactly once.
 
     Attributes
@@ -131,8 +181,6 @@ class ColumnGroupRegressor(MultiOutputMixin, RegressorMixin, BaseEstimator):
         return self.regressor
 
     def _groups(self, Y) -> list[np.ndarray]:
-        from romkit._pod import group_modes
-
         g = self.groups
         if isinstance(g, str) or isinstance(g, int | np.integer) and not isinstance(g, bool):
             allowed = [Options(("separate", "auto")), Interval(int, 1, None)]
