@@ -65,6 +65,10 @@ Adopting the protocol in a study (checklist)
    column is listed there as the study's checked claims.
 5. Extra keyword options of ``run`` (e.g. ``rerun`` of ``cfd``) pass through
    :func:`reproduce`.
+6. Imports go at the top of the study module: it is imported only to run (``fsji
+   list`` reads the constants of 4 without importing it), so nothing is gained by
+   importing inside functions; ``tests/test_architecture.py`` lists the few lazy
+   imports of the package and fails on a new one.
 """
 
 from __future__ import annotations

@@ -42,6 +42,7 @@ import pandas as pd
 import fsji_cases
 import romkit
 from fsji_cases.errors import OutputInUseError
+from fsji_cases.studies import CACHE_DIR
 from fsji_cases.studies._progress import progress_bar
 from fsji_cases.studies._warnings import RecordingTask, reemit
 from romkit.utils import (
@@ -67,8 +68,6 @@ __all__ = [
     "study_lock",
 ]
 
-#: Name of the subfolder of a study's output folder that holds all caches.
-CACHE_DIR = "cache"  # same as fsji_cases.studies.CACHE_DIR
 _CHECK_SUFFIX = ".sha256"
 _REUSED = [0]
 #: store folders opened in this process (recorded per run for ``fsji clean``)
