@@ -65,6 +65,10 @@ Adopting the protocol in a study (checklist)
    column is listed there as the study's checked claims.
 5. Extra keyword options of ``run`` (e.g. ``rerun`` of ``cfd``) pass through
    :func:`reproduce`.
+6. Imports go at the top of the study module: it is imported only to run (``fsji
+   list`` reads the constants of 4 without importing it), so nothing is gained by
+   importing inside functions; ``tests/test_architecture.py`` lists the few lazy
+   imports of the package and fails on a new one.
 """
 
 from __future__ import annotations
@@ -245,6 +249,7 @@ def reproduce(name: str, out_dir, *, quick: bool = False, executor=None, **optio
     are not printed but collected: :attr:`StudyReport.warnings` has one entry per
     kind, and ``out_dir/warnings.csv`` the same table.
     """
+    # lazy: numpy and pandas; the CLI imports this package for `fsji list` / `--version`
     from fsji_cases.studies._resume import recording_stores, reused_count, study_lock
     from fsji_cases.studies._warnings import collecting, summarize, write_table
     from romkit.utils import atomic_write_json

@@ -39,11 +39,19 @@ from pathlib import Path
 
 import pandas as pd
 
+import fsji_cases
+import romkit
+from fsji_cases.errors import OutputInUseError
+from fsji_cases.studies import CACHE_DIR
+from fsji_cases.studies._progress import progress_bar
+from fsji_cases.studies._warnings import RecordingTask, reemit
 from romkit.utils import (
     atomic_save_npz,
     atomic_to_csv,
+    atomic_write_bytes,
     atomic_write_json,
     atomic_write_text,
+    executor_map,
 )
 
 __all__ = [
@@ -60,8 +68,6 @@ __all__ = [
     "study_lock",
 ]
 
-#: Name of the subfolder of a study's output folder that holds all caches.
-CACHE_DIR = "cache"  # same as fsji_cases.studies.CACHE_DIR
 _CHECK_SUFFIX = ".sha256"
 _REUSED = [0]
 #: store folders opened in this process (recorded per run for ``fsji clean``)
@@ -72,10 +78,6 @@ STORES_RECORD = "stores.json"
 
 class PieceWarning(UserWarning):
     """A cached piece was incomplete or corrupt and is recomputed."""
-
-
-class OutputInUseError(RuntimeError):
-    """Another run holds the lock of the output folder."""
 
 
 def reused_count() -> int:
@@ -102,9 +104,6 @@ def code_digest() -> str:
     are hashed (an edited comment also starts new folders; ``fsji clean`` removes
     the old ones).
     """
-    import fsji_cases
-    import romkit
-
     h = hashlib.sha256()
     for pkg in (fsji_cases, romkit):
         root = Path(pkg.__file__).resolve().parent
@@ -274,8 +273,6 @@ class PieceStore:
         elif p.suffix == ".npz":
             atomic_save_npz(p, **obj)
         else:
-            from romkit.utils import atomic_write_bytes
-
             atomic_write_bytes(p, obj)
         digest, size = _digest(p)
         atomic_write_text(c, f"{digest} {size}\n")
@@ -349,9 +346,6 @@ class PieceStore:
         list
             One result per task, in the order of ``tasks``.
         """
-        from fsji_cases.studies._warnings import RecordingTask, reemit
-        from romkit.utils import executor_map
-
         tasks, names = list(tasks), list(names)
         if len(tasks) != len(names):
             raise ValueError(
@@ -411,8 +405,6 @@ class PieceStore:
             if desc is None:
                 executor_map(task, items, executor, on_result=arrived)
             else:
-                from fsji_cases.studies._progress import progress_bar
-
                 with progress_bar(len(todo), desc, unit=unit) as bar:
                     executor_map(task, items, executor, on_result=arrived, progress=bar.update)
         return results
