@@ -436,15 +436,7 @@ class AeroModel3D(AeroModel):
                 f"(with incidence={self.incidence!r} a body panel's pressure depends on its "
                 "body slope; incidence='local-inclination' has panel-independent kernels)."
             )
-        s = sin_d[..., :nb]
-        ratio = self._body_ratio(mach, gamma)
-        if self.incidence == "newtonian-increment":
-            pitot = _pitot_ratio(mach, gamma)
-            sp = np.maximum(s, 0.0)
-            ratio = np.minimum(ratio + (pitot - 1.0) * (sp * sp - self._sin_body_plus2), pitot)
-        else:  # slender-body: Cp increment 4 sin(delta_0) (sin delta - sin delta_0)
-            ratio = ratio + 2.0 * gamma * mach * mach * self._sin_body * (s - self._sin_body)
-        ratio = np.maximum(ratio, P_FLOOR)
+        ratio = self._body_incidence_ratio(mach, gamma, sin_d[..., :nb])
         p = ratio * p_inf
         a_l = None
         if need_a:
@@ -455,6 +447,46 @@ class AeroModel3D(AeroModel):
             if need_a:
                 a_l = np.concatenate([a_l, af], axis=-1)
         return p, a_l
+
+    def _body_incidence_ratio(self, mach, gamma, s):
+        """``p/p_inf`` of the body panels at local inclinations ``s = sin(delta)`` (..., n_body).
+
+        The ``incidence`` treatment (class docstring) about the cached body-slope row.
+        """
+        ratio = self._body_ratio(mach, gamma)
+        if self.incidence == "newtonian-increment":
+            pitot = _pitot_ratio(mach, gamma)
+            sp = np.maximum(s, 0.0)
+            ratio = np.minimum(ratio + (pitot - 1.0) * (sp * sp - self._sin_body_plus2), pitot)
+        else:  # slender-body: Cp increment 4 sin(delta_0) (sin delta - sin delta_0)
+            ratio = ratio + 2.0 * gamma * mach * mach * self._sin_body * (s - self._sin_body)
+        return np.maximum(ratio, P_FLOOR)
+
+    def _rate_pressure(self, p, a_l, sin_d, w, mach, p_inf, velocity, gamma):
+        """Panel pressure with the rate normal velocity ``w`` (m/s) added to state ``p``.
+
+        Fin panels (and every panel with ``incidence="local-inclination"``): third-order
+        local piston theory about ``(p, a_l)``. Body panels with the Newtonian or
+        slender-body treatment: unsteady impact theory (Zartarian, Hsu & Ashley,
+        WADD TN 61-71, 1961; Tobak & Wehrend, NACA TN 3788, 1956, for cones), the
+        surface's normal velocity changes the local inclination of the relative flow,
+        ``sin(delta) -> sin(delta) + w/V``, in the *same* increment as the steady
+        model: ``p + p_inf [r(s + w/V) - r(s)]`` with ``r`` of
+        :meth:`_body_incidence_ratio` (``velocity`` = V, the free-stream speed).
+        ``mach``, ``p_inf``, ``velocity`` are scalars (one free stream).
+        """
+        if self.incidence == "local-inclination":
+            return self._piston(p, a_l, w, gamma)
+        nb = self._n_body
+        out = np.array(p, dtype=float, copy=True)
+        if out.shape[-1] > nb:
+            out[..., nb:] = self._piston(p[..., nb:], a_l[..., nb:], w[..., nb:], gamma)
+        s = sin_d[..., :nb]
+        wb = w[..., :nb]
+        dr = self._body_incidence_ratio(mach, gamma, s + wb / velocity)
+        dr = dr - self._body_incidence_ratio(mach, gamma, s)
+        out[..., :nb] = np.maximum(p[..., :nb] + p_inf * dr, P_FLOOR * p_inf)
+        return out
 
     def panel_state(
         self, mach, p_inf, T_inf, alpha, beta=0.0, eta=None, eta_lat=None, *, gamma=1.4
@@ -771,7 +803,8 @@ class AeroModel3D(AeroModel):
         if self.piston_order:
             w = self.rate_velocity(rates, eta_dot, eta_ldot)
             if np.any(w != 0.0):
-                p = self._piston(p, st.a_l, w, gamma)
+                v = mach * math.sqrt(gamma * R_AIR * T_inf)
+                p = self._rate_pressure(p, st.a_l, st.sin_d, w, mach, p_inf, v, gamma)
         p = self.crossflow_pressure(
             p, st.normals, st.direction, self._modal(eta, "eta"), self._modal(eta_lat, "eta_lat"),
             mach, p_inf, gamma,

@@ -466,7 +466,12 @@ class UnsteadyLoads:
 
     # -- memory ----------------------------------------------------------------------
     def kernel(self, a_l0, a_inf, u_inf, dt, gamma=1.4):
-        """Return the per-panel lag kernel ``1 - A_i(j dt)`` (J, P) at the initial local state."""
+        """Return the per-panel lag kernel ``1 - A_i(j dt)`` (J, P) at the initial local state.
+
+        Zero on the body panels when the model's ``incidence`` is not
+        ``"local-inclination"`` (their pressure follows the instantaneous Newtonian or
+        slender-body increment, module docstring).
+        """
         u_l = np.sqrt(np.maximum(u_inf**2 + 2.0 / (gamma - 1.0) * (a_inf**2 - a_l0**2), 0.0))
         m_l = np.maximum(u_l / a_l0, self.min_local_mach)
         t_end = self._x / (a_l0 * (m_l - 1.0))
@@ -483,6 +488,8 @@ class UnsteadyLoads:
         # piston value (R < 1, A < 0; R ~ 1 - sqrt(2(1 - u))/(pi (M + 1)) near u = 1)
         kern = 1.0 - weight
         kern[-1] = 0.0
+        if self.model.incidence != "local-inclination":
+            kern[:, : self.model._n_body] = 0.0  # impact theory: no memory (module docstring)
         return kern
 
     def _lagging(self, s, kern):
@@ -688,7 +695,7 @@ class UnsteadyLoads:
         if w is not None:
             rows = np.flatnonzero(np.any(w != 0.0, axis=1))
             if rows.size:
-                p[rows] = m._piston(p[rows], a_l[rows], w[rows], gamma)
+                p[rows] = self._rates(p[rows], a_l[rows], b, rows, w[rows], gamma)
         if m.crossflow_ is not None:
             need = any(j in cols and np.any(cols[j] != 0.0) for j in JET_NAMES)
             p, p_u = self._crossflow(b, p, p_u, first, gamma, need)
@@ -702,6 +709,22 @@ class UnsteadyLoads:
         if return_pressures:
             qd = 0.5 * gamma * b.p_inf * b.mach**2
             return out, p / qd[:, None]
+        return out
+
+    def _rates(self, p, a_l, b: _Batch, rows, w, gamma):
+        """:meth:`AeroModel3D._rate_pressure` on ``rows``, grouped by free stream."""
+        m = self.model
+        if m.incidence == "local-inclination":
+            return m._piston(p, a_l, w, gamma)
+        s = b.sin_d_u[b.inv[rows]]
+        keys = np.stack([b.mach[rows], b.p_inf[rows], b.a_inf[rows]], axis=1)
+        uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+        inv = inv.reshape(-1)
+        out = np.empty_like(p)
+        for g in range(uniq.shape[0]):
+            r = np.flatnonzero(inv == g)
+            mg, pg, ag = uniq[g]
+            out[r] = m._rate_pressure(p[r], a_l[r], s[r], w[r], mg, pg, mg * ag, gamma)
         return out
 
     def _crossflow(self, b: _Batch, p, p_u, first, gamma, need_states):

@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import quad
 
 from fsji_cases.jet_interaction import TransientJI
-from fsji_cases.vehicle import BeamStructure, atmosphere
+from fsji_cases.vehicle import BeamStructure, Vehicle, atmosphere
 from fsji_cases.vehicle.aero import R_AIR
 from fsji_cases.vehicle.aero3d import AeroModel3D
 from fsji_cases.vehicle.unsteady import (
@@ -97,7 +97,18 @@ def test_flat_plate_indicial_lift_limits():
 
 
 # -- vehicle: limits of the indicial model ---------------------------------------------------
-def test_kernel_is_the_2d_indicial_weight_at_the_local_state(model):
+def test_kernel_is_the_2d_indicial_weight_at_the_local_state(veh, modes, model):
+    # the default's body panels have no kernel (impact theory); the fins keep theirs
+    kd = UnsteadyLoads(model).kernel(
+        model.panel_state(3.0, ATM.pressure, ATM.temperature, 0.0).a_l, A_INF, U_INF, 2e-5
+    )
+    assert kd.shape[1] == model.mesh_.n_panels and not np.any(kd[:, : model._n_body])
+    fin = AeroModel3D(Vehicle.finned(), n_x=20, n_phi=8)
+    kf = UnsteadyLoads(fin).kernel(
+        fin.panel_state(3.0, ATM.pressure, ATM.temperature, 0.0).a_l, A_INF, U_INF, 2e-5
+    )
+    assert not np.any(kf[:, : fin._n_body]) and np.any(kf[:-1, fin._n_body :])
+    model = AeroModel3D(veh, modes, n_x=40, n_phi=12, incidence="local-inclination")
     sim = UnsteadyLoads(model)
     st = model.panel_state(3.0, ATM.pressure, ATM.temperature, 0.0, 0.0)
     dt = 2e-5
@@ -112,7 +123,9 @@ def test_kernel_is_the_2d_indicial_weight_at_the_local_state(model):
 
 def test_step_starts_at_local_piston_theory(veh, modes):
     # the indicial part alone: the viscous crossflow is added quasi-steadily on top
-    model = AeroModel3D(veh, modes, n_x=40, n_phi=12, crossflow=False)
+    model = AeroModel3D(
+        veh, modes, n_x=40, n_phi=12, crossflow=False, incidence="local-inclination"
+    )
     dt, k = 1e-5, 10
     a1 = math.radians(5.0)
     sim = UnsteadyLoads(model)
@@ -129,7 +142,9 @@ def test_step_starts_at_local_piston_theory(veh, modes):
 
 
 def test_blend_state_superposes_the_memory_parts_of_each_step(veh, modes):
-    model = AeroModel3D(veh, modes, n_x=40, n_phi=12, crossflow=False)
+    model = AeroModel3D(
+        veh, modes, n_x=40, n_phi=12, crossflow=False, incidence="local-inclination"
+    )
     dt, n, k1, k2 = 2e-5, 340, 10, 60  # settled 5.2 ms (L/(U - a)) after the second step
     a1, a2 = math.radians(4.0), math.radians(9.0)
     idx = np.arange(n)
@@ -190,7 +205,14 @@ def test_long_time_is_the_steady_state_at_any_amplitude(model, modes, veh, cols,
     np.testing.assert_allclose(
         y[["Q_long_0", "Q_lat_0"]].iloc[-1], ss.generalized_forces, rtol=1e-9, atol=1e-10
     )
-    # and the transient differs from the steady state right after the step
+    # the default (Newtonian increment, finless): impact theory has no memory, t = 0+ is
+    # already the steady state; local inclination: the transient differs right after it
+    np.testing.assert_allclose(pq[k], ss.p_over_q, rtol=1e-12)
+    li = AeroModel3D(veh, modes, n_x=40, n_phi=12, incidence="local-inclination")
+    y = UnsteadyLoads(li).simulate(u)
+    ss = li.loads_altitude(
+        H, 3.0, cols.get("alpha", 0.0), cols.get("beta", 0.0), eta=eta, eta_lat=eta_lat
+    )
     assert (
         abs(y["C_Z"].iloc[k] - ss.coefficients["C_Z"])
         + abs(y["C_MY"].iloc[k] - ss.coefficients["C_MY"])
@@ -203,14 +225,16 @@ def test_long_time_is_the_steady_state_at_any_amplitude(model, modes, veh, cols,
     [
         ("shock-expansion", "local-inclination", 2e-3),
         ("tangent-cone", "local-inclination", 1e-2),
-        ("tangent-cone", "newtonian-increment", 4e-2),
+        ("tangent-cone", "newtonian-increment", 5e-3),
     ],
 )
 def test_slow_input_is_quasi_steady(veh, modes, windward, incidence, tol):
     # the tangent cone's Cp has zero slope at delta = 0+ (slender-cone behaviour), so the
-    # cylinder's windward panels near delta = 0 lag more at the same rate; the Newtonian
-    # increment (the 3-D default) has zero slope on the whole cylinder at alpha = 0 where the
-    # piston-theory initial response does not, and its steady C_N is ~3x smaller: 2.9 % here
+    # cylinder's windward panels near delta = 0 lag more at the same rate; with the Newtonian
+    # increment (the 3-D default) only the fins carry memory: the finned vehicle here
+    if incidence == "newtonian-increment":
+        veh = Vehicle.finned()
+        modes = BeamStructure(veh).modes(1)
     model = AeroModel3D(veh, modes, n_x=40, n_phi=12, windward=windward, incidence=incidence)
     errs = []
     for duration in (0.05, 0.5):
@@ -224,7 +248,7 @@ def test_slow_input_is_quasi_steady(veh, modes, windward, incidence, tol):
 
 
 def test_tail_transient_ends_near_length_over_u_minus_a(veh):
-    model = AeroModel3D(veh)  # the default 60 x 16 mesh
+    model = AeroModel3D(veh, incidence="local-inclination")  # the default 60 x 16 mesh
     dt, n, k = 2e-5, 500, 5
     u = _inputs(n, dt, alpha=np.where(np.arange(n) >= k, 1e-3, 0.0))
     y = UnsteadyLoads(model).simulate(u)
