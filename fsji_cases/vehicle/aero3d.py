@@ -281,7 +281,10 @@ class AeroModel3D(AeroModel):
           theory's linear pressure (Cp_max / 2 of it: 0.88 at Mach 3), and a cylinder
           gets the Newtonian ``sin^2`` crossflow load instead of strip-theory lift.
           The project's 3-D Euler of the baseline body supports it against the other
-          two (docs/reproduction.md, CFD section).
+          two (docs/reproduction.md, CFD section). Rates (pitch, yaw, roll, modal
+          velocity) enter the same increment as ``sin delta -> sin delta + w/V``
+          (unsteady Newtonian impact theory; the slender-body option likewise), not
+          as piston theory; the fins keep piston theory.
         * ``"slender-body"``: ``Cp = Cp_kernel(delta_0) + 4 sin(delta_0) (sin delta -
           sin delta_0)``, the linear pressure of slender-body theory (``4 alpha r'
           cos(phi)`` in the thin limit); no load on a cylinder.

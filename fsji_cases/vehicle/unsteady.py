@@ -74,6 +74,37 @@ initial state, where ``A < 0``, and piston theory about it), the blend within
 its wall-pressure RMS in the memory window in all but the two Mach 1.5 ones
 (within 3 % of each other there) (``docs/reproduction.md``, Transient 1).
 
+Body of revolution under the Newtonian or slender-body incidence treatment
+---------------------------------------------------------------------------
+The above is the treatment of every panel with ``incidence="local-inclination"`` and
+of the fin panels always. The body panels of the default ``AeroModel3D``
+(``incidence="newtonian-increment"``, and ``"slender-body"``) carry the steady
+pressure ``Cp_kernel(delta_0) + Cp_max [sin^2 delta^+ - sin^2 delta_0^+]`` (or its
+slender-body linear form), and their unsteady terms linearize that same increment:
+
+* rates: unsteady Newtonian impact theory (Zartarian, Hsu & Ashley, WADD TN 61-71,
+  1961; Tobak & Wehrend, NACA TN 3788, 1956, for cones) -- the surface's normal
+  velocity ``w`` (pitch/yaw/roll rate, modal velocity) tilts the relative flow, so it
+  enters as ``sin delta -> sin delta + w/V`` in the increment
+  (:meth:`AeroModel3D._rate_pressure`), not as local piston theory. For the pitch
+  damping of the finless baseline body at Mach 3 (alpha 0, about the CG) this gives
+  ``C_mq = -0.0370`` (``l_ref = L``), against ``-0.0369`` from the quadrature of
+  ``dCp = 2 Cp_max sin(delta_0) w/V`` over the profile ``r(x)`` (the slender-body
+  option: ``-0.0421`` vs ``-0.0420`` with ``4 sin(delta_0)``); piston theory on the
+  same panels gives ``-0.110``.
+* memory: none on the body panels (:meth:`UnsteadyLoads.kernel` is zero there). The
+  2-D chordwise kernel (relief by the axial arrival ``x/(U - a)``, 5 ms for this
+  body) describes a plate's chordwise wave system, not the crossflow of a body of
+  revolution, whose circumferential relief takes ``~r/a`` (0.2 ms here, two steps of
+  the studies' 1e-4 s). Impact theory has no time scale of its own: its pressure at
+  ``t = 0+`` and at ``t -> infinity`` is the same Newtonian value, so a lag between
+  the two ends is identically zero. A step in incidence therefore reaches the steady
+  state at ``t = 0+`` on a finless body; the fins keep their 2-D indicial response
+  (finned vehicle, 10 deg step at Mach 3: C_L 0.086 at 0+, peak 0.099, steady 0.075).
+  Not represented: the acoustic (piston) pressure spike of an impulsive motion,
+  which relieves within ``~r/a``, and any lag of the leeward separated flow (the
+  viscous crossflow is quasi-steady).
+
 Transient jet interaction: :class:`~fsji_cases.jet_interaction.TransientJI`
 (module :mod:`fsji_cases.jet_interaction._transient` lists its constants).
 
@@ -218,6 +249,7 @@ class UnsteadyLoads:
     jet_transient : TransientJI or None, default TransientJI()
         Transient jet interaction; None = the steady JI field at every step.
     min_local_mach : float, default MIN_LOCAL_MACH
+        The floor of the local Mach number of the indicial kernel.
     indicial_state : {"blend", "effective"}, default "blend"
         How the indicial weight meets the nonlinear kernels: ``"blend"``, each
         input step's memory part (steady change minus piston change about the
@@ -227,17 +259,24 @@ class UnsteadyLoads:
         about it (module docstring). Both coincide for small steps and in both
         limits.
 
+    Notes
+    -----
+    The body panels of a model with ``incidence`` other than ``"local-inclination"``
+    (the default ``AeroModel3D``) take their rate terms from unsteady Newtonian (or
+    slender-body) theory and carry no indicial memory (module docstring); the fins
+    keep local piston theory and the 2-D kernel.
+
     Examples
     --------
     >>> import numpy as np, pandas as pd
     >>> from fsji_cases.vehicle import Vehicle
     >>> from fsji_cases.vehicle.aero3d import AeroModel3D
-    >>> sim = UnsteadyLoads(AeroModel3D(Vehicle.baseline(), n_x=30, n_phi=8))
+    >>> sim = UnsteadyLoads(AeroModel3D(Vehicle.finned(), n_x=30, n_phi=8))
     >>> n = 60
     >>> u = pd.DataFrame({"time": np.arange(n) * 1e-4, "altitude": 21300.0, "mach": 3.0,
     ...                   "alpha": np.where(np.arange(n) >= 5, 0.05, 0.0)})
     >>> y = sim.simulate(u)
-    >>> bool(y.CN.iloc[5] < y.CN.iloc[-1])  # the lift builds up after the step
+    >>> bool(y.CN.iloc[5] > y.CN.iloc[-1])  # the fins start at piston theory, then relieve
     True
     """
 
