@@ -465,7 +465,7 @@ class AeroModel3D(AeroModel):
             ratio = ratio + 2.0 * gamma * mach * mach * self._sin_body * (s - self._sin_body)
         return np.maximum(ratio, P_FLOOR)
 
-    def _rate_pressure(self, p, a_l, sin_d, w, mach, p_inf, velocity, gamma):
+    def _rate_pressure(self, p, a_l, sin_d, w, mach, p_inf, velocity, gamma, at_state=False):
         """Panel pressure with the rate normal velocity ``w`` (m/s) added to state ``p``.
 
         Fin panels (and every panel with ``incidence="local-inclination"``): third-order
@@ -477,6 +477,8 @@ class AeroModel3D(AeroModel):
         model: ``p + p_inf [r(s + w/V) - r(s)]`` with ``r`` of
         :meth:`_body_incidence_ratio` (``velocity`` = V, the free-stream speed).
         ``mach``, ``p_inf``, ``velocity`` are scalars (one free stream).
+        ``at_state=True``: the body part of ``p`` is the steady ``p_inf r(s)`` itself
+        (no memory), so the result there is ``p_inf r(s + w/V)`` directly.
         """
         if self.incidence == "local-inclination":
             return self._piston(p, a_l, w, gamma)
@@ -486,9 +488,12 @@ class AeroModel3D(AeroModel):
             out[..., nb:] = self._piston(p[..., nb:], a_l[..., nb:], w[..., nb:], gamma)
         s = sin_d[..., :nb]
         wb = w[..., :nb]
-        dr = self._body_incidence_ratio(mach, gamma, s + wb / velocity)
-        dr = dr - self._body_incidence_ratio(mach, gamma, s)
-        out[..., :nb] = np.maximum(p[..., :nb] + p_inf * dr, P_FLOOR * p_inf)
+        r1 = self._body_incidence_ratio(mach, gamma, s + wb / velocity)
+        if at_state:
+            out[..., :nb] = p_inf * r1
+        else:
+            dr = r1 - self._body_incidence_ratio(mach, gamma, s)
+            out[..., :nb] = np.maximum(p[..., :nb] + p_inf * dr, P_FLOOR * p_inf)
         return out
 
     def panel_state(

@@ -757,13 +757,19 @@ class UnsteadyLoads:
             return m._piston(p, a_l, w, gamma)
         s = b.sin_d_u[b.inv[rows]]
         keys = np.stack([b.mach[rows], b.p_inf[rows], b.a_inf[rows]], axis=1)
-        uniq, inv = np.unique(keys, axis=0, return_inverse=True)
-        inv = inv.reshape(-1)
+        if np.all(keys == keys[0]):  # one free stream (the usual history)
+            uniq, inv = keys[:1], np.zeros(rows.size, dtype=np.intp)
+        else:
+            uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+            inv = inv.reshape(-1)
         out = np.empty_like(p)
         for g in range(uniq.shape[0]):
-            r = np.flatnonzero(inv == g)
+            r = np.flatnonzero(inv == g) if uniq.shape[0] > 1 else slice(None)
             mg, pg, ag = uniq[g]
-            out[r] = m._rate_pressure(p[r], a_l[r], s[r], w[r], mg, pg, mg * ag, gamma)
+            # the body panels have no memory: their p is the steady p_inf r(s) here
+            out[r] = m._rate_pressure(
+                p[r], a_l[r], s[r], w[r], mg, pg, mg * ag, gamma, at_state=True
+            )
         return out
 
     def _crossflow(self, b: _Batch, p, p_u, first, gamma, need_states):
