@@ -143,3 +143,13 @@ def test_large_rates_stay_positive_and_below_pitot():
         ld = m.loads(3.0, P, T, math.radians(15.0), q=q)
         pb = ld.panel_pressure[: m._n_body]
         assert np.all(pb > 0.0) and np.all(pb <= pitot * (1 + 1e-12))
+
+
+def test_yaw_rate_is_the_pitch_rate_rolled_by_90_degrees():
+    m = AeroModel3D(Vehicle.baseline(), n_x=30, n_phi=16, crossflow=False)
+    a = m.loads(3.0, P, T, 0.0, q=2.0).coefficients
+    b = m.loads(3.0, P, T, 0.0, rates=(0.0, 0.0, 2.0)).coefficients
+    assert b["C_X"] == pytest.approx(a["C_X"], rel=1e-10)
+    assert abs(b["C_Y"]) == pytest.approx(abs(a["C_Z"]), rel=1e-9)
+    assert abs(b["C_MZ"]) == pytest.approx(abs(a["C_MY"]), rel=1e-9)
+    assert abs(b["C_Z"]) < 1e-12 and abs(a["C_Y"]) < 1e-12
