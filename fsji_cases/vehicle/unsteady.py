@@ -74,6 +74,37 @@ initial state, where ``A < 0``, and piston theory about it), the blend within
 its wall-pressure RMS in the memory window in all but the two Mach 1.5 ones
 (within 3 % of each other there) (``docs/reproduction.md``, Transient 1).
 
+Body of revolution under the Newtonian or slender-body incidence treatment
+---------------------------------------------------------------------------
+The above is the treatment of every panel with ``incidence="local-inclination"`` and
+of the fin panels always. The body panels of the default ``AeroModel3D``
+(``incidence="newtonian-increment"``, and ``"slender-body"``) carry the steady
+pressure ``Cp_kernel(delta_0) + Cp_max [sin^2 delta^+ - sin^2 delta_0^+]`` (or its
+slender-body linear form), and their unsteady terms linearize that same increment:
+
+* rates: unsteady Newtonian impact theory (Zartarian, Hsu & Ashley, WADD TN 61-71,
+  1961; Tobak & Wehrend, NACA TN 3788, 1956, for cones) -- the surface's normal
+  velocity ``w`` (pitch/yaw/roll rate, modal velocity) tilts the relative flow, so it
+  enters as ``sin delta -> sin delta + w/V`` in the increment
+  (:meth:`AeroModel3D._rate_pressure`), not as local piston theory. For the pitch
+  damping of the finless baseline body at Mach 3 (alpha 0, about the CG) this gives
+  ``C_mq = -0.0370`` (``l_ref = L``), against ``-0.0369`` from the quadrature of
+  ``dCp = 2 Cp_max sin(delta_0) w/V`` over the profile ``r(x)`` (the slender-body
+  option: ``-0.0421`` vs ``-0.0420`` with ``4 sin(delta_0)``); piston theory on the
+  same panels gives ``-0.110``.
+* memory: none on the body panels (:meth:`UnsteadyLoads.kernel` is zero there). The
+  2-D chordwise kernel (relief by the axial arrival ``x/(U - a)``, 5 ms for this
+  body) describes a plate's chordwise wave system, not the crossflow of a body of
+  revolution, whose circumferential relief takes ``~r/a`` (0.2 ms here, two steps of
+  the studies' 1e-4 s). Impact theory has no time scale of its own: its pressure at
+  ``t = 0+`` and at ``t -> infinity`` is the same Newtonian value, so a lag between
+  the two ends is identically zero. A step in incidence therefore reaches the steady
+  state at ``t = 0+`` on a finless body; the fins keep their 2-D indicial response
+  (finned vehicle, 10 deg step at Mach 3: C_L 0.086 at 0+, peak 0.099, steady 0.075).
+  Not represented: the acoustic (piston) pressure spike of an impulsive motion,
+  which relieves within ``~r/a``, and any lag of the leeward separated flow (the
+  viscous crossflow is quasi-steady).
+
 Transient jet interaction: :class:`~fsji_cases.jet_interaction.TransientJI`
 (module :mod:`fsji_cases.jet_interaction._transient` lists its constants).
 
@@ -218,6 +249,7 @@ class UnsteadyLoads:
     jet_transient : TransientJI or None, default TransientJI()
         Transient jet interaction; None = the steady JI field at every step.
     min_local_mach : float, default MIN_LOCAL_MACH
+        The floor of the local Mach number of the indicial kernel.
     indicial_state : {"blend", "effective"}, default "blend"
         How the indicial weight meets the nonlinear kernels: ``"blend"``, each
         input step's memory part (steady change minus piston change about the
@@ -227,17 +259,24 @@ class UnsteadyLoads:
         about it (module docstring). Both coincide for small steps and in both
         limits.
 
+    Notes
+    -----
+    The body panels of a model with ``incidence`` other than ``"local-inclination"``
+    (the default ``AeroModel3D``) take their rate terms from unsteady Newtonian (or
+    slender-body) theory and carry no indicial memory (module docstring); the fins
+    keep local piston theory and the 2-D kernel.
+
     Examples
     --------
     >>> import numpy as np, pandas as pd
     >>> from fsji_cases.vehicle import Vehicle
     >>> from fsji_cases.vehicle.aero3d import AeroModel3D
-    >>> sim = UnsteadyLoads(AeroModel3D(Vehicle.baseline(), n_x=30, n_phi=8))
+    >>> sim = UnsteadyLoads(AeroModel3D(Vehicle.finned(), n_x=30, n_phi=8))
     >>> n = 60
     >>> u = pd.DataFrame({"time": np.arange(n) * 1e-4, "altitude": 21300.0, "mach": 3.0,
     ...                   "alpha": np.where(np.arange(n) >= 5, 0.05, 0.0)})
     >>> y = sim.simulate(u)
-    >>> bool(y.CN.iloc[5] < y.CN.iloc[-1])  # the lift builds up after the step
+    >>> bool(y.CN.iloc[5] > y.CN.iloc[-1])  # the fins start at piston theory, then relieve
     True
     """
 
@@ -466,7 +505,12 @@ class UnsteadyLoads:
 
     # -- memory ----------------------------------------------------------------------
     def kernel(self, a_l0, a_inf, u_inf, dt, gamma=1.4):
-        """Return the per-panel lag kernel ``1 - A_i(j dt)`` (J, P) at the initial local state."""
+        """Return the per-panel lag kernel ``1 - A_i(j dt)`` (J, P) at the initial local state.
+
+        Zero on the body panels when the model's ``incidence`` is not
+        ``"local-inclination"`` (their pressure follows the instantaneous Newtonian or
+        slender-body increment, module docstring).
+        """
         u_l = np.sqrt(np.maximum(u_inf**2 + 2.0 / (gamma - 1.0) * (a_inf**2 - a_l0**2), 0.0))
         m_l = np.maximum(u_l / a_l0, self.min_local_mach)
         t_end = self._x / (a_l0 * (m_l - 1.0))
@@ -483,6 +527,8 @@ class UnsteadyLoads:
         # piston value (R < 1, A < 0; R ~ 1 - sqrt(2(1 - u))/(pi (M + 1)) near u = 1)
         kern = 1.0 - weight
         kern[-1] = 0.0
+        if self.model.incidence != "local-inclination":
+            kern[:, : self.model._n_body] = 0.0  # impact theory: no memory (module docstring)
         return kern
 
     def _lagging(self, s, kern):
@@ -688,7 +734,7 @@ class UnsteadyLoads:
         if w is not None:
             rows = np.flatnonzero(np.any(w != 0.0, axis=1))
             if rows.size:
-                p[rows] = m._piston(p[rows], a_l[rows], w[rows], gamma)
+                p[rows] = self._rates(p[rows], a_l[rows], b, rows, w[rows], gamma)
         if m.crossflow_ is not None:
             need = any(j in cols and np.any(cols[j] != 0.0) for j in JET_NAMES)
             p, p_u = self._crossflow(b, p, p_u, first, gamma, need)
@@ -702,6 +748,28 @@ class UnsteadyLoads:
         if return_pressures:
             qd = 0.5 * gamma * b.p_inf * b.mach**2
             return out, p / qd[:, None]
+        return out
+
+    def _rates(self, p, a_l, b: _Batch, rows, w, gamma):
+        """:meth:`AeroModel3D._rate_pressure` on ``rows``, grouped by free stream."""
+        m = self.model
+        if m.incidence == "local-inclination":
+            return m._piston(p, a_l, w, gamma)
+        s = b.sin_d_u[b.inv[rows]]
+        keys = np.stack([b.mach[rows], b.p_inf[rows], b.a_inf[rows]], axis=1)
+        if np.all(keys == keys[0]):  # one free stream (the usual history)
+            uniq, inv = keys[:1], np.zeros(rows.size, dtype=np.intp)
+        else:
+            uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+            inv = inv.reshape(-1)
+        out = np.empty_like(p)
+        for g in range(uniq.shape[0]):
+            r = np.flatnonzero(inv == g) if uniq.shape[0] > 1 else slice(None)
+            mg, pg, ag = uniq[g]
+            # the body panels have no memory: their p is the steady p_inf r(s) here
+            out[r] = m._rate_pressure(
+                p[r], a_l[r], s[r], w[r], mg, pg, mg * ag, gamma, at_state=True
+            )
         return out
 
     def _crossflow(self, b: _Batch, p, p_u, first, gamma, need_states):
