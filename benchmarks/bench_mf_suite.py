@@ -42,14 +42,16 @@ Run:  python benchmarks/bench_mf_suite.py [--quick] [--seeds 5] [--emukit | --su
 from __future__ import annotations
 
 import argparse
+import csv
 import os
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 from scipy.stats import qmc
 
-from romkit import CoKriging, Kriging
+from romkit import CoKriging, Kriging, MultiLevelCoKriging
 
 
 # ------------------------------------------------------------------ problems
@@ -138,14 +140,22 @@ def hartmann_c(X):
     return _hartmann3(X, _HALPHA + 2 * _HDELTA)
 
 
-#: name -> (f_c, f_e, bounds, n_c, n_e)
+def branin_low(X):
+    """Lowest level of emukit's three-level Branin: ``f_m(1.2 (x + 2)) - 3 x2 + 1``."""
+    return branin_c(1.2 * (X + 2.0)) - 3.0 * X[:, 1] / 100.0 + 1.0 / 100.0
+
+
+def hartmann_mid(X):
+    return _hartmann3(X, _HALPHA + _HDELTA)
+
+
+#: name -> (level functions lowest fidelity first, bounds, level sizes)
 PROBLEMS = {
-    "Forrester": (forrester_c, forrester_e, [[0.0, 1.0]], 11, 4),
-    "Branin": (branin_c, branin_e, [[-5.0, 10.0], [0.0, 15.0]], 30, 8),
-    "Park": (park_c, park_e, [[0.01, 1.0]] * 4, 60, 15),
+    "Forrester": ((forrester_c, forrester_e), [[0.0, 1.0]], (11, 4)),
+    "Branin": ((branin_c, branin_e), [[-5.0, 10.0], [0.0, 15.0]], (30, 8)),
+    "Park": ((park_c, park_e), [[0.01, 1.0]] * 4, (60, 15)),
     "Borehole": (
-        borehole_c,
-        borehole_e,
+        (borehole_c, borehole_e),
         [
             [0.05, 0.15],
             [100, 50000],
@@ -156,118 +166,179 @@ PROBLEMS = {
             [1120, 1680],
             [9855, 12045],
         ],
-        80,
-        20,
+        (80, 20),
     ),
-    "Hartmann-3": (hartmann_c, hartmann_e, [[0.0, 1.0]] * 3, 40, 12),
+    "Hartmann-3": ((hartmann_c, hartmann_e), [[0.0, 1.0]] * 3, (40, 12)),
 }
 
 
-#: the emukit benchmark designs (two levels: Branin's medium and high, Hartmann-3's low
-#: and high of the three), name -> (f_c, f_e, bounds, n_c, n_e)
+#: the emukit benchmark designs; Branin and Hartmann-3 as two levels (the upper two of
+#: Branin's three, the lowest and highest of Hartmann's) and as all three
 EMUKIT = {
-    "Currin 12/5": (currin_c, currin_e, [[0.0, 1.0]] * 2, 12, 5),
-    "Park 30/5": PROBLEMS["Park"][:3] + (30, 5),
-    "Borehole 60/5": PROBLEMS["Borehole"][:3] + (60, 5),
-    "Branin 30/10": PROBLEMS["Branin"][:3] + (30, 10),
-    "Hartmann-3 80/20": PROBLEMS["Hartmann-3"][:3] + (80, 20),
+    "Currin 12/5": ((currin_c, currin_e), [[0.0, 1.0]] * 2, (12, 5)),
+    "Park 30/5": PROBLEMS["Park"][:2] + ((30, 5),),
+    "Borehole 60/5": PROBLEMS["Borehole"][:2] + ((60, 5),),
+    "Branin 30/10": PROBLEMS["Branin"][:2] + ((30, 10),),
+    "Branin 80/30/10": ((branin_low, branin_c, branin_e), PROBLEMS["Branin"][1], (80, 30, 10)),
+    "Hartmann-3 80/20": PROBLEMS["Hartmann-3"][:2] + ((80, 20),),
+    "Hartmann-3 80/40/20": (
+        (hartmann_c, hartmann_mid, hartmann_e),
+        PROBLEMS["Hartmann-3"][1],
+        (80, 40, 20),
+    ),
 }
 ALL = {**PROBLEMS, **EMUKIT}
 
 
 def design(name, seed, nested=False):
-    """Training and test data; non-nested: the cheap sites are their own Latin hypercube."""
-    fc, fe, bounds, n_c, n_e = ALL[name]
+    """Training levels (lowest fidelity first) and test data.
+
+    Non-nested: each level is its own Latin hypercube (seeds ``100 + seed`` for the top
+    level, ``200 + seed`` for the one below, ...); nested: each lower level holds the
+    sites of the level above plus a Latin hypercube of further sites.
+    """
+    fs, bounds, ns = ALL[name]
     b = np.asarray(bounds, dtype=float)
+    d = b.shape[0]
+    L = len(ns)
     if name == "Forrester" and seed == 0:
-        Xe = np.array([0.0, 0.4, 0.6, 1.0])[:, None]
-        Xc = np.linspace(0, 1, 11)[:, None]
+        sites = [np.linspace(0, 1, 11)[:, None], np.array([0.0, 0.4, 0.6, 1.0])[:, None]]
     else:
-        d = b.shape[0]
-        Xe = qmc.scale(qmc.LatinHypercube(d=d, seed=100 + seed).random(n_e), b[:, 0], b[:, 1])
-        if nested:
-            Xo = qmc.LatinHypercube(d=d, seed=200 + seed).random(n_c - n_e)
-            Xc = np.vstack([Xe, qmc.scale(Xo, b[:, 0], b[:, 1])])
-        else:
-            Xc = qmc.scale(qmc.LatinHypercube(d=d, seed=200 + seed).random(n_c), b[:, 0], b[:, 1])
+        sites = [None] * L
+        for k in range(L - 1, -1, -1):  # top level first
+            s = 100 * (L - k) + seed
+            if nested and k < L - 1:
+                extra = qmc.LatinHypercube(d=d, seed=s).random(ns[k] - ns[k + 1])
+                sites[k] = np.vstack([sites[k + 1], qmc.scale(extra, b[:, 0], b[:, 1])])
+            else:
+                u = qmc.LatinHypercube(d=d, seed=s).random(ns[k])
+                sites[k] = qmc.scale(u, b[:, 0], b[:, 1])
+    levels = [(X, f(X)) for X, f in zip(sites, fs)]
     rng = np.random.default_rng(999)
-    Xt = b[:, 0] + (b[:, 1] - b[:, 0]) * rng.random((1000, b.shape[0]))
-    return Xc, fc(Xc), Xe, fe(Xe), Xt, fe(Xt)
+    Xt = b[:, 0] + (b[:, 1] - b[:, 0]) * rng.random((1000, d))
+    return levels, Xt, fs[-1](Xt)
 
 
 # ------------------------------------------------------------------ models
-def smt_mfk(Xc, yc, Xe, ye):
+def _smt_levels(sm, levels):
+    for k, (X, y) in enumerate(levels[:-1]):
+        sm.set_training_values(X, y[:, None], name=k)
+    sm.set_training_values(levels[-1][0], levels[-1][1][:, None])
+    sm.train()
+    return lambda X: sm.predict_values(X)[:, 0]
+
+
+def smt_mfk(levels):
     from smt.applications.mfk import MFK
 
-    sm = MFK(theta0=[1.0] * Xc.shape[1], print_global=False)
-    sm.set_training_values(Xc, yc[:, None], name=0)
-    sm.set_training_values(Xe, ye[:, None])
-    sm.train()
-    return lambda X: sm.predict_values(X)[:, 0]
+    return _smt_levels(MFK(theta0=[1.0] * levels[0][0].shape[1], print_global=False), levels)
 
 
-def smt_mfck(Xc, yc, Xe, ye):
+def smt_mfck(levels):
     from smt.applications.mfck import MFCK
 
-    sm = MFCK(theta0=[1.0] * Xc.shape[1], print_global=False)
-    sm.set_training_values(Xc, yc[:, None], name=0)
-    sm.set_training_values(Xe, ye[:, None])
-    sm.train()
-    return lambda X: sm.predict_values(X)[:, 0]
+    return _smt_levels(MFCK(theta0=[1.0] * levels[0][0].shape[1], print_global=False), levels)
 
 
-def smt_krg(Xc, yc, Xe, ye):
+def smt_krg(levels):
     from smt.surrogate_models import KRG
 
+    Xe, ye = levels[-1]
     sm = KRG(print_global=False)
     sm.set_training_values(Xe, ye[:, None])
     sm.train()
     return lambda X: sm.predict_values(X)[:, 0]
 
 
-def romkit_ck(rho, **kw):
-    def fit(Xc, yc, Xe, ye):
-        return CoKriging(rho=rho, **kw).fit(Xc, yc, Xe, ye).predict
+def romkit_ck(rho=None, **kw):
+    """romkit's co-Kriging of all levels (two: ``CoKriging``, more: ``MultiLevelCoKriging``)."""
+    if rho is not None:
+        kw["rho"] = rho
+
+    def fit(levels):
+        if len(levels) == 2:
+            (Xc, yc), (Xe, ye) = levels
+            return CoKriging(**kw).fit(Xc, yc, Xe, ye).predict
+        return MultiLevelCoKriging(**kw).fit(levels).predict
 
     return fit
 
 
-def romkit_kriging(Xc, yc, Xe, ye):
-    return Kriging().fit(Xe, ye).predict
+def romkit_kriging(levels):
+    return Kriging().fit(*levels[-1]).predict
 
 
+#: peers whose results are cached in ``PEER_CACHE`` (they are the slow ones)
+PEERS = {"SMT MFK": smt_mfk, "SMT MFCK": smt_mfck, "KRG of f_e (SMT)": smt_krg}
 MODELS = {
-    "SMT MFK": smt_mfk,
-    "SMT MFCK": smt_mfck,
-    "romkit mle (default)": romkit_ck("mle"),
-    "romkit mle, theta_bounds (1e-12, 1e2)": romkit_ck("mle", theta_bounds=(1e-12, 1e2)),
+    **{k: PEERS[k] for k in ("SMT MFK", "SMT MFCK")},
+    "romkit CoKriging() (default)": romkit_ck(),
+    "romkit joint": romkit_ck("joint"),
+    "romkit mle (recursive)": romkit_ck("mle"),
     "romkit ls": romkit_ck("ls"),
-    "romkit fast": romkit_ck("fast"),
     "romkit fast, poly_diff=1": romkit_ck("fast", poly_diff=1),
     "Kriging of f_e (romkit)": romkit_kriging,
     "KRG of f_e (SMT)": smt_krg,
 }
 
+#: the peers' results, one row per problem, seed, design kind and model
+PEER_CACHE = Path(__file__).with_name("bench_mf_suite_peers.csv")
+_CACHE_FIELDS = ("problem", "seed", "nested", "model", "rmse", "fit_s", "smt")
 
-def run(seeds, problems, nested=False, models=None):
+
+def load_cache(path=PEER_CACHE):
+    if not path.exists():
+        return {}
+    with path.open(newline="") as fh:
+        return {
+            (r["problem"], int(r["seed"]), r["nested"] == "True", r["model"], r["smt"]): (
+                float(r["rmse"]),
+                float(r["fit_s"]),
+            )
+            for r in csv.DictReader(fh)
+        }
+
+
+def append_cache(row, path=PEER_CACHE):
+    new = not path.exists()
+    with path.open("a", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=_CACHE_FIELDS)
+        if new:
+            w.writeheader()
+        w.writerow(dict(zip(_CACHE_FIELDS, row)))
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def run(seeds, problems, nested=False, models=None, cache=True):
+    import smt
+
+    cached = load_cache() if cache else {}
     rows = []
     for name in problems:
         for seed in range(seeds):
-            Xc, yc, Xe, ye, Xt, yt = design(name, seed, nested)
+            levels, Xt, yt = design(name, seed, nested)
             for model, fit in MODELS.items():
                 if models and model not in models:
+                    continue
+                key = (name, seed, nested, model, smt.__version__)
+                if model in PEERS and key in cached:
+                    err, t = cached[key]
+                    rows.append((name, seed, model, err, t))
                     continue
                 t0 = time.perf_counter()
                 try:
                     with warnings.catch_warnings():
                         warnings.simplefilter("ignore")
-                        pred = fit(Xc, yc, Xe, ye)
+                        pred = fit(levels)
                     t = time.perf_counter() - t0
                     err = float(np.sqrt(np.mean((pred(Xt) - yt) ** 2)) / np.std(yt))
-                except Exception as exc:  # e.g. fast's order-3 difference trend: too few points
+                except Exception as exc:  # a failing model is a result
                     t, err = np.nan, np.nan
                     print(f"  {name} seed {seed} {model}: {type(exc).__name__} {str(exc)[:70]}")
                 rows.append((name, seed, model, err, t))
+                if model in PEERS and cache:
+                    append_cache(key[:4] + (err, t, smt.__version__))
                 print(f"    {name} seed {seed} {model}: RMSE {err:.4g}, {t:.2f} s", flush=True)
             print(f"  {name} seed {seed} done", flush=True)
     return rows
@@ -290,7 +361,7 @@ def table(rows, problems):
         for m, a in res.items():
             e, t = a[:, 0], a[:, 1]
             if np.all(np.isnan(e)):
-                print(f"| {name} | {m} | failed (ValueError) | - | - | - |")
+                print(f"| {name} | {m} | failed | - | - | - |")
                 continue
             print(
                 f"| {name} | {m} | {np.nanmedian(e):.4f} | {np.nanmin(e):.4f} - "
@@ -307,7 +378,11 @@ def main(argv=None):
     ap.add_argument("--emukit", action="store_true", help="only the emukit designs")
     ap.add_argument("--nested", action="store_true", help="cheap design contains X_e")
     ap.add_argument("--models", nargs="*", default=None, help="subset of the model names")
+    ap.add_argument("--peers-only", action="store_true", help="only the (cached) SMT peers")
+    ap.add_argument("--no-cache", action="store_true", help="refit the peers, write no cache")
     args = ap.parse_args(argv)
+    if args.peers_only:
+        args.models = list(PEERS)
     seeds = 3 if args.quick else args.seeds
     if args.problems is None:
         args.problems = list(PROBLEMS) if args.suite else list(EMUKIT) if args.emukit else list(ALL)
@@ -315,7 +390,7 @@ def main(argv=None):
 
     print(f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}, SMT {smt.__version__}")
     print("designs:", "nested" if args.nested else "non-nested")
-    rows = run(seeds, args.problems, args.nested, args.models)
+    rows = run(seeds, args.problems, args.nested, args.models, cache=not args.no_cache)
     table(rows, args.problems)
 
 

@@ -40,6 +40,7 @@ _PUBLIC = {
     "LocalKriging": "romkit._sparse",
     "ModelVersionWarning": "romkit.exceptions",
     "MultiFidelityPOD": "romkit._pod",
+    "MultiLevelCoKriging": "romkit._cokriging",
     "PODBasis": "romkit._pod",
     "PODSurrogate": "romkit._pod",
     "SMTRegressor": "romkit._smt",
@@ -62,7 +63,7 @@ __all__ = list(_PUBLIC)
 
 if _typing.TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from romkit import datasets, dynamics, exceptions, sampling, stability, utils, validation  # noqa: F401
-    from romkit._cokriging import CoKriging  # noqa: F401
+    from romkit._cokriging import CoKriging, MultiLevelCoKriging  # noqa: F401
     from romkit._groups import ColumnGroupRegressor  # noqa: F401
     from romkit._kriging import Kriging  # noqa: F401
     from romkit._persistence import load, register_model_type, save  # noqa: F401

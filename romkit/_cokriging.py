@@ -38,15 +38,15 @@ from scipy import linalg
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from romkit import _gp
+from romkit import _gp, _mf_joint
 from romkit._gp import IllConditionedWarning, n_trend_terms, trend_powers
 from romkit._kriging import Kriging
 from romkit._warn import user_stacklevel
 from romkit.utils import Interval, Options, check_array, check_scalar, validate_params
 
-__all__ = ["CoKriging"]
+__all__ = ["CoKriging", "MultiLevelCoKriging"]
 
-_RHO_MODES = ("fast", "ls", "mle")
+_RHO_MODES = ("fast", "ls", "mle", "joint")
 
 
 class CoKriging(RegressorMixin, BaseEstimator):
@@ -207,7 +207,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
         validate_params(self.get_params(deep=False), self._PARAMETER_CONSTRAINTS, owner="CoKriging")
         fast = self.rho == "fast"
         poly = (3 if fast else 0) if self.poly is None else self.poly
-        default_diff = {"fast": 3, "ls": 1, "mle": 0}[self.rho]
+        default_diff = {"fast": 3, "ls": 1, "mle": 0, "joint": 0}[self.rho]
         poly_diff = default_diff if self.poly_diff is None else self.poly_diff
         poly = _gp.check_poly(poly, "poly", "CoKriging")
         poly_diff = _gp.check_poly(poly_diff, "poly_diff", "CoKriging")
@@ -245,7 +245,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
 
     # ------------------------------------------------------------------
     def fit(self, X_cheap, y_cheap, X_exp, y_exp):
-        """Fit the cheap level, ``rho`` and the difference level.
+        """Fit the cheap level, ``rho`` and the difference level (or all jointly).
 
         Parameters
         ----------
@@ -259,6 +259,10 @@ class CoKriging(RegressorMixin, BaseEstimator):
         -------
         self
         """
+        return self._fit(X_cheap, y_cheap, X_exp, y_exp)
+
+    def _fit(self, X_cheap, y_cheap, X_exp, y_exp, cheap=None):
+        """``fit``; ``cheap``: an already fitted model of the level below (multi-level)."""
         poly, poly_diff, bounds = self._settings()
         Xc = check_array(X_cheap, "X_cheap", ndim=2, min_rows=2)
         Xe = check_array(X_exp, "X_exp", ndim=2, min_rows=2)
@@ -292,7 +296,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
                 f"`y_cheap` and `y_exp` must have the same output width; got shapes {yc.shape} "
                 f"and {ye.shape}."
             )
-        if not self.shared_theta and ye.ndim == 2:
+        if not self.shared_theta and ye.ndim == 2 and cheap is None:
             single = clone(self).set_params(shared_theta=True)
             self.estimators_ = [
                 clone(single).fit(Xc, Yc[:, j], Xe, Ye[:, j]) for j in range(Ye.shape[1])
@@ -305,6 +309,9 @@ class CoKriging(RegressorMixin, BaseEstimator):
             self.n_features_in_, self.n_outputs_ = Xe.shape[1], Ye.shape[1]
             return self
         self.estimators_ = None
+        self.joint_ = None
+        if self.rho == "joint" and cheap is None:
+            return self._fit_joint(Xc, yc, Xe, ye, poly, poly_diff, bounds)
         n_e, d = Xe.shape
         p_d = n_trend_terms(poly_diff, d)
         need = p_d + (0 if self.rho == "fast" else 1)
@@ -324,13 +331,16 @@ class CoKriging(RegressorMixin, BaseEstimator):
 
         single = ye.ndim == 1
         noise_c, noise_e = self._noise_levels()
-        self.cheap_model_ = _fit_level(
-            self._kriging(poly, bounds, self.theta_cheap, noise_c),
-            Xc,
-            Yc[:, 0] if single else Yc,
-            "cheap",
-            {"`X`": "`X_cheap`", "`y`": "`y_cheap`"},
-        )
+        if cheap is not None:
+            self.cheap_model_ = cheap
+        else:
+            self.cheap_model_ = _fit_level(
+                self._kriging(poly, bounds, self.theta_cheap, noise_c),
+                Xc,
+                Yc[:, 0] if single else Yc,
+                "cheap",
+                {"`X`": "`X_cheap`", "`y`": "`y_cheap`"},
+            )
         Yc_hat = np.asarray(self.cheap_model_.predict(Xe), dtype=float).reshape(n_e, -1)
         yc_mean, yc_scale = _gp.mean_std(Yc)
         spread = np.ptp(Yc_hat, axis=0)
@@ -391,6 +401,25 @@ class CoKriging(RegressorMixin, BaseEstimator):
         self._rho = rho
         self.n_features_in_ = d
         self.n_outputs_ = Ye.shape[1]
+        return self
+
+    def _fit_joint(self, Xc, yc, Xe, ye, poly, poly_diff, bounds):
+        """``rho="joint"``: the recursive ``"mle"`` fit, then the joint likelihood of both."""
+        _check_joint_options(self, "CoKriging")
+        rec = clone(self).set_params(rho="mle").fit(Xc, yc, Xe, ye)
+        for name in (
+            "cheap_model_ diff_model_ X_exp_ y_exp_ _yc_hat_exp _single n_features_in_ "
+            "n_outputs_ _yc_mean _yc_std _ye_mean _ye_std"
+        ).split():
+            setattr(self, name, getattr(rec, name))
+        models = [rec.cheap_model_, rec.diff_model_]
+        self.joint_ = _joint_from_recursive(
+            self, [Xc, Xe], [yc, ye], models, [rec.rho_raw_], [poly, poly_diff], bounds
+        )
+        rho = self.joint_.rho[0] * self.joint_.y_std[1] / self.joint_.y_std[0]
+        self._rho = rho
+        self.rho_ = self.rho_raw_ = float(rho[0]) if self._single else rho
+        self.theta_diff_log_likelihood_ = rec.theta_diff_log_likelihood_
         return self
 
     def _mle(self, Xn, F, Y, C, bounds, noise_e=None):
@@ -499,6 +528,8 @@ class CoKriging(RegressorMixin, BaseEstimator):
         if hasattr(named, "columns"):
             validate_data(self, named, reset=False, skip_check_array=True)
         n = X.shape[0]
+        if getattr(self, "joint_", None) is not None:
+            return _joint_output(_mf_joint.predict(self.joint_, X, return_std=return_std), self)
         if self.estimators_ is not None:
             outs = [e.predict(X, return_std=return_std) for e in self.estimators_]
             if return_std:
@@ -542,6 +573,9 @@ class CoKriging(RegressorMixin, BaseEstimator):
             if return_std:
                 return np.column_stack([o[0] for o in outs]), np.column_stack([o[1] for o in outs])
             return np.column_stack(outs)
+        if getattr(self, "joint_", None) is not None:
+            pred, std = _mf_joint.loo(self.joint_)
+            return _joint_output((pred, std) if return_std else pred, self)
         n = self._yc_hat_exp.shape[0]
         if not return_std:
             yd = np.asarray(self.diff_model_.loo_predict(), dtype=float).reshape(n, -1)
@@ -551,6 +585,57 @@ class CoKriging(RegressorMixin, BaseEstimator):
         return self._combine(
             self._yc_hat_exp, *(np.asarray(a, dtype=float).reshape(n, -1) for a in (yd, sc, sd))
         )
+
+
+def _check_joint_options(est, owner):
+    for name in ("theta_cheap", "theta_diff", "noise", "std_calibration"):
+        if getattr(est, name, None) is not None:
+            raise ValueError(
+                f"`{name}` of {owner} is not supported with rho='joint' (all correlation "
+                "parameters are estimated jointly, without a noise model); use rho='mle'."
+            )
+
+
+def _squared_kernel(corr):
+    return corr != "exp"
+
+
+def _joint_from_recursive(est, Xs, ys, models, rhos, polys, bounds):
+    """Joint fit of all levels started from the recursive fit (and from tied thetas)."""
+    Xall = np.vstack(Xs)
+    d = Xall.shape[1]
+    _, x_std = _gp.mean_std(Xall, unit_if_zero=True)
+    power = 2 if _squared_kernel(est.corr) else 1
+    thetas = np.vstack([np.asarray(m.theta_) * (x_std / m._x_std) ** power for m in models])
+    var = np.array([float(np.mean(np.atleast_1d(m.sigma2_))) for m in models])
+    rho0 = np.array([float(np.mean(np.atleast_1d(r))) for r in rhos])
+    lo, hi = _gp.check_theta_bounds(bounds, d, type(est).__name__)
+    starts = [(thetas, rho0, var), (np.repeat(thetas[:1], len(models), axis=0), rho0, var)]
+    Ys = [np.asarray(y, dtype=float).reshape(len(y), -1) for y in ys]
+    fit = _mf_joint.fit_joint(
+        Xs,
+        Ys,
+        powers=[trend_powers(p, d) for p in polys],
+        corr=est.corr,
+        lo=lo,
+        hi=hi,
+        ladder=_gp.nugget_ladder(len(Xall), est.nugget),
+        starts=starts,
+    )
+    if fit is None:
+        raise ValueError(
+            f"{type(est).__name__}(rho='joint'): the joint covariance of the levels is not "
+            "positive definite at any start; check the designs for duplicated sites or use "
+            "rho='mle'."
+        )
+    return fit
+
+
+def _joint_output(out, est):
+    """Joint predictions (2-D) in the estimator's output shape."""
+    if isinstance(out, tuple):
+        return tuple(o[:, 0] if est._single else o for o in out)
+    return out[:, 0] if est._single else out
 
 
 def _fit_level(model, X, y, level, names):
@@ -578,3 +663,198 @@ def _ls_rho(Ye, Yc_hat, F):
             "be separated from the trend. Lower `poly_diff`."
         )
     return np.einsum("ij,ij->j", Cp, Yp) / cc
+
+
+class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
+    """Co-Kriging of more than two fidelity levels (recursive Eq. 2.31, or joint).
+
+    ``Z_0 = D_0`` and ``Z_k = rho_k Z_(k-1) + D_k`` for the levels ``k = 1 .. L-1``,
+    lowest fidelity first (Kennedy & O'Hagan 2000; Le Gratiet 2013). The recursive fit
+    is a chain of two-level :class:`CoKriging` steps: a Kriging of level 0, then for
+    each level ``k`` its ``rho_k`` and the Kriging of its differences on its own sites,
+    the level below being the already fitted chain (non-nested designs are fine). With
+    ``rho="joint"`` that fit starts a maximization of the likelihood of all levels'
+    data at once (every level's theta, ``rho`` and variance ratio), and the predictor
+    conditions on all observations.
+
+    Parameters
+    ----------
+    rho : {"mle", "ls", "fast", "joint"}, default "joint"
+        As :class:`CoKriging`'s, for every step (``"joint"``: the ``"mle"`` chain, then
+        the joint likelihood).
+    poly, poly_diff, corr, theta_bounds, nugget, n_starts, random_state
+        As :class:`CoKriging`'s; ``poly`` is the trend of level 0, ``poly_diff`` that of
+        every difference level.
+
+    Attributes
+    ----------
+    steps_ : list of CoKriging
+        Step ``k - 1`` models level ``k``; its ``cheap_model_`` is the step below (the
+        Kriging of level 0 for the first), its ``diff_model_`` the difference Kriging
+        of level ``k``. With ``rho="joint"``: the recursive fit that started the joint one.
+    rho_ : numpy.ndarray of shape (n_levels - 1,) or (n_levels - 1, n_outputs)
+        Scale factors, in the units of the data (``"fast"``: the Eq. 2.35 cosines).
+    joint_ : JointFit or None
+        The joint fit (``rho="joint"``), else ``None``.
+    n_levels_ : int
+    n_features_in_ : int
+    n_outputs_ : int
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from romkit import MultiLevelCoKriging
+    >>> f = lambda X: np.sin(6 * X[:, 0]) + X[:, 0]
+    >>> X0, X1, X2 = (np.linspace(0, 1, n)[:, None] for n in (21, 9, 4))
+    >>> levels = [(X0, 0.5 * f(X0) + X0[:, 0]), (X1, 0.8 * f(X1)), (X2, f(X2))]
+    >>> m = MultiLevelCoKriging().fit(levels)
+    >>> print(f"{m.predict([[0.3]])[0]:.3f} (exact {f(np.array([[0.3]]))[0]:.3f})")
+    1.274 (exact 1.274)
+    """
+
+    def __init__(
+        self,
+        rho="joint",
+        poly=None,
+        poly_diff=None,
+        corr="gauss",
+        theta_bounds=None,
+        nugget=None,
+        n_starts=3,
+        random_state=0,
+    ):
+        self.rho = rho
+        self.poly = poly
+        self.poly_diff = poly_diff
+        self.corr = corr
+        self.theta_bounds = theta_bounds
+        self.nugget = nugget
+        self.n_starts = n_starts
+        self.random_state = random_state
+
+    def _step(self, rho):
+        return CoKriging(
+            rho=rho,
+            poly=self.poly,
+            poly_diff=self.poly_diff,
+            corr=self.corr,
+            theta_bounds=self.theta_bounds,
+            nugget=self.nugget,
+            n_starts=self.n_starts,
+            random_state=self.random_state,
+        )
+
+    def fit(self, levels):
+        """Fit all levels.
+
+        Parameters
+        ----------
+        levels : sequence of (X, y) pairs
+            At least two; lowest fidelity first, the last is the level predicted.
+            ``X`` of shape (n_k, n_features), ``y`` of shape (n_k,) or (n_k, n_outputs),
+            the same width on every level.
+
+        Returns
+        -------
+        self
+        """
+        if isinstance(levels, (str, bytes)) or not hasattr(levels, "__len__"):
+            raise ValueError(
+                "`levels` of MultiLevelCoKriging.fit must be a list of (X, y) pairs, lowest "
+                f"fidelity first; got {type(levels).__name__}."
+            )
+        levels = list(levels)
+        if len(levels) < 2 or any(
+            not isinstance(lv, (tuple, list)) or len(lv) != 2 for lv in levels
+        ):
+            raise ValueError(
+                "`levels` of MultiLevelCoKriging.fit must hold at least two (X, y) pairs, "
+                f"lowest fidelity first; got {len(levels)} item(s)."
+            )
+        step = self._step(self.rho)
+        if self.rho not in _RHO_MODES:
+            step._settings()  # names the argument and the options
+        recursive = "mle" if self.rho == "joint" else self.rho
+        Xs, ys = [], []
+        for k, (X, y) in enumerate(levels):
+            Xs.append(check_array(X, f"levels[{k}] X", ndim=2, min_rows=2))
+            ys.append(check_array(y, f"levels[{k}] y", ndim=(1, 2)))
+        self.steps_ = []
+        cheap = None
+        for k in range(1, len(levels)):
+            try:
+                s = self._step(recursive)._fit(Xs[k - 1], ys[k - 1], Xs[k], ys[k], cheap=cheap)
+            except ValueError as exc:
+                raise ValueError(f"MultiLevelCoKriging level {k}: {exc}") from exc
+            self.steps_.append(s)
+            cheap = s
+        top = self.steps_[-1]
+        self._single = top._single
+        self.n_levels_ = len(levels)
+        self.n_features_in_ = top.n_features_in_
+        self.n_outputs_ = top.n_outputs_
+        self.joint_ = None
+        if self.rho == "joint":
+            poly, poly_diff, bounds = step._settings()
+            models = [self.steps_[0].cheap_model_] + [s.diff_model_ for s in self.steps_]
+            rhos = [s.rho_raw_ for s in self.steps_]
+            polys = [poly] + [poly_diff] * (len(levels) - 1)
+            self.joint_ = _joint_from_recursive(self, Xs, ys, models, rhos, polys, bounds)
+            J = self.joint_
+            rho = J.rho[:, None] * J.y_std[1:] / J.y_std[:-1]
+        else:
+            rho = np.array([np.atleast_1d(s.rho_raw_) for s in self.steps_])
+        self.rho_ = rho[:, 0] if self._single else rho
+        return self
+
+    def predict(self, X, return_std=False):
+        """Prediction of the highest level (recursive: ``rho_k * level below + d_k(x)``).
+
+        Parameters
+        ----------
+        X : array_like of shape (n, n_features)
+        return_std : bool, default False
+            Also return the standard deviation (recursive: the levels as independent,
+            ``rho`` and hyperparameters as known; joint: the universal Kriging one).
+
+        Returns
+        -------
+        mean : ndarray of shape (n,) or (n, n_outputs)
+        std : ndarray, same shape, only when ``return_std`` is True
+        """
+        check_is_fitted(self, "steps_")
+        return_std = check_scalar(
+            return_std, "return_std", "boolean", owner="MultiLevelCoKriging.predict"
+        )
+        X = check_array(X, "X", ndim=2)
+        if X.shape[1] != self.n_features_in_:
+            raise ValueError(
+                f"`X` must have {self.n_features_in_} columns (as in fit); got shape {X.shape}."
+            )
+        if self.joint_ is not None:
+            return _joint_output(_mf_joint.predict(self.joint_, X, return_std=return_std), self)
+        return self.steps_[-1].predict(X, return_std=return_std)
+
+    def loo_predict(self, return_std=False):
+        """Closed-form leave-one-out predictions at the sites of the highest level.
+
+        Recursive: each site is left out of the top difference level only, the levels
+        below (and ``rho``) held at their fit on all data (:meth:`CoKriging.loo_predict`).
+        Joint: each top-level observation is left out of the joint data, all
+        hyperparameters fixed (Dubrule's formula on the joint covariance).
+
+        Parameters
+        ----------
+        return_std : bool, default False
+            Also return the leave-one-out standard deviations.
+
+        Returns
+        -------
+        ndarray of shape (n_top,) or (n_top, n_outputs)
+        ndarray, same shape, only with ``return_std``
+        """
+        check_is_fitted(self, "steps_")
+        if self.joint_ is not None:
+            pred, std = _mf_joint.loo(self.joint_)
+            return _joint_output((pred, std) if return_std else pred, self)
+        return self.steps_[-1].loo_predict(return_std=return_std)

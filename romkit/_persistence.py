@@ -507,10 +507,11 @@ def _builtin_registry() -> dict[str, _Entry]:
     from sklearn.gaussian_process import kernels as K
     from sklearn.svm import SVC
 
-    from romkit._cokriging import CoKriging
+    from romkit._cokriging import CoKriging, MultiLevelCoKriging
     from romkit._gp import OptimizationRun
     from romkit._groups import ColumnGroupRegressor
     from romkit._kriging import Kriging
+    from romkit._mf_joint import JointFit
     from romkit._pod import ModeGroups, MultiFidelityPOD, PODBasis, PODSurrogate
     from romkit._smt import SMTRegressor
     from romkit._sparse import LocalKriging
@@ -546,9 +547,23 @@ def _builtin_registry() -> dict[str, _Entry]:
                 "random_state shared_theta X_exp_ _rho _single _yc_hat_exp _yc_mean _yc_std "
                 "_ye_mean _ye_std n_outputs_ rho_ rho_raw_ theta_diff_log_likelihood_ y_exp_ "
                 "noise std_calibration",
-                cheap_model_=Kriging | list[Kriging] | None,  # a list: one per output
+                cheap_model_=Kriging | CoKriging | list[Kriging] | None,  # a list: one per output
                 diff_model_=Kriging | list[Kriging] | None,
                 estimators_=list[CoKriging] | None,
+                joint_=JointFit | None,
+            ),
+        },
+        JointFit: _plain(
+            "Xn level theta rho lam sigma2 powers chol Q G beta gamma nugget loglik x_mean "
+            "x_std y_mean y_std corr"
+        ),
+        MultiLevelCoKriging: {
+            **_sk(),
+            **_plain(
+                "rho poly poly_diff corr theta_bounds nugget n_starts random_state _single "
+                "n_levels_ n_outputs_ rho_",
+                steps_=list[CoKriging],
+                joint_=JointFit | None,
             ),
         },
         PODBasis: {
