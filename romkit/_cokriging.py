@@ -25,8 +25,20 @@ differences ``y_e - rho y_c_hat(X_e)`` on the expensive points (Eq. 2.36).
     of ``rho`` and of the trend coefficients are in closed form and the
     concentrated likelihood is maximized over ``theta_d``.
 
-Multi-output data get one ``rho`` per output column and one shared correlation
-model per level (as :class:`romkit.Kriging`).
+``"joint"``
+    The ``"mle"`` fit, then the likelihood of **all** data of both levels
+    (:mod:`romkit._mf_joint`: Eq. 2.31 as one Gaussian process over both
+    levels, Kennedy & O'Hagan 2000) is maximized over both levels' theta,
+    ``rho`` and the variance ratio, started from the recursive estimates and
+    from the difference theta tied to the cheap one; the predictor and the
+    leave-one-out formulas use the joint covariance. The expensive level's
+    correlation is then informed by the cheap data, not by the few expensive
+    points alone. Multi-output data share one ``rho`` on normalized data.
+
+Multi-output data get one ``rho`` per output column (``"joint"``: one on
+normalized data) and one shared correlation model per level (as
+:class:`romkit.Kriging`). :class:`MultiLevelCoKriging` chains the same steps
+over more than two levels.
 """
 
 from __future__ import annotations
@@ -54,16 +66,25 @@ class CoKriging(RegressorMixin, BaseEstimator):
 
     Parameters
     ----------
-    rho : {"fast", "ls", "mle"}, default "mle"
-        How ``rho`` is obtained (see the module docstring): ``"fast"`` is the
-        dissertation's cosine (Eq. 2.35) on normalized data, ``"ls"`` closed-form
-        least squares, ``"mle"`` maximum likelihood (GLS, Le Gratiet). The
-        default was ``"fast"`` (the dissertation's method) until the
-        two-fidelity suite showed that it cannot fit the small expensive
-        designs of any of its five problems with its order-3 difference trend,
-        while ``"mle"`` reached 0.45-1.12x the median hold-out error of SMT's
-        MFK there (``benchmarks/bench_mf_suite.py``); pass ``rho="fast"`` for
-        the dissertation's setting.
+    rho : {"joint", "mle", "ls", "fast"} or None, default None
+        How ``rho`` (and the correlation of each level) is obtained (see the
+        module docstring): ``"fast"`` is the dissertation's cosine (Eq. 2.35)
+        on normalized data, ``"ls"`` closed-form least squares, ``"mle"``
+        maximum likelihood of the difference level (GLS, Le Gratiet), all three
+        recursive; ``"joint"`` the ``"mle"`` fit followed by the maximum of the
+        likelihood of both levels' data at once (theta of both levels, ``rho``
+        and the variance ratio), its predictor conditioning on all
+        observations. ``None`` is ``"joint"`` for a single output without
+        ``noise``, ``std_calibration`` or fixed theta (which ``"joint"`` does
+        not support), ``"mle"`` otherwise (one ``rho`` per output column). Chosen
+        by measurement over the two-fidelity suite and the emukit designs,
+        non-nested, 5 seeds (``benchmarks/bench_mf_suite.py``): the joint fit
+        cut the median error of the recursive one by 1.4-1.9x on Currin 12/5,
+        Borehole and Hartmann-3, left Branin unchanged and was 1.1x worse on
+        Park 30/5 and Forrester. The default was ``"fast"`` (the dissertation's
+        method) until the suite showed that its order-3 difference trend cannot
+        fit the small expensive designs; pass ``rho="fast"`` for the
+        dissertation's setting.
     poly : int, optional
         Trend order of the cheap Kriging. Default: 3 for ``"fast"`` (the
         dissertation), 0 (ordinary Kriging, as SMT's MFK) otherwise.
@@ -132,9 +153,13 @@ class CoKriging(RegressorMixin, BaseEstimator):
     rho_raw_ : float or ndarray of shape (n_outputs,)
         Scale factor in the units of the data: ``y_e ~ rho_raw_ * y_c + delta``.
     cheap_model_ : Kriging
-        Kriging of the cheap data.
+        Kriging of the cheap data (``"joint"``: of the recursive fit that
+        started the joint one).
     diff_model_ : Kriging
-        Kriging of the differences on the expensive points.
+        Kriging of the differences on the expensive points (``"joint"``: as
+        ``cheap_model_``).
+    joint_ : JointFit or None
+        The joint fit of both levels (``"joint"``), else ``None``.
     estimators_ : list of CoKriging or None
         ``shared_theta=False`` with several outputs: one fitted single-output
         co-Kriging per column (``cheap_model_`` and ``diff_model_`` are then
@@ -162,7 +187,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
 
     def __init__(
         self,
-        rho="mle",
+        rho=None,
         poly=None,
         poly_diff=None,
         corr="gauss",
@@ -193,7 +218,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
     # ------------------------------------------------------------------
     #: declarative constraints of the scalar hyperparameters (checked in ``fit``)
     _PARAMETER_CONSTRAINTS = {
-        "rho": [Options(_RHO_MODES)],
+        "rho": [None, Options(_RHO_MODES)],
         "poly": [None, Interval(int, 0, 3)],
         "poly_diff": [None, Interval(int, 0, 3)],
         "corr": [Options(_gp.CORRS)],
@@ -207,7 +232,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
         validate_params(self.get_params(deep=False), self._PARAMETER_CONSTRAINTS, owner="CoKriging")
         fast = self.rho == "fast"
         poly = (3 if fast else 0) if self.poly is None else self.poly
-        default_diff = {"fast": 3, "ls": 1, "mle": 0, "joint": 0}[self.rho]
+        default_diff = {"fast": 3, "ls": 1, "mle": 0, "joint": 0, None: 0}[self.rho]
         poly_diff = default_diff if self.poly_diff is None else self.poly_diff
         poly = _gp.check_poly(poly, "poly", "CoKriging")
         poly_diff = _gp.check_poly(poly_diff, "poly_diff", "CoKriging")
@@ -310,7 +335,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
             return self
         self.estimators_ = None
         self.joint_ = None
-        if self.rho == "joint" and cheap is None:
+        if cheap is None and self._resolved_rho(ye) == "joint":
             return self._fit_joint(Xc, yc, Xe, ye, poly, poly_diff, bounds)
         n_e, d = Xe.shape
         p_d = n_trend_terms(poly_diff, d)
@@ -402,6 +427,17 @@ class CoKriging(RegressorMixin, BaseEstimator):
         self.n_features_in_ = d
         self.n_outputs_ = Ye.shape[1]
         return self
+
+    def _resolved_rho(self, y_exp):
+        """``rho=None``: "joint" for one output without noise, calibration or fixed theta."""
+        if self.rho is not None:
+            return self.rho
+        plain = all(
+            getattr(self, name) is None
+            for name in ("noise", "std_calibration", "theta_cheap", "theta_diff")
+        )
+        one = y_exp.ndim == 1 or y_exp.shape[1] == 1
+        return "joint" if plain and one else "mle"
 
     def _fit_joint(self, Xc, yc, Xe, ye, poly, poly_diff, bounds):
         """``rho="joint"``: the recursive ``"mle"`` fit, then the joint likelihood of both."""
@@ -520,7 +556,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
         check_is_fitted(self)
         return_std = check_scalar(return_std, "return_std", "boolean", owner="CoKriging.predict")
         named = X
-        X = check_array(X, "X", ndim=2)
+        X = check_array(X, "X", ndim=2, min_rows=1)
         if X.shape[1] != self.n_features_in_:
             raise ValueError(
                 f"`X` must have {self.n_features_in_} columns (as in fit); got shape {X.shape}."
@@ -826,7 +862,7 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
         return_std = check_scalar(
             return_std, "return_std", "boolean", owner="MultiLevelCoKriging.predict"
         )
-        X = check_array(X, "X", ndim=2)
+        X = check_array(X, "X", ndim=2, min_rows=1)
         if X.shape[1] != self.n_features_in_:
             raise ValueError(
                 f"`X` must have {self.n_features_in_} columns (as in fit); got shape {X.shape}."

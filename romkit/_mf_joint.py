@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import linalg
+from scipy.linalg import lapack
 from scipy.optimize import minimize
 
 from romkit import _gp
@@ -115,8 +116,14 @@ class _Problem:
         self.Xn, self.level, self.Y, self.F = Xn, level, Y, F
         self.corr, self.ladder, self.L = corr, ladder, n_levels
         self.d = Xn.shape[1]
-        # squared differences per input, for the theta gradient (N x N x d, small N)
-        self.D2 = None if corr == "exp" else (Xn[:, None, :] - Xn[None, :, :]) ** 2
+        # D_l enters only the rows of levels >= l: its blocks are computed on those rows
+        self.rows = [np.flatnonzero(level >= lv) for lv in range(n_levels)]
+        # per-input squared (or absolute, "exp") differences of those rows, for the gradient
+        power = 1 if corr == "exp" else 2
+        self.diffs = [
+            (np.abs(Xn[r][:, None, :] - Xn[r][None, :, :]) ** power).reshape(-1, self.d)
+            for r in self.rows
+        ]
 
     def unpack(self, p):
         L, d = self.L, self.d
@@ -130,11 +137,11 @@ class _Problem:
         W = A[self.level]  # (N, L)
         K = np.zeros((len(self.level), len(self.level)))
         Rs, Gs = [], []
-        for lv in range(self.L):
-            R, G = _gp.correlation(self.Xn, None, theta[lv], self.corr, derivative=derivative)
+        for lv, r in enumerate(self.rows):
+            R, G = _gp.correlation(self.Xn[r], None, theta[lv], self.corr, derivative=derivative)
             Rs.append(R)
             Gs.append(G)
-            K += lam[lv] * np.outer(W[:, lv], W[:, lv]) * R
+            K[np.ix_(r, r)] += lam[lv] * np.outer(W[r, lv], W[r, lv]) * R
         return K, A, W, Rs, Gs
 
     def fit(self, p, derivative=False):
@@ -169,31 +176,27 @@ class _Problem:
     def gradient(self, f):
         """``dl/dp = 1/2 sum(M * dK/dp)``, ``M = sum_j g_j g_j^T / s_j - m K^-1``."""
         N, m = self.Y.shape
-        Kinv = linalg.cho_solve((f["chol"], True), np.eye(N))
+        Kinv, info = lapack.dpotri(f["chol"], lower=1)
+        Kinv = np.tril(Kinv) + np.tril(Kinv, -1).T
         M = (f["gamma"] / f["sigma2"]) @ f["gamma"].T - m * Kinv
         L, d = self.L, self.d
         g = np.zeros(L * d + 2 * (L - 1))
         W, lam = f["W"], f["lam"]
-        for lv in range(L):
-            WW = np.outer(W[:, lv], W[:, lv])
-            MW = M * WW * lam[lv]
-            if self.corr == "exp":
-                s = np.abs(self.Xn[:, None, :] - self.Xn[None, :, :])
-                dR = -(f["Rs"][lv][:, :, None]) * s * f["theta"][lv]
-            else:
-                dR = f["Gs"][lv][:, :, None] * self.D2 * f["theta"][lv]
-            g[lv * d : (lv + 1) * d] = 0.5 * np.einsum("ij,ijk->k", MW, dR)
+        dA = _weight_derivatives(f["rho"])
+        for lv, r in enumerate(self.rows):
+            w = W[r, lv]
+            Mr = M[np.ix_(r, r)]
+            MW = Mr * np.outer(w, w) * lam[lv]
+            # dR/dlog theta_k: -theta_k |dx_k| R ("exp"), theta_k dx_k^2 G (squared kernels)
+            H = -f["Rs"][lv] if self.corr == "exp" else f["Gs"][lv]
+            g[lv * d : (lv + 1) * d] = 0.5 * f["theta"][lv] * ((MW * H).ravel() @ self.diffs[lv])
+            MR = Mr * f["Rs"][lv]
             if lv > 0:  # d/dlog lam_l
-                g[L * d + L - 1 + lv - 1] = 0.5 * np.sum(MW * f["Rs"][lv])
-        for j, dA in enumerate(_weight_derivatives(f["rho"])):
-            dW = dA[self.level]
-            dK = np.zeros((N, N))
-            for lv in range(L):
-                if not np.any(dW[:, lv]):
-                    continue
-                dWW = np.outer(dW[:, lv], W[:, lv])
-                dK += lam[lv] * (dWW + dWW.T) * f["Rs"][lv]
-            g[L * d + j] = 0.5 * np.sum(M * dK)
+                g[L * d + L - 1 + lv - 1] = 0.5 * float(np.sum(MW * f["Rs"][lv]))
+            for j, D in enumerate(dA):  # d/drho_j: lam (dw w^T + w dw^T) R
+                dw = D[self.level[r], lv]
+                if np.any(dw):
+                    g[L * d + j] += lam[lv] * float(dw @ MR @ w)
         return g
 
 

@@ -214,7 +214,7 @@ def test_cokriging_loo_std_and_noise():
     Xc, Xe = rng.uniform(0, 1, (30, 1)), rng.uniform(0, 1, (9, 1))
     yc = 0.5 * _forrester(Xc[:, 0]) + 10 * (Xc[:, 0] - 0.5) - 5
     ye = _forrester(Xe[:, 0])
-    ck = CoKriging().fit(Xc, yc, Xe, ye)
+    ck = CoKriging(rho="mle").fit(Xc, yc, Xe, ye)  # the recursive composition
     pred, std = ck.loo_predict(return_std=True)
     np.testing.assert_array_equal(pred, ck.loo_predict())
     # the difference level's LOO std combined with the cheap level's std at X_exp
