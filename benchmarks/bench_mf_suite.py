@@ -310,7 +310,7 @@ def append_cache(row, path=PEER_CACHE):
         os.fsync(fh.fileno())
 
 
-def run(seeds, problems, nested=False, models=None, cache=True):
+def run(seeds, problems, nested=False, models=None, cache=True, cached_only=False):
     import smt
 
     cached = load_cache() if cache else {}
@@ -325,6 +325,8 @@ def run(seeds, problems, nested=False, models=None, cache=True):
                 if model in PEERS and key in cached:
                     err, t = cached[key]
                     rows.append((name, seed, model, err, t))
+                    continue
+                if model in PEERS and cached_only:
                     continue
                 t0 = time.perf_counter()
                 try:
@@ -380,6 +382,9 @@ def main(argv=None):
     ap.add_argument("--models", nargs="*", default=None, help="subset of the model names")
     ap.add_argument("--peers-only", action="store_true", help="only the (cached) SMT peers")
     ap.add_argument("--no-cache", action="store_true", help="refit the peers, write no cache")
+    ap.add_argument(
+        "--cached-peers-only", action="store_true", help="peers: only their cached results"
+    )
     args = ap.parse_args(argv)
     if args.peers_only:
         args.models = list(PEERS)
@@ -390,7 +395,14 @@ def main(argv=None):
 
     print(f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}, SMT {smt.__version__}")
     print("designs:", "nested" if args.nested else "non-nested")
-    rows = run(seeds, args.problems, args.nested, args.models, cache=not args.no_cache)
+    rows = run(
+        seeds,
+        args.problems,
+        args.nested,
+        args.models,
+        cache=not args.no_cache,
+        cached_only=args.cached_peers_only,
+    )
     table(rows, args.problems)
 
 

@@ -116,6 +116,7 @@ def main(argv=None):
                 print(f"| {n} | {name} | failed: {type(exc).__name__} {str(exc)[:60]} |")
                 continue
             rows.append((name, err, t_fit, c_fit, t_pred, os.getloadavg()[0]))
+            print(f"  n={n} {name}: RMSE {err:.4g}, fit {t_fit:.1f} s", flush=True)
         # the reference: the exact maximum-likelihood fit, else the exact predictor
         refs = [r[1] for r in rows if r[0].startswith("romkit Kriging (exact")]
         ref = refs[0] if refs else None
