@@ -1,4 +1,4 @@
-"""Two-fidelity problem suite: romkit CoKriging (fast / ls / mle) vs SMT MFK vs Kriging.
+"""Multi-fidelity problem suite: romkit (Multi-Level) CoKriging vs SMT MFK and MFCK vs Kriging.
 
 Published two-fidelity test functions with known formulas, several designs (seeds) each,
 all models side by side in one run on the same designs:
@@ -22,21 +22,29 @@ all models side by side in one run on the same designs:
 
 * Currin 2-D (Currin et al. 1991) with the averaged low-fidelity form of Xiong et al. (2013),
   one of the emukit benchmark designs below.
+* Three levels (emukit): Branin's lowest level ``f_l(x) = f_m(1.2 (x + 2)) - 3 x2 + 1``
+  (in the units of ``branin / 100``) below ``f_c`` (the medium level) and ``f_e``;
+  Hartmann-3 with ``a_e + 2 delta``, ``a_e + delta`` and ``a_e``.
 
 Designs: by default non-nested, a Latin hypercube of ``n_e`` expensive sites and an
 independent one of ``n_c`` cheap sites; ``--nested``: a Latin hypercube of ``n_e`` expensive
 sites and one of ``n_c - n_e`` further cheap sites, the cheap function also evaluated at the
-expensive sites (as MFK wants). Besides the suite's own sizes, the emukit benchmark designs
-(two levels each): Currin 12/5, Park 30/5, Borehole 60/5, Branin 30/10 (the medium and high
-levels of its 80/30/10 three-level design) and Hartmann-3 80/20 (the low and high levels of
-80/40/20). Models: SMT MFK and MFCK (both at their defaults, ``theta0 = 1``), romkit
-CoKriging in its rho modes, and single-fidelity Kriging of the expensive data.
+expensive sites (as MFK wants); with three levels each level is its own Latin hypercube.
+Besides the suite's own sizes, the emukit benchmark designs: Currin 12/5, Park 30/5,
+Borehole 60/5, Branin 80/30/10 and Hartmann-3 80/40/20 (three levels), and Branin 30/10
+(its medium and high levels) and Hartmann-3 80/20 (its low and high levels). Models: SMT
+MFK and MFCK (both at their defaults, ``theta0 = 1``, given every level), romkit
+``CoKriging`` (two levels) or ``MultiLevelCoKriging`` (three) at their defaults and in the
+other rho modes, and single-fidelity Kriging of the expensive data. The SMT results are
+cached in ``bench_mf_suite_peers.csv`` beside this script (one row per problem, seed,
+design kind, model and SMT version), so a rerun refits only romkit (``--no-cache``: all).
 Forrester uses its classic fixed design (X_e = {0, 0.4, 0.6, 1}, 11 cheap points) for seed 0
 and random designs of the same sizes otherwise. Error: hold-out RMSE over 1000 uniform points
 divided by the standard deviation of f_e there. Table: median over seeds (and min-max), median
 fit time, and the ratio of the median RMSE to the better of MFK's and MFCK's.
 
 Run:  python benchmarks/bench_mf_suite.py [--quick] [--seeds 5] [--emukit | --suite] [--nested]
+      [--peers-only | --cached-peers-only] [--no-cache]
 """
 
 from __future__ import annotations
