@@ -1,4 +1,4 @@
-"""romkit.CoKriging (fast / ls / mle) vs SMT's MFK, side by side in one run.
+"""romkit.CoKriging (fast / ls / mle / joint) vs SMT's MFK, side by side in one run.
 
 Problems
 --------
@@ -78,6 +78,7 @@ def forrester():
         ),
         ("romkit ls", {"rho": "ls"}),
         ("romkit mle", {"rho": "mle"}),
+        ("romkit joint (default)", {"rho": "joint"}),
         ("romkit mle, theta in [1, 200]", {"rho": "mle", "theta_bounds": (1.0, 200.0)}),
     ]
     for name, kw in configs:
