@@ -184,3 +184,14 @@ def test_save_load_round_trip(tmp_path, rho):
     c = CoKriging(rho="joint").fit(*_three_levels()[0], *_three_levels()[1])
     romkit.save(c, tmp_path / "c.romkit")
     np.testing.assert_array_equal(romkit.load(tmp_path / "c.romkit").predict(XT), c.predict(XT))
+
+
+def test_default_rho_resolution():
+    (Xc, yc), (Xe, ye) = _three_levels()[:2]
+    assert CoKriging().fit(Xc, yc, Xe, ye).joint_ is not None  # one output: joint
+    Yc, Ye = np.column_stack([yc, -yc]), np.column_stack([ye, -ye])
+    multi = CoKriging().fit(Xc, Yc, Xe, Ye)  # several outputs: one rho each (mle)
+    assert multi.joint_ is None
+    np.testing.assert_allclose(multi.rho_, CoKriging(rho="mle").fit(Xc, Yc, Xe, Ye).rho_)
+    fixed = CoKriging(theta_cheap=5.0).fit(Xc, yc, Xe, ye)  # fixed theta: mle
+    assert fixed.joint_ is None and fixed.cheap_model_.theta_[0] == 5.0
