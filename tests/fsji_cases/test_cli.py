@@ -26,6 +26,7 @@ def test_cli_rejects_bad_workers(capsys, tmp_path):
 
 
 def test_plan_says_one_convention_and_which_studies_are_not_measured(monkeypatch, capsys):
+    import fsji_cases.cli as cli
     import fsji_cases.studies as studies
     from fsji_cases.cli import main
 
@@ -35,6 +36,7 @@ def test_plan_says_one_convention_and_which_studies_are_not_measured(monkeypatch
     measured["quick"] = {name: 20.0 for name in studies.available_studies()}
     measured["full"] = {"kriging": 30.0, "msd": 60.0}
     monkeypatch.setattr(studies, "run_times", lambda: measured)
+    monkeypatch.setattr(cli, "run_times", lambda: measured)  # bound at import
     assert main(["reproduce"]) == 0
     out = capsys.readouterr().out
     assert out.count(f"(measured {note})") == 1  # the convention said once
