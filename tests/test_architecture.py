@@ -32,36 +32,7 @@ LAZY = {
 
 #: Function-level internal imports in modules another change is editing:
 #: "file:function" -> count. Each moves to module level once that change is merged.
-PENDING = {
-    "cfd/_body3d.py:_vehicle": 1,
-    "cfd/_body3d.py:load_body3d": 1,
-    "cfd/_body3d.py:comparison_models": 2,
-    "cfd/_indicial.py:_default_model": 1,
-    "cfd/_indicial.py:linear_pressure": 1,
-    "cfd/_indicial.py:panel_step_pressure": 1,
-    "cfd/_indicial.py:weighted_pressure": 1,
-    "jet_interaction/_amplification.py:amplification_factors": 1,
-    "studies/flight.py:_static_task": 1,
-    "studies/flight.py:_run_response": 1,
-    "studies/msd.py:_time_domain_model": 1,
-    "studies/msd.py:_effective_dynamics": 1,
-    "studies/msd.py:system_tables": 1,
-    "studies/msd.py:ed_processing_table": 1,
-    "vehicle/aero.py:AeroModel.__init__": 1,
-    "vehicle/aero.py:AeroModel._crossflow_bounds": 1,
-    "vehicle/aero.py:AeroModel._crossflow_2d": 1,
-    "vehicle/aero.py:static_sweep": 3,
-    # moving this one needs ideal_jet_thrust out of vehicle/flight_schedules first:
-    # vehicle.flight -> flight_cases -> builder -> aero3d would otherwise be a circle
-    "vehicle/aero3d.py:jet_thrust_loads": 1,
-    "vehicle/aero3d.py:AeroModel3D.__init__": 1,
-    "vehicle/aero3d.py:AeroModel3D._free_stream": 1,
-    "vehicle/aero3d.py:AeroModel3D.crossflow_increment": 1,
-    "vehicle/unsteady.py:UnsteadyLoads.__init__": 1,
-    "vehicle/unsteady.py:UnsteadyLoads._batch": 1,
-    "vehicle/unsteady.py:UnsteadyLoads._one_jet": 1,
-    "vehicle/unsteady.py:UnsteadyLoads.simulate": 1,
-}
+PENDING: dict[str, int] = {}
 
 
 def _sources():

@@ -72,11 +72,14 @@ import pandas as pd
 from fsji_cases.cfd import _foam
 from fsji_cases.cfd._cases import (
     R_AIR,
+    data_dir,
     submit_cases,
     write_central_schemes,
     write_perfect_gas,
 )
 from fsji_cases.cfd._validation import P_INF, T_INF
+from fsji_cases.vehicle import Vehicle
+from fsji_cases.vehicle.aero3d import AeroModel3D
 from romkit.utils import atomic_to_csv, atomic_write_json, check_positive
 
 __all__ = [
@@ -105,8 +108,6 @@ STATIONS = (0.065, 0.5, 0.9)
 
 
 def _vehicle():
-    from fsji_cases.vehicle import Vehicle
-
     return Vehicle.baseline()
 
 
@@ -1118,8 +1119,6 @@ def load_body3d(folder=None) -> dict[str, pd.DataFrame]:
     FileNotFoundError
         If a table is missing.
     """
-    from fsji_cases.cfd._cases import data_dir
-
     folder = data_dir() if folder is None else Path(folder)
     out = {}
     for name in BODY3D_TABLES:
@@ -1142,9 +1141,6 @@ def comparison_models() -> dict:
     "local-inclination"``, the treatment of the 2-D model and the stand-in's former
     default), inviscid.
     """
-    from fsji_cases.vehicle import Vehicle
-    from fsji_cases.vehicle.aero3d import AeroModel3D
-
     v = Vehicle.baseline()
     local = dict(incidence="local-inclination", crossflow=False)
     return {

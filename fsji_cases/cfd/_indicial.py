@@ -74,6 +74,14 @@ import pandas as pd
 from fsji_cases import gasdynamics as gd
 from fsji_cases.cfd._cases import R_AIR, WallCase
 from fsji_cases.cfd._validation import P_INF, T_INF, oblique_shock_mach
+from fsji_cases.vehicle import AeroModel, Vehicle
+from fsji_cases.vehicle.unsteady import (
+    DEFAULT_INDICIAL_STATE,
+    INDICIAL_STATES,
+    MIN_LOCAL_MACH,
+    indicial_pressure_ratio,
+    indicial_weight,
+)
 
 #: Chord of the plate (m).
 CHORD = 0.1
@@ -241,8 +249,6 @@ def indicial_cases(quick: bool = False) -> list[WallCase]:
 
 # ------------------------------------------------------------------ references and the model
 def _default_model():
-    from fsji_cases.vehicle import AeroModel, Vehicle
-
     # the default kernels and piston order of the panel model; the mesh is not used
     return AeroModel(Vehicle.baseline(), n_x=6, n_phi=4, tabulated=False)
 
@@ -265,8 +271,6 @@ def linear_pressure(x, t, mach, dalpha_deg, *, a_inf=None, gamma=1.4):
         Free-stream speed of sound (m/s; default that of ``T_INF``).
     gamma : float, default 1.4
     """
-    from fsji_cases.vehicle.unsteady import indicial_pressure_ratio
-
     a = _speed_of_sound(gamma=gamma) if a_inf is None else float(a_inf)
     r = indicial_pressure_ratio(x, t, mach, a)
     return 1.0 + gamma * mach * math.sin(math.radians(dalpha_deg)) * r
@@ -327,13 +331,6 @@ def panel_step_pressure(
     ndarray
         ``p/p_inf`` broadcast over ``x`` and ``t``.
     """
-    from fsji_cases.vehicle.unsteady import (
-        DEFAULT_INDICIAL_STATE,
-        INDICIAL_STATES,
-        MIN_LOCAL_MACH,
-        indicial_weight,
-    )
-
     state = DEFAULT_INDICIAL_STATE if indicial_state is None else indicial_state
     if state not in INDICIAL_STATES:
         raise ValueError(f"`indicial_state` must be one of {INDICIAL_STATES}; got {state!r}.")
@@ -400,8 +397,6 @@ def weighted_pressure(x, t, mach, dalpha_deg, *, model=None, a_inf=None, gamma=1
     ``indicial_state="blend"``, computed here from the three pieces independently
     of :meth:`UnsteadyLoads.simulate` (a test checks that the two agree).
     """
-    from fsji_cases.vehicle.unsteady import indicial_weight
-
     a = _speed_of_sound(gamma=gamma) if a_inf is None else float(a_inf)
     x, t = np.broadcast_arrays(np.asarray(x, float), np.asarray(t, float))
     p0 = model_pressure(
@@ -427,8 +422,6 @@ def model_columns(history: pd.DataFrame, lift: pd.DataFrame, cases: pd.DataFrame
     (DataFrame, DataFrame)
         Copies of ``history`` and ``lift`` with those columns.
     """
-    from fsji_cases.vehicle.unsteady import DEFAULT_INDICIAL_STATE, INDICIAL_STATES
-
     history, lift = history.copy(), lift.copy()
     for _, c in cases.iterrows():
         mach, da, a, g = (float(c[k]) for k in ("mach", "dalpha_deg", "a_inf", "gamma"))
@@ -668,8 +661,6 @@ def indicial_summary(history: pd.DataFrame, lift: pd.DataFrame, cases: pd.DataFr
     The model columns are recomputed with today's model (:func:`model_columns`)
     when ``history`` lacks ``p_effective``.
     """
-    from fsji_cases.vehicle.unsteady import INDICIAL_STATES
-
     if "p_effective" not in history.columns:
         history, lift = model_columns(history, lift, cases)
     rows = []

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from fsji_cases.jet_interaction._gas import JetConditions
+from fsji_cases.vehicle.aero import JetState
 
 __all__ = ["AmplificationResult", "SVMBoundaryFit", "amplification_factors", "fit_linear_svm"]
 
@@ -81,8 +82,6 @@ def amplification_factors(
     ValueError
         If ``nozzle.direction`` is not a finite nonzero vector.
     """
-    from fsji_cases.vehicle.aero import JetState
-
     jet = JetConditions(float(p0), float(T0), float(nozzle.exit_diameter), gamma=gamma_jet)
     if x_cg is None:
         x_cg = float(getattr(getattr(aero, "vehicle", None), "x_cg", 1.5))

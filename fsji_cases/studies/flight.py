@@ -26,13 +26,15 @@ reference area and 3 m reference length, moments about the c.g. (1.5 m).
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from fsji_cases.studies._resume import PieceStore
+from fsji_cases.vehicle.aero import static_sweep
+from fsji_cases.vehicle.flight import DACSPulse, FlightCase, FlightLimitWarning, simulate_case
 from romkit.utils import atomic_to_csv, atomic_write_bytes
 
 DESCRIPTION = (
@@ -159,8 +161,6 @@ def settings(quick: bool) -> FlightSettings:
 # ---------------------------------------------------------------------------
 def _static_task(item):
     """One piece of F1's ``static_sweep``: a tip deflection, or a sigma at 1/3/5 %."""
-    from fsji_cases.vehicle.aero import static_sweep
-
     kind, value, st = item
     common = dict(
         mach=MACH,
@@ -201,8 +201,6 @@ def _cases(st: FlightSettings) -> list[dict]:
 
 def _run_response(item) -> dict:
     """Run one response case; return its summary and (thinned) time history."""
-    from fsji_cases.vehicle.flight import DACSPulse, FlightCase, FlightLimitWarning, simulate_case
-
     spec, st = item
     case = FlightCase(
         mach=MACH,
@@ -298,10 +296,6 @@ def _gap_cases(st: FlightSettings) -> list[tuple[str, object, str, str, dict]]:
 
 def _run_gap_case(item) -> dict:
     """Run one case of the gap sensitivity; return its peaks (no history is kept)."""
-    from dataclasses import replace
-
-    from fsji_cases.vehicle.flight import DACSPulse, FlightCase, FlightLimitWarning, simulate_case
-
     spec, st = item
     pulse = DACSPulse.table_7_1(spec["duration"])
     pulse = replace(pulse, impulse=pulse.impulse * spec["impulse_scale"])

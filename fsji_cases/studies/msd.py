@@ -29,6 +29,13 @@ import pandas as pd
 
 from fsji_cases.msd import MSDStudyConfig, MSDSystem, force_signals, record_mae_peak_to_peak
 from fsji_cases.studies._resume import PieceStore
+from romkit.dynamics import (
+    NARX,
+    EffectiveDynamics,
+    NonlinearCorrection,
+    StepResponseModel,
+    TimeVolterra,
+)
 from romkit.utils import atomic_to_csv
 
 DESCRIPTION = (
@@ -188,8 +195,6 @@ class CaseModelResult:
 
 
 def _time_domain_model(config: MSDStudyConfig, model: str):
-    from romkit.dynamics import NonlinearCorrection, StepResponseModel, TimeVolterra
-
     simulate = config.system.simulator(config.dt, config.method)
     if model == "Vol":
         return TimeVolterra.from_simulator(
@@ -209,8 +214,6 @@ def _time_domain_model(config: MSDStudyConfig, model: str):
 
 def _effective_dynamics(config: MSDStudyConfig, case_index: int, order: int):
     """Fit ED (order 1) or EDV (order 2) on the case's training signals (500 Hz)."""
-    from romkit.dynamics import EffectiveDynamics
-
     force_train = case_signals(config, case_index, "train")
     y_train = _reference(config, force_train)
     u_train = force_train[:, :: config.decimation]
@@ -229,8 +232,6 @@ def _effective_dynamics(config: MSDStudyConfig, case_index: int, order: int):
 
 def _narx(config: MSDStudyConfig, case_index: int):
     """Fit NARX (:data:`NARX_SETTINGS`) on the case's training signals (500 Hz)."""
-    from romkit.dynamics import NARX
-
     force_train = case_signals(config, case_index, "train")
     y_train = _reference(config, force_train)
     u_train = force_train[:, :: config.decimation]
@@ -290,8 +291,6 @@ def run_case_models(task: _Task) -> list[CaseModelResult]:
 # ---------------------------------------------------------------------------
 def system_tables(config: MSDStudyConfig) -> dict[str, pd.DataFrame]:
     """Tables of the system characterization, Figs. 6.10-6.14, plus integrator error."""
-    from romkit.dynamics import TimeVolterra
-
     s, dt = config.system, config.dt
     limit = s.linearity_limit(0.1)
     system = pd.DataFrame(
@@ -437,8 +436,6 @@ def ed_processing_table(config: MSDStudyConfig, case_index: int = 0) -> pd.DataF
     signal so the response decays inside the record and ``tail="zero"`` is
     exact (not the dissertation's setting).
     """
-    from romkit.dynamics import EffectiveDynamics
-
     lin = replace(config, system=replace(config.system, k2=0.0))
     dec = lin.decimation
     f_tr = case_signals(lin, case_index, "train")

@@ -48,6 +48,10 @@ import pandas as pd
 
 from fsji_cases import gasdynamics as gd
 from fsji_cases.errors import ModelRangeError
+from fsji_cases.vehicle.atmosphere import atmosphere
+from fsji_cases.vehicle.crossflow import ViscousCrossflow, apply_bounds, base_pressure
+from fsji_cases.vehicle.geometry import Vehicle
+from fsji_cases.vehicle.structure import BeamStructure
 from romkit.utils import check_positive
 
 __all__ = [
@@ -235,7 +239,6 @@ class AeroModel:
                 f"`pressure_modifier` must be callable (mesh, flow, p_local, jets) -> p; "
                 f"got {type(pressure_modifier).__name__}."
             )
-        from fsji_cases.vehicle.crossflow import ViscousCrossflow
 
         if crossflow is True:
             crossflow = ViscousCrossflow()
@@ -476,8 +479,6 @@ class AeroModel:
 
     # -- viscous crossflow --------------------------------------------------------
     def _crossflow_bounds(self, p, dp, mach, p_inf, gamma):
-        from fsji_cases.vehicle.crossflow import apply_bounds
-
         ceiling = np.asarray(p_inf * _pitot_ratio(np.asarray(mach), gamma))
         if ceiling.ndim:
             ceiling = ceiling[..., None]
@@ -495,7 +496,6 @@ class AeroModel:
         ndot = np.sign(sn)[:, None] * nz
         area = self._area[: self._n_body].reshape(self._n_rings, -1)
         qdyn = 0.5 * gamma * p_inf * mach * mach
-        from fsji_cases.vehicle.crossflow import base_pressure
 
         nr = np.broadcast_to(np.abs(self._ring_b)[:, None], nz.shape)
         dp = self.crossflow_.ring_increment(
@@ -787,10 +787,6 @@ def static_sweep(
         CL, CD, Cm, CN, CA, x_cp, static_margin, neutral_point_margin, s_ref, l_ref,
         mach, altitude.
     """
-    from fsji_cases.vehicle.atmosphere import atmosphere
-    from fsji_cases.vehicle.geometry import Vehicle
-    from fsji_cases.vehicle.structure import BeamStructure
-
     if vehicle is None:
         vehicle = Vehicle.baseline()
     alphas = np.arange(0.0, 60.01, 2.5) if alphas_deg is None else np.asarray(alphas_deg, float)

@@ -71,6 +71,7 @@ import numpy as np
 import pandas as pd
 
 from fsji_cases import gasdynamics as gd
+from fsji_cases.jet_interaction import JetInteractionModifier
 from fsji_cases.vehicle.aero import (
     MACH_MIN,
     P_FLOOR,
@@ -81,6 +82,9 @@ from fsji_cases.vehicle.aero import (
     _finite_scalar,
     _pitot_ratio,
 )
+from fsji_cases.vehicle.atmosphere import atmosphere
+from fsji_cases.vehicle.crossflow import base_pressure
+from fsji_cases.vehicle.flight_schedules import ideal_jet_thrust
 
 __all__ = [
     "ANGLE_CONVENTIONS",
@@ -327,8 +331,6 @@ class AeroModel3D(AeroModel):
         kwargs["windward"] = windward
         kwargs["crossflow"] = crossflow
         if kwargs.get("pressure_modifier") is None:
-            from fsji_cases.jet_interaction import JetInteractionModifier
-
             kwargs["pressure_modifier"] = JetInteractionModifier()
         super().__init__(vehicle, modes, **kwargs)
         if angles not in ANGLE_CONVENTIONS:
@@ -398,8 +400,6 @@ class AeroModel3D(AeroModel):
         if mach <= MACH_MIN:
             raise ValueError(f"`mach` must be > {MACH_MIN} (supersonic range); got {mach}.")
         if altitude is not None:
-            from fsji_cases.vehicle.atmosphere import atmosphere
-
             atm = atmosphere(_finite_scalar(altitude, "altitude"))
             p_inf, T_inf = float(atm.pressure), float(atm.temperature)
         p_inf = _finite_scalar(p_inf, "p_inf")
@@ -545,8 +545,6 @@ class AeroModel3D(AeroModel):
 
     def crossflow_increment(self, geo, p_body, mach, p_inf, gamma=1.4):
         """Crossflow increments (Pa) of the body panels from :meth:`crossflow_geometry`."""
-        from fsji_cases.vehicle.crossflow import base_pressure
-
         ndot, area, sn, n_r, cs = geo
         qdyn = 0.5 * gamma * np.asarray(p_inf) * np.asarray(mach) ** 2
         inviscid = None
@@ -897,8 +895,6 @@ def jet_thrust_loads(model: AeroModel3D, jets, p_inf) -> tuple[np.ndarray, np.nd
     Uses :func:`fsji_cases.vehicle.flight.ideal_jet_thrust` per active jet (force
     along ``-direction`` at the nozzle exit).
     """
-    from fsji_cases.vehicle.flight import ideal_jet_thrust
-
     force = np.zeros(3)
     moment = np.zeros(3)
     for js in model.jet_states(jets):

@@ -137,7 +137,8 @@ import numpy as np
 import pandas as pd
 from scipy.signal import fftconvolve
 
-from fsji_cases.vehicle.aero import R_AIR, _finite_scalar
+from fsji_cases.jet_interaction import TransientJI, combine_increments
+from fsji_cases.vehicle.aero import P_FLOOR, R_AIR, JetState, _finite_scalar
 from fsji_cases.vehicle.aero3d import (
     COEFFICIENTS,
     JET_NAMES,
@@ -145,6 +146,7 @@ from fsji_cases.vehicle.aero3d import (
     FlowState3D,
     flow_direction,
 )
+from fsji_cases.vehicle.atmosphere import atmosphere
 
 __all__ = [
     "DEFAULT_INDICIAL_STATE",
@@ -291,7 +293,6 @@ class UnsteadyLoads:
     ):
         if not isinstance(model, AeroModel3D):
             raise ValueError(f"`model` must be an AeroModel3D; got {type(model).__name__}.")
-        from fsji_cases.jet_interaction import TransientJI
 
         self.model = model
         self.memory = bool(memory)
@@ -391,8 +392,6 @@ class UnsteadyLoads:
 
     # -- quasi-steady batch --------------------------------------------------------
     def _batch(self, cols, n, gamma):
-        from fsji_cases.vehicle.atmosphere import atmosphere
-
         m = self.model
         mach = cols["mach"]
         if np.any(mach <= 1.05):
@@ -572,8 +571,6 @@ class UnsteadyLoads:
         e = self._lag_increments(dm, kern)
         if not np.any(e):
             return p
-        from fsji_cases.vehicle.aero import P_FLOOR
-
         return np.maximum(p - e, P_FLOOR * b.p_inf[:, None])
 
     # -- jets ----------------------------------------------------------------------------
@@ -596,8 +593,6 @@ class UnsteadyLoads:
         return out
 
     def _one_jet(self, nozzle, level, state_id, b, p_qs, gamma, dt):
-        from fsji_cases.vehicle.aero import JetState
-
         m = self.model
         mod = m.pressure_modifier
         n, npan = level.shape[0], p_qs.shape[1]
@@ -740,8 +735,6 @@ class UnsteadyLoads:
             p, p_u = self._crossflow(b, p, p_u, first, gamma, need)
         incs = self._jet_increments(cols, n, dt, b, p_u, gamma)
         if incs:
-            from fsji_cases.jet_interaction import combine_increments
-
             p = combine_increments(p, incs)
         out = self._integrate(b, p, cols, gamma)
         out.insert(0, "time", cols["time"])
