@@ -194,7 +194,9 @@ def _pod(X, Y, XT):
 
 
 def _mfpod(Xc, Pc, Xe, Pe, XT):
-    return MultiFidelityPOD().fit(Xc, Pc, Xe, Pe).predict(XT)
+    # one start, recursive rho: the matrix checks input handling, not the fit (fast)
+    mf = MultiFidelityPOD(cokriging=CoKriging(rho="mle", n_starts=1))
+    return mf.fit(Xc, Pc, Xe, Pe).predict(XT)
 
 
 def _basis(P, Q):
