@@ -48,7 +48,7 @@ def test_top_level_a_scaled_copy(rho):
     np.testing.assert_allclose(m.predict(levels[2][0]), levels[2][1], atol=1e-4 * truth.std())
 
 
-@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # small designs; not tested here
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # small designs
 def test_two_levels_recursive_is_cokriging():
     levels = _three_levels()[:2]
     for rho in ("mle", "ls", "fast"):
@@ -187,7 +187,7 @@ def test_save_load_round_trip(tmp_path, rho):
     np.testing.assert_array_equal(romkit.load(tmp_path / "c.romkit").predict(XT), c.predict(XT))
 
 
-@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # small designs; not tested here
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # small designs
 def test_default_rho_resolution():
     (Xc, yc), (Xe, ye) = _three_levels()[:2]
     assert CoKriging().fit(Xc, yc, Xe, ye).joint_ is not None  # one output: joint
