@@ -308,6 +308,7 @@ def draw_frequency(freq: pd.DataFrame, path: Path):
         if not ks:
             for ax in axes.ravel():
                 _no_data(ax, "no frequency sweep in frequency.csv")
+        gaps = []  # max |memory - quasi-steady| / max |quasi-steady| per panel
         for r, k in enumerate(ks):
             num = {0.01: "Fig. 5.17", 0.1: "Fig. 5.18", 1.0: "Fig. 5.19"}.get(k, "k")
             for i, (what, label) in enumerate(inputs):
@@ -322,11 +323,19 @@ def draw_frequency(freq: pd.DataFrame, path: Path):
                     scale = np.abs(qs[col]).max() or 1.0
                     ax.plot(qs["cycles"], qs[col] / scale, "k-", lw=0.9, label="quasi-steady")
                     ax.plot(mem["cycles"], mem[col] / scale, "C3--", lw=0.9, label="with memory")
+                    gaps.append(np.abs(mem[col].to_numpy() - qs[col].to_numpy()).max() / scale)
                     ax.set_title(f"{num}, k = {k:g}, {label}: {'lift' if c == 0 else 'moment'}")
                     sym = _COEFF[col].strip("$")
                     ax.set_ylabel(rf"${sym}\,/\,\max|{sym}^{{qs}}|$ (-)")
                     if r == len(ks) - 1:
                         ax.set_xlabel("cycles t / T (-)")
+        same = [g < 1e-3 for g in gaps]
+        if any(same) and len(axes[0, 0].lines) > 1:  # say so, rather than show one line for two
+            where = "every panel" if all(same) else f"{sum(same)} of {len(same)} panels"
+            axes[0, 0].lines[1].set_label(
+                f"with memory (coincides with quasi-steady in {where}: "
+                f"difference < 0.1 % of the peak)"
+            )
         _top_legend(fig, axes[0, 0], ncols=2)
         _title(
             fig,
