@@ -18,6 +18,8 @@ low-pass input stays well posed.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy import optimize
@@ -32,17 +34,23 @@ def _tc_penalty(reg_model, M: int, sigma2: float, gain: float = 1.0) -> np.ndarr
 
     ``c1, lam1`` from the linear start ``reg_model``; ``sigma2`` the residual
     variance of the block model's start (the linear fit's own includes the
-    nonlinear distortion).
+    nonlinear distortion); ``K_tc^-1/2`` from :func:`_tc_root`.
+    """
+    hyp = reg_model.hyperparameters_[0]
+    return np.sqrt(sigma2 / (gain**2 * hyp["c1"])) * _tc_root(M, hyp["lam1"])
+
+
+def _tc_root(M: int, lam: float) -> np.ndarray:
+    """``K_tc^-1/2`` of the unit-scale TC prior of decay ``lam`` (``M`` lags).
 
     ``K_tc = T diag(d) T^T`` (:func:`_tc_increments`), so ``K^-1/2`` is
     ``diag(d)^-1/2`` times the first difference ``T^-1``.
     """
     from ._regularized import _tc_increments
 
-    hyp = reg_model.hyperparameters_[0]
-    d = np.maximum(_tc_increments(M, hyp["lam1"]), 1e-300)
+    d = np.maximum(_tc_increments(M, lam), 1e-300)
     Tinv = np.eye(M) - np.eye(M, k=1)
-    return np.sqrt(sigma2 / (gain**2 * hyp["c1"])) * (Tinv / np.sqrt(d)[:, None])
+    return Tinv / np.sqrt(d)[:, None]
 
 
 def _lagged(x: np.ndarray, M: int) -> np.ndarray:
@@ -50,25 +58,91 @@ def _lagged(x: np.ndarray, M: int) -> np.ndarray:
     return sliding_window_view(x, M)[:, ::-1]
 
 
+def _order(value, name: str) -> int:
+    """``int(value)`` of an integer-valued ``value >= 1`` (``degree``, ``memory``)."""
+    if not _is_count(value) or value < 1:
+        raise ValueError(f"`{name}` must be an integer >= 1; got {value!r}.")
+    return int(value)
+
+
+class _Records(NamedTuple):
+    """Validated single-input single-output records of a fit.
+
+    ``U``, ``Y``: the signals, each ``(n_steps, 1)``; ``u``: the inputs as 1-D arrays;
+    ``y``: the outputs with a full input history, all records in a row.
+    """
+
+    U: list
+    Y: list
+    u: list
+    y: np.ndarray
+
+
+#: The ``Parameters`` section of the one-filter models (Hammerstein, Wiener).
+_ONE_FILTER_PARAMETERS = """Parameters
+    ----------
+    degree : int, default 3
+        Degree of the static polynomial ``f``.
+    memory : int, default 100
+        Lags of the FIR filter ``h``.
+    dt : float, default 1.0
+        Sample interval of the records.
+    refine : bool, default True
+        Joint Gauss-Newton refinement of both blocks; False returns the start as it is."""
+
+
+def _one_filter_doc(cls):
+    """Put :data:`_ONE_FILTER_PARAMETERS` into the ``{parameters}`` slot of ``cls.__doc__``."""
+    cls.__doc__ = cls.__doc__.replace("{parameters}", _ONE_FILTER_PARAMETERS)
+    return cls
+
+
 class _BlockModel(SignalModel):
+    """Parameters, record checks and ``fit`` shared by the block-structured models.
+
+    A subclass implements ``_identify(records, memories, degree)`` (the fitted
+    attributes) and ``_predict_one``; ``_memories`` gives the filter lengths.
+    """
+
     def __init__(self, degree=3, memory=100, dt=1.0, refine=True):
         self.degree = degree
         self.memory = memory
         self.dt = dt
         self.refine = refine
 
-    def _records(self, U, Y):
-        for name in ("degree", "memory"):
-            v = getattr(self, name)
-            if not _is_count(v) or v < 1:
-                raise ValueError(f"`{name}` must be an integer >= 1; got {v!r}.")
+    def _memories(self) -> tuple:
+        """Return the validated filter lengths: ``(memory,)`` for a one-filter model."""
+        return (_order(self.memory, "memory"),)
+
+    def _orders(self) -> tuple:
+        """Return the validated ``(memories, degree)`` (the degree is checked first)."""
+        degree = _order(self.degree, "degree")
+        return self._memories(), degree
+
+    def fit(self, U, Y):
+        """Identify the filter(s) and the static polynomial from records.
+
+        Parameters
+        ----------
+        U, Y : array_like (n_steps, 1) or lists of them
+
+        Returns
+        -------
+        self
+        """
+        memories, degree = self._orders()
+        # samples whose output depends on inputs inside their record
+        total = sum(memories) - len(memories) + 1
+        self._identify(self._records(U, Y, total), memories, degree)
+        return self
+
+    def _records(self, U, Y, M: int) -> _Records:
         Us, Ys = check_pairs(U, Y)
         if Us[0].shape[1] != 1 or Ys[0].shape[1] != 1:
             raise ValueError(
                 f"{type(self).__name__} is single-input single-output; got "
                 f"{Us[0].shape[1]} input(s) and {Ys[0].shape[1]} output(s)."
             )
-        M = int(self.memory)
         short = min(u.shape[0] for u in Us)
         if short < M + 1:
             raise ValueError(
@@ -78,9 +152,10 @@ class _BlockModel(SignalModel):
         self.n_inputs_ = self.n_outputs_ = 1
         u = [r[:, 0] for r in Us]
         y = np.concatenate([r[M - 1 :, 0] for r in Ys])
-        return u, y, M, int(self.degree)
+        return _Records(Us, Ys, u, y)
 
 
+@_one_filter_doc
 class Hammerstein(_BlockModel):
     """Static polynomial followed by a linear FIR filter: ``y = c + h * f(u)``.
 
@@ -91,12 +166,7 @@ class Hammerstein(_BlockModel):
     ``a`` and ``c`` (``refine=True``). Only samples with a full input history
     inside their record enter the fit.
 
-    Parameters
-    ----------
-    degree : int, default 3
-    memory : int, default 100
-    dt : float, default 1.0
-    refine : bool, default True
+    {parameters}
 
     Attributes
     ----------
@@ -108,21 +178,10 @@ class Hammerstein(_BlockModel):
     n_inputs_, n_outputs_ : int
     """
 
-    def fit(self, U, Y):
-        """Identify the filter and the polynomial from records.
-
-        Parameters
-        ----------
-        U, Y : array_like (n_steps, 1) or lists of them
-
-        Returns
-        -------
-        self
-        """
+    def _identify(self, data, memories, d):
         from ._regularized import RegularizedVolterra
 
-        u, y, M, d = self._records(U, Y)
-        Us, Ys = check_pairs(U, Y)
+        (M,), u, y, Us, Ys = memories, data.u, data.y, data.U, data.Y
         # the free filters of u, u^2, ..., u^d: a first-order TC fit with d inputs
         powers = [np.hstack([r ** (k + 1) for k in range(d)]) for r in Us]
         free = RegularizedVolterra(order=1, memory=M, holdout=None).fit(powers, Ys)
@@ -156,13 +215,13 @@ class Hammerstein(_BlockModel):
         self.kernel_ = h.reshape(M, 1, 1)
         self.poly_ = np.asarray(a, float)
         self.output_offset_ = np.array([c])
-        return self
 
     def _predict_one(self, u):
         fu = sum(self.poly_[k] * u ** (k + 1) for k in range(self.poly_.size))
         return lti_response(self.kernel_, fu) + self.output_offset_
 
 
+@_one_filter_doc
 class Wiener(_BlockModel):
     """Linear FIR filter followed by a static polynomial: ``y = f(h * u)``.
 
@@ -173,12 +232,7 @@ class Wiener(_BlockModel):
     polynomial from least squares on the filtered input, and both are refined
     jointly by Gauss-Newton (``refine=True``).
 
-    Parameters
-    ----------
-    degree : int, default 3
-    memory : int, default 100
-    dt : float, default 1.0
-    refine : bool, default True
+    {parameters}
 
     Attributes
     ----------
@@ -189,21 +243,10 @@ class Wiener(_BlockModel):
     n_inputs_, n_outputs_ : int
     """
 
-    def fit(self, U, Y):
-        """Identify the filter and the polynomial from records.
-
-        Parameters
-        ----------
-        U, Y : array_like (n_steps, 1) or lists of them
-
-        Returns
-        -------
-        self
-        """
+    def _identify(self, data, memories, d):
         from ._regularized import RegularizedVolterra
 
-        u, y, M, d = self._records(U, Y)
-        Us, Ys = check_pairs(U, Y)
+        (M,), u, y, Us, Ys = memories, data.u, data.y, data.U, data.Y
         bla = RegularizedVolterra(order=1, memory=M, holdout=None).fit(Us, Ys)
         h = bla.kernel1_[:, 0, 0].copy()
         L = np.concatenate([_lagged(r, M) for r in u])
@@ -239,7 +282,6 @@ class Wiener(_BlockModel):
         self.kernel_ = h.reshape(M, 1, 1)
         self.poly_ = np.asarray(c, float)
         self.bla_ = bla
-        return self
 
     def _predict_one(self, u):
         x = lti_response(self.kernel_, u)
@@ -252,14 +294,10 @@ def _tc_filter_penalty(g: np.ndarray, lam: float, sigma2: float) -> np.ndarray:
     ``K = c K_tc(lam)`` with ``c = |g|^2 / trace(K_tc)`` (the prior's expected
     energy equals that of the start ``g``), ``|Pm g|^2 = sigma2 g^T K^-1 g``.
     """
-    from ._regularized import _tc_increments
-
     M = g.size
-    d = np.maximum(_tc_increments(M, lam), 1e-300)
     tr = float(np.sum(lam ** np.arange(M, dtype=float)))
     c = max(float(g @ g), 1e-300) / tr
-    Tinv = np.eye(M) - np.eye(M, k=1)
-    return np.sqrt(sigma2 / c) * (Tinv / np.sqrt(d)[:, None])
+    return np.sqrt(sigma2 / c) * _tc_root(M, lam)
 
 
 def _levenberg_marquardt(residual, jac, p, max_iter=50, rtol=1e-10):
@@ -360,6 +398,7 @@ class WienerHammerstein(_BlockModel):
         super().__init__(degree=degree, memory=memory, dt=dt, refine=refine)
 
     def _memories(self):
+        """Return the validated ``(m1, m2)``: the lags of ``g1`` and ``g2``."""
         mem = self.memory
         pair = (mem, mem) if np.ndim(mem) == 0 else tuple(np.asarray(mem, dtype=object).ravel())
         if len(pair) != 2 or not all(_is_count(m) and m >= 1 for m in pair):
@@ -368,32 +407,15 @@ class WienerHammerstein(_BlockModel):
             )
         return int(pair[0]), int(pair[1])
 
-    def fit(self, U, Y):
-        """Identify both filters and the polynomial from records.
+    def _orders(self):
+        memories = self._memories()  # the pair is checked before the degree
+        return memories, _order(self.degree, "degree")
 
-        Parameters
-        ----------
-        U, Y : array_like (n_steps, 1) or lists of them
-
-        Returns
-        -------
-        self
-        """
-        m1, m2 = self._memories()
-        d = self.degree
-        if not _is_count(d) or d < 1:
-            raise ValueError(f"`degree` must be an integer >= 1; got {d!r}.")
-        d = int(d)
-        saved = self.memory
-        try:
-            # the record checks of the one-filter models, with the total memory
-            self.memory = m1 + m2 - 1
-            u, y, L, _ = self._records(U, Y)
-        finally:
-            self.memory = saved
-        Ys = check_pairs(U, Y)[1]
-        ys = [r[L - 1 :, 0] for r in Ys]
-        starts = self._starts(U, Y, m1, m2, d)
+    def _identify(self, data, memories, d):
+        (m1, m2), u, y = memories, data.u, data.y
+        L = m1 + m2 - 1
+        ys = [r[L - 1 :, 0] for r in data.Y]
+        starts = self._starts(data.U, data.Y, m1, m2, d)
         best = None
         self.cost_ = {}
         for name, (g1, g2, a, c, lam) in starts.items():
@@ -415,7 +437,6 @@ class WienerHammerstein(_BlockModel):
         self.kernel_out_ = g2.reshape(m2, 1, 1)
         self.poly_ = np.asarray(a, float)
         self.output_offset_ = np.array([float(c)])
-        return self
 
     def _starts(self, U, Y, m1, m2, d):
         """Wiener and Hammerstein starts as ``(g1, g2, poly, offset, lam)``."""
