@@ -33,23 +33,23 @@ def check_y0(y0, n_out: int) -> np.ndarray:
     return arr
 
 
-def _past_list(u_past, n_signals: int, n_in: int):
-    """Past input context as one ``(n_past, n_in)`` array per signal (or ``None`` each)."""
-    if u_past is None:
+def _past_list(past, n_signals: int, n_ch: int, name: str = "u_past"):
+    """Past context ``name`` as one ``(n_past, n_ch)`` array per signal (or ``None`` each)."""
+    if past is None:
         return [None] * n_signals
-    if isinstance(u_past, list | tuple) or np.asarray(u_past).ndim == 3:
-        past, _ = as_signal_list(u_past, "u_past", n_in)
-        if len(past) != n_signals:
+    if isinstance(past, list | tuple) or np.asarray(past).ndim == 3:
+        pasts, _ = as_signal_list(past, name, n_ch)
+        if len(pasts) != n_signals:
             raise ValueError(
-                f"`u_past` must hold one signal per signal of `u` ({n_signals}); got {len(past)}."
+                f"`{name}` must hold one signal per signal of `u` ({n_signals}); got {len(pasts)}."
             )
-        return past
+        return pasts
     if n_signals != 1:
         raise ValueError(
-            f"`u_past` must be a list of {n_signals} signals (one per signal of `u`); "
+            f"`{name}` must be a list of {n_signals} signals (one per signal of `u`); "
             "got a single array."
         )
-    return [as_signal(u_past, "u_past", n_in)]
+    return [as_signal(past, name, n_ch)]
 
 
 def _check_finite_output(y: np.ndarray, u: np.ndarray, model: str) -> np.ndarray:
@@ -61,6 +61,33 @@ def _check_finite_output(y: np.ndarray, u: np.ndarray, model: str) -> np.ndarray
             "exceed the float range (rescale the input)."
         )
     return y
+
+
+def _r2(preds, Ys) -> float:
+    """R^2 of predictions ``preds`` against records ``Ys`` (outputs averaged uniformly)."""
+    y = np.vstack(Ys)
+    res = np.sum((y - np.vstack(preds)) ** 2, axis=0)
+    tot = np.sum((y - y.mean(axis=0)) ** 2, axis=0)
+    r2 = np.where(tot > 0, 1.0 - res / np.where(tot > 0, tot, 1.0), np.where(res > 0, 0, 1))
+    return float(np.mean(r2))
+
+
+def _check_skip(skip) -> int:
+    """``int(skip)`` of a non-negative integer ``skip`` (the rmse initialization window)."""
+    if not _is_count(skip) or skip < 0:
+        raise ValueError(f"`skip` must be a non-negative integer; got {skip!r}.")
+    return int(skip)
+
+
+def _rmse(preds, Ys, skip: int) -> float:
+    """RMS error of ``preds`` against ``Ys`` without the first ``skip`` samples of each."""
+    if any(y.shape[0] <= skip for y in Ys):
+        raise ValueError(
+            f"`skip` ({skip}) must be smaller than every record; the shortest has "
+            f"{min(y.shape[0] for y in Ys)} steps."
+        )
+    err = np.concatenate([(p[skip:] - y[skip:]).ravel() for p, y in zip(preds, Ys)])
+    return float(np.sqrt(np.mean(err**2)))
 
 
 def _is_count(value) -> bool:
@@ -177,12 +204,7 @@ class SignalModel(BaseEstimator, abc.ABC):
             ``1 - sum (y - y_hat)^2 / sum (y - mean y)^2`` per output over all
             samples of all records, averaged over the outputs.
         """
-        preds, Ys = self._pairs_and_predictions(U, Y, u_past)
-        y = np.vstack(Ys)
-        res = np.sum((y - np.vstack(preds)) ** 2, axis=0)
-        tot = np.sum((y - y.mean(axis=0)) ** 2, axis=0)
-        r2 = np.where(tot > 0, 1.0 - res / np.where(tot > 0, tot, 1.0), np.where(res > 0, 0, 1))
-        return float(np.mean(r2))
+        return _r2(*self._pairs_and_predictions(U, Y, u_past))
 
     def rmse(self, U, Y, skip=0, u_past=None):
         """Root mean square free-run simulation error.
@@ -201,17 +223,8 @@ class SignalModel(BaseEstimator, abc.ABC):
             ``sqrt(mean (y - y_hat)^2)`` over the kept samples of all records and
             all outputs, in the unit of ``Y``.
         """
-        if not _is_count(skip) or skip < 0:
-            raise ValueError(f"`skip` must be a non-negative integer; got {skip!r}.")
-        skip = int(skip)
-        preds, Ys = self._pairs_and_predictions(U, Y, u_past)
-        if any(y.shape[0] <= skip for y in Ys):
-            raise ValueError(
-                f"`skip` ({skip}) must be smaller than every record; the shortest has "
-                f"{min(y.shape[0] for y in Ys)} steps."
-            )
-        err = np.concatenate([(p[skip:] - y[skip:]).ravel() for p, y in zip(preds, Ys)])
-        return float(np.sqrt(np.mean(err**2)))
+        skip = _check_skip(skip)
+        return _rmse(*self._pairs_and_predictions(U, Y, u_past), skip)
 
 
 class Segments(NamedTuple):

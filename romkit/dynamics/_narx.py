@@ -11,10 +11,10 @@ from scipy import linalg, optimize, signal
 from sklearn.utils.validation import check_is_fitted
 
 from romkit.exceptions import DivergenceWarning, SimulationDivergedError
-from romkit.utils import Interval, Options, check_random_state, validate_params
+from romkit.utils import Interval, Options, check_random_state, check_scalar, validate_params
 
-from ._base import SignalModel, _is_count
-from ._signals import as_signal, as_signal_list, check_pairs, pack_output
+from ._base import SignalModel, _check_skip, _is_count, _past_list, _r2, _rmse
+from ._signals import as_signal_list, check_pairs, pack_output
 
 _MAX_LIBRARY_ENTRIES = 2.5e8  # rows x candidate terms of the FROLS regression matrix
 _SSE_FLOOR = 1e-24  # FROLS stops when the residual is this fraction of sum y^2 (exact fit)
@@ -39,25 +39,6 @@ def _lags(value, name: str, low: int) -> np.ndarray:
     if arr.ndim != 1 or not all(_is_count(v) for v in arr) or np.min(arr) < low:
         raise ValueError(f"`{name}` as a list must hold integer lags >= {low}; got {value!r}.")
     return np.unique(arr.astype(int))
-
-
-def _past_signals(value, name: str, n_signals: int, n_ch: int):
-    """Past context as one ``(n_past, n_ch)`` array per signal (or ``None`` each)."""
-    if value is None:
-        return [None] * n_signals
-    if isinstance(value, list | tuple) or np.asarray(value).ndim == 3:
-        past, _ = as_signal_list(value, name, n_ch)
-        if len(past) != n_signals:
-            raise ValueError(
-                f"`{name}` must hold one signal per signal of `u` ({n_signals}); got {len(past)}."
-            )
-        return past
-    if n_signals != 1:
-        raise ValueError(
-            f"`{name}` must be a list of {n_signals} signals (one per signal of `u`); "
-            "got a single array."
-        )
-    return [as_signal(value, name, n_ch)]
 
 
 def _last_rows(past, n_rows: int, n_ch: int) -> np.ndarray:
@@ -574,12 +555,12 @@ class NARX(SignalModel):
     ):
         check_is_fitted(self)
         sigs, form = as_signal_list(u, "u", self.n_inputs_)
-        upasts = _past_signals(u_past, "u_past", len(sigs), self.n_inputs_)
-        ypasts = _past_signals(y_past, "y_past", len(sigs), self.n_outputs_)
+        upasts = _past_list(u_past, len(sigs), self.n_inputs_)
+        ypasts = _past_list(y_past, len(sigs), self.n_outputs_, "y_past")
         if return_std:
-            if not _is_count(n_samples) or n_samples < 2:
-                raise ValueError(f"`n_samples` must be an integer >= 2; got {n_samples!r}.")
-            draws = self._draw_coefficients(int(n_samples), check_random_state(random_state))
+            rule = Interval(int, 2, None, integral_floats=True)
+            n_samples = check_scalar(n_samples, "n_samples", rule, owner="NARX.predict")
+            draws = self._draw_coefficients(n_samples, check_random_state(random_state))
         means, stds = [], []
         for i, (s, up, yp) in enumerate(zip(sigs, upasts, ypasts)):
             full, u_hist, y_hist, drop = self._free_run(s, up, yp)
@@ -685,8 +666,8 @@ class NARX(SignalModel):
             raise ValueError(
                 f"`y` must hold one record per signal of `u` ({len(sigs)}); got {len(ys)}."
             )
-        upasts = _past_signals(u_past, "u_past", len(sigs), self.n_inputs_)
-        ypasts = _past_signals(y_past, "y_past", len(sigs), self.n_outputs_)
+        upasts = _past_list(u_past, len(sigs), self.n_inputs_)
+        ypasts = _past_list(y_past, len(sigs), self.n_outputs_, "y_past")
         terms = [tuple(int(v) for v in row if v >= 0) for row in self.terms_]
         n_terms, n_out = self.coef_.shape
         means, stds = [], []
@@ -731,12 +712,7 @@ class NARX(SignalModel):
         -------
         float
         """
-        preds, Ys = self._pairs_and_predictions(U, Y, u_past, y_past=y_past)
-        y = np.vstack(Ys)
-        res = np.sum((y - np.vstack(preds)) ** 2, axis=0)
-        tot = np.sum((y - y.mean(axis=0)) ** 2, axis=0)
-        r2 = np.where(tot > 0, 1.0 - res / np.where(tot > 0, tot, 1.0), np.where(res > 0, 0, 1))
-        return float(np.mean(r2))
+        return _r2(*self._pairs_and_predictions(U, Y, u_past, y_past=y_past))
 
     def rmse(self, U, Y, skip=0, u_past=None, y_past=None):
         """Root mean square free-run simulation error.
@@ -752,17 +728,8 @@ class NARX(SignalModel):
         -------
         float
         """
-        if not _is_count(skip) or skip < 0:
-            raise ValueError(f"`skip` must be a non-negative integer; got {skip!r}.")
-        preds, Ys = self._pairs_and_predictions(U, Y, u_past, y_past=y_past)
-        if any(y.shape[0] <= skip for y in Ys):
-            raise ValueError(
-                f"`skip` ({skip}) must be smaller than every record; the shortest has "
-                f"{min(y.shape[0] for y in Ys)} steps."
-            )
-        skip = int(skip)
-        err = np.concatenate([(p[skip:] - y[skip:]).ravel() for p, y in zip(preds, Ys)])
-        return float(np.sqrt(np.mean(err**2)))
+        skip = _check_skip(skip)
+        return _rmse(*self._pairs_and_predictions(U, Y, u_past, y_past=y_past), skip)
 
     # ------------------------------------------------------------- refinement
     def _training_runs(self, Us, Ys):
