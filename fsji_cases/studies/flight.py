@@ -199,23 +199,26 @@ def _cases(st: FlightSettings) -> list[dict]:
     ]
 
 
-def _run_response(item) -> dict:
-    """Run one response case; return its summary and (thinned) time history."""
-    spec, st = item
+def _simulate(spec: dict, st: FlightSettings, schedule: DACSPulse, **options):
+    """Fly one case of the Sec. 7.2 condition from trim; return its history and summary.
+
+    ``spec`` gives ``f1_hz`` and ``sigma`` (Configuration 1 -> 2 blend); ``options``
+    the rest of :class:`FlightCase` (``n_modes``, ``elastic``, ``damping_ratio``). The
+    summary is ``spec`` with the peaks and the stop reason added.
+    """
     case = FlightCase(
         mach=MACH,
         altitude=ALTITUDE,
         f1_hz=spec["f1_hz"],
         config=1,
         sigma=spec["sigma"],
-        n_modes=3,
-        elastic=spec["elastic"],
-        schedule=DACSPulse.table_7_1(spec["duration"]),
+        schedule=schedule,
         t_end=st.t_end,
         dt=st.dt,
         start="trim",
         n_x=st.n_x,
         n_phi=st.n_phi,
+        **options,
     )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FlightLimitWarning)
@@ -223,6 +226,14 @@ def _run_response(item) -> dict:
     summary = dict(spec)
     summary.update(_peaks(df))
     summary["stop_reason"] = df.attrs.get("stop_reason") or "reached t_end"
+    return df, summary
+
+
+def _run_response(item) -> dict:
+    """Run one response case; return its summary and (thinned) time history."""
+    spec, st = item
+    schedule = DACSPulse.table_7_1(spec["duration"])
+    df, summary = _simulate(spec, st, schedule, n_modes=3, elastic=spec["elastic"])
     keep = df.iloc[:: st.output_every]
     if keep.index[-1] != df.index[-1]:
         keep = pd.concat([keep, df.iloc[[-1]]])
@@ -299,29 +310,8 @@ def _run_gap_case(item) -> dict:
     spec, st = item
     pulse = DACSPulse.table_7_1(spec["duration"])
     pulse = replace(pulse, impulse=pulse.impulse * spec["impulse_scale"])
-    case = FlightCase(
-        mach=MACH,
-        altitude=ALTITUDE,
-        f1_hz=spec["f1_hz"],
-        config=1,
-        sigma=spec["sigma"],
-        n_modes=spec["n_modes"],
-        elastic=True,
-        schedule=pulse,
-        t_end=st.t_end,
-        dt=st.dt,
-        start="trim",
-        n_x=st.n_x,
-        n_phi=st.n_phi,
-        damping_ratio=spec["damping_ratio"],
-    )
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FlightLimitWarning)
-        df = simulate_case(case)
-    out = dict(spec)
-    out.update(_peaks(df))
-    out["stop_reason"] = df.attrs.get("stop_reason") or "reached t_end"
-    return out
+    options = dict(n_modes=spec["n_modes"], elastic=True, damping_ratio=spec["damping_ratio"])
+    return _simulate(spec, st, pulse, **options)[1]
 
 
 def gap_table(cells, peaks: dict) -> pd.DataFrame:
