@@ -58,7 +58,6 @@ table and left out of the comparison.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import re
@@ -71,16 +70,21 @@ import pandas as pd
 
 from fsji_cases.cfd import _foam
 from fsji_cases.cfd._cases import (
+    FIELD_DIMENSIONS,
     R_AIR,
     data_dir,
+    finished_meta,
+    new_case_dir,
+    run_meta,
+    settings_key,
     submit_cases,
-    write_central_schemes,
-    write_perfect_gas,
+    write_control_dict,
+    write_solver_setup,
 )
 from fsji_cases.cfd._validation import P_INF, T_INF
 from fsji_cases.vehicle import Vehicle
 from fsji_cases.vehicle.aero3d import AeroModel3D
-from romkit.utils import atomic_to_csv, atomic_write_json, check_positive
+from romkit.utils import atomic_to_csv, atomic_write_bytes, atomic_write_json, check_positive
 
 __all__ = [
     "BODY3D_ALPHAS",
@@ -241,8 +245,7 @@ class Body3DCase:
 
     def key(self) -> str:
         """Short hash of :meth:`settings`."""
-        text = json.dumps(self.settings(), sort_keys=True, default=repr)
-        return hashlib.sha256(text.encode()).hexdigest()[:12]
+        return settings_key(self.settings())
 
     # -- geometry ---------------------------------------------------------------
     def axial_points(self, zone: int) -> np.ndarray:
@@ -476,14 +479,9 @@ def write_zone(case: Body3DCase, zone: int, case_dir, inflow: dict | None = None
     inlet faces, in the inlet patch's face order.
     """
     foamlib = _foam.require_foamlib()
-    FoamFile = foamlib.FoamFile
-    case_dir = Path(case_dir)
-    if case_dir.exists():
-        shutil.rmtree(case_dir)
-    for sub in ("0", "constant", "system"):
-        (case_dir / sub).mkdir(parents=True)
+    case_dir = new_case_dir(case_dir)
     nx = case.zone_cells()[zone]
-    bmd = FoamFile(case_dir / "system" / "blockMeshDict")
+    bmd = foamlib.FoamFile(case_dir / "system" / "blockMeshDict")
     bmd["scale"] = 1
     bmd["vertices"] = np.array(
         [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]],
@@ -514,29 +512,7 @@ def write_zone(case: Body3DCase, zone: int, case_dir, inflow: dict | None = None
     dx_min = min(np.min(np.diff(xa)), r_tip * math.pi / case.n_phi) / 20.0
     u_inf = case.mach * case.speed_of_sound
     n_out = 10
-    ctrl = FoamFile(case_dir / "system" / "controlDict")
-    ctrl["application"] = "rhoCentralFoam"
-    for k, v in {
-        "startFrom": "latestTime",
-        "startTime": 0,
-        "stopAt": "endTime",
-        "endTime": end,
-        "deltaT": 0.1 * dx_min / (u_inf + case.speed_of_sound),
-        "writeControl": "adjustableRunTime",
-        "writeInterval": end / 2.0,
-        "purgeWrite": 0,
-        "writeFormat": "ascii",
-        "writePrecision": 8,
-        "writeCompression": False,
-        "timeFormat": "general",
-        "timePrecision": 8,
-        "runTimeModifiable": False,
-        "adjustTimeStep": True,
-        "maxCo": case.max_co,
-        "maxDeltaT": 1.0,
-    }.items():
-        ctrl[k] = v
-    ctrl["functions"] = {
+    functions = {
         "wallForces": {
             "type": "forces",
             "libs": ["libforces.so"],
@@ -562,11 +538,16 @@ def write_zone(case: Body3DCase, zone: int, case_dir, inflow: dict | None = None
             ],
         },
     }
-    write_central_schemes(case_dir)
-    sol = FoamFile(case_dir / "system" / "fvSolution")
-    sol["solvers"] = {'"(rho|rhoU|rhoE)"': {"solver": "diagonal"}}
-    write_perfect_gas(case_dir, case.gamma, 0.0)
-    FoamFile(case_dir / "constant" / "turbulenceProperties")["simulationType"] = "laminar"
+    write_control_dict(
+        case_dir,
+        start_from="latestTime",
+        end_time=end,
+        delta_t=0.1 * dx_min / (u_inf + case.speed_of_sound),
+        write_interval=end / 2.0,
+        max_co=case.max_co,
+        functions=functions,
+    )
+    write_solver_setup(case_dir, {'"(rho|rhoU|rhoE)"': {"solver": "diagonal"}}, case.gamma, 0.0)
 
     u = _vec(case.velocity)
     fixed = lambda v: {"type": "fixedValue", "value": f"uniform {v}"}  # noqa: E731
@@ -593,10 +574,9 @@ def write_zone(case: Body3DCase, zone: int, case_dir, inflow: dict | None = None
         else:
             kind = "vector" if name == "U" else "scalar"
             bcs[name]["inlet"] = {"type": "fixedValue", "value": _fmt_list(inflow[name], kind)}
-    dims = {"p": [1, -1, -2, 0, 0, 0, 0], "T": [0, 0, 0, 1, 0, 0, 0], "U": [0, 1, -1, 0, 0, 0, 0]}
     internal = {"p": case.p_inf, "T": case.T_inf, "U": u}
-    for name in ("p", "T", "U"):
-        (case_dir / "0" / name).write_text(_field_text(name, dims[name], internal[name], bcs[name]))
+    for name, dims in FIELD_DIMENSIONS.items():
+        (case_dir / "0" / name).write_text(_field_text(name, dims, internal[name], bcs[name]))
     return case_dir
 
 
@@ -739,10 +719,9 @@ def run_body3d(case: Body3DCase, root, *, nice: int = 19, keep_fields: bool = Fa
     meta_path = root / f"{case.name}.json"
     wall_path = root / f"{case.name}.wall.csv"
     hist_path = root / f"{case.name}.history.csv"
-    if meta_path.exists() and wall_path.exists() and hist_path.exists():
-        meta = json.loads(meta_path.read_text())
-        if meta.get("key") == case.key():
-            return Body3DResult(case, pd.read_csv(wall_path), pd.read_csv(hist_path), meta)
+    meta = finished_meta(meta_path, case.key(), wall_path, hist_path)
+    if meta is not None:
+        return Body3DResult(case, pd.read_csv(wall_path), pd.read_csv(hist_path), meta)
     walls, hists, zmetas = [], [], []
     inflow_state = None
     for zone in range(len(case.zone_edges()) - 1):
@@ -776,22 +755,16 @@ def run_body3d(case: Body3DCase, root, *, nice: int = 19, keep_fields: bool = Fa
     hist = pd.concat(hists, ignore_index=True)
     conv = max(z["force_drift"] for z in zmetas)
     supersonic = all(z["min_axial_mach_outlet"] > 1.0 for z in zmetas[:-1])
-    meta = {
-        "name": case.name,
-        "key": case.key(),
-        "solver": "rhoCentralFoam",
-        "openfoam_version": _foam.foam_version(),
-        "n_cells": case.n_cells,
-        "n_steps": int(sum(z["n_steps"] for z in zmetas)),
-        "cpu_seconds": float(sum(z["cpu_seconds"] for z in zmetas)),
-        "force_drift": conv,
-        "force_oscillation": max(z["force_oscillation"] for z in zmetas),
-        "zone_outlets_supersonic": bool(supersonic),
-        "converged": bool(conv < case.tolerance and supersonic),
-        "zones": zmetas,
-        "settings": case.settings(),
-        "tags": dict(case.tags),
-    }
+    meta = run_meta(
+        case,
+        n_steps=int(sum(z["n_steps"] for z in zmetas)),
+        cpu_seconds=float(sum(z["cpu_seconds"] for z in zmetas)),
+        force_drift=conv,
+        force_oscillation=max(z["force_oscillation"] for z in zmetas),
+        zone_outlets_supersonic=bool(supersonic),
+        converged=bool(conv < case.tolerance and supersonic),
+        zones=zmetas,
+    )
     atomic_to_csv(wall, wall_path)
     atomic_to_csv(hist, hist_path)
     atomic_write_json(meta_path, meta)
@@ -799,14 +772,9 @@ def run_body3d(case: Body3DCase, root, *, nice: int = 19, keep_fields: bool = Fa
 
 
 def _atomic_pickle(obj, path: Path) -> None:
-    import os
     import pickle
-    import tempfile
 
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "wb") as fh:
-        pickle.dump(obj, fh)
-    os.replace(tmp, path)
+    atomic_write_bytes(path, pickle.dumps(obj))
 
 
 def _match_inflow(case, zone, zdir, inflow_state, nice):

@@ -58,6 +58,18 @@ _R_UNIVERSAL = 8314.47
 _WEDGE_HALF_ANGLE_DEG = 2.5
 #: WallCase options added after the shipped database: omitted from the key at default.
 _LATE_DEFAULTS = {"flow_angle": 0.0, "sample_interval": None}
+#: OpenFOAM dimensions (kg, m, s, K, mol, A, cd exponents) of the solved fields.
+FIELD_DIMENSIONS = {
+    "p": [1, -1, -2, 0, 0, 0, 0],
+    "T": [0, 0, 0, 1, 0, 0, 0],
+    "U": [0, 1, -1, 0, 0, 0, 0],
+}
+
+
+def settings_key(settings: dict) -> str:
+    """Short hash of a case's settings: the key its stored result is found by."""
+    text = json.dumps(settings, sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
 @dataclass(frozen=True)
@@ -261,8 +273,7 @@ class WallCase:
 
     def key(self) -> str:
         """Short hash of :meth:`settings`."""
-        text = json.dumps(self.settings(), sort_keys=True, default=repr)
-        return hashlib.sha256(text.encode()).hexdigest()[:12]
+        return settings_key(self.settings())
 
 
 # ------------------------------------------------------------------ writing
@@ -401,13 +412,7 @@ def write_case(case: WallCase, case_dir) -> Path:
         The case folder.
     """
     foamlib = _foam.require_foamlib()
-    FoamFile = foamlib.FoamFile
-    case_dir = Path(case_dir)
-    if case_dir.exists():
-        shutil.rmtree(case_dir)
-    for sub in ("0", "constant", "system"):
-        (case_dir / sub).mkdir(parents=True)
-
+    case_dir = new_case_dir(case_dir)
     verts, blocks, edges, patches = _vertices(case)
     side = "wedge" if case.axisymmetric else "empty"
     types = {
@@ -419,7 +424,7 @@ def write_case(case: WallCase, case_dir) -> Path:
         "front": side,
         "back": side,
     }
-    bmd = FoamFile(case_dir / "system" / "blockMeshDict")
+    bmd = foamlib.FoamFile(case_dir / "system" / "blockMeshDict")
     bmd["scale"] = 1
     bmd["vertices"] = np.asarray(verts, dtype=float)
     bmd["blocks"] = blocks
@@ -429,30 +434,7 @@ def write_case(case: WallCase, case_dir) -> Path:
     ]
     bmd["mergePatchPairs"] = []
 
-    write_every = case.end_time / case.n_writes
     dx_min = (case.x[-1] - case.x[0]) / max(case.n_x, 1) / 50.0
-    ctrl = FoamFile(case_dir / "system" / "controlDict")
-    ctrl["application"] = "rhoCentralFoam"
-    for k, v in {
-        "startFrom": "startTime",
-        "startTime": 0,
-        "stopAt": "endTime",
-        "endTime": case.end_time,
-        "deltaT": 0.1 * dx_min / (case.velocity + case.speed_of_sound),
-        "writeControl": "adjustableRunTime",
-        "writeInterval": write_every,
-        "purgeWrite": 0,
-        "writeFormat": "ascii",
-        "writePrecision": 8,
-        "writeCompression": False,
-        "timeFormat": "general",
-        "timePrecision": 8,
-        "runTimeModifiable": False,
-        "adjustTimeStep": True,
-        "maxCo": case.max_co,
-        "maxDeltaT": 1.0,
-    }.items():
-        ctrl[k] = v
     sampled = ["wall"] + (["jet"] if case.jet is not None else [])
     surfaces = {
         "type": "surfaces",
@@ -472,10 +454,16 @@ def write_case(case: WallCase, case_dir) -> Path:
             "writeControl": "adjustableRunTime",
             "writeInterval": float(case.sample_interval),
         }
-    ctrl["functions"] = functions
-    write_central_schemes(case_dir)
-    sol = FoamFile(case_dir / "system" / "fvSolution")
-    sol["solvers"] = {
+    write_control_dict(
+        case_dir,
+        start_from="startTime",
+        end_time=case.end_time,
+        delta_t=0.1 * dx_min / (case.velocity + case.speed_of_sound),
+        write_interval=case.end_time / case.n_writes,
+        max_co=case.max_co,
+        functions=functions,
+    )
+    solvers = {
         '"(rho|rhoU|rhoE)"': {"solver": "diagonal"},
         "U": {
             "solver": "smoothSolver",
@@ -492,22 +480,72 @@ def write_case(case: WallCase, case_dir) -> Path:
             "relTol": 0,
         },
     }
-
-    write_perfect_gas(case_dir, case.gamma, float(case.mu))
-    turb = FoamFile(case_dir / "constant" / "turbulenceProperties")
-    turb["simulationType"] = "laminar"
+    write_solver_setup(case_dir, solvers, case.gamma, float(case.mu))
 
     p_bc, t_bc, u_bc = _header_fields(case)
-    for name, dims, internal, bc in (
-        ("p", [1, -1, -2, 0, 0, 0, 0], case.p_inf, p_bc),
-        ("T", [0, 0, 0, 1, 0, 0, 0], case.T_inf, t_bc),
-        ("U", [0, 1, -1, 0, 0, 0, 0], case.free_stream_velocity, u_bc),
+    for name, internal, bc in (
+        ("p", case.p_inf, p_bc),
+        ("T", case.T_inf, t_bc),
+        ("U", case.free_stream_velocity, u_bc),
     ):
         f = foamlib.FoamFieldFile(case_dir / "0" / name)
-        f.dimensions = foamlib.DimensionSet(*dims)
+        f.dimensions = foamlib.DimensionSet(*FIELD_DIMENSIONS[name])
         f.internal_field = internal
         f.boundary_field = bc
     return case_dir
+
+
+def new_case_dir(case_dir) -> Path:
+    """Empty ``case_dir`` (removed if it exists) with its ``0``, ``constant``, ``system``."""
+    case_dir = Path(case_dir)
+    if case_dir.exists():
+        shutil.rmtree(case_dir)
+    for sub in ("0", "constant", "system"):
+        (case_dir / sub).mkdir(parents=True)
+    return case_dir
+
+
+def write_control_dict(
+    case_dir: Path, *, start_from, end_time, delta_t, write_interval, max_co, functions
+) -> None:
+    """Write ``system/controlDict`` of a rhoCentralFoam run.
+
+    ASCII writes every ``write_interval`` s of simulated time up to ``end_time``; the
+    time step starts at ``delta_t`` and adapts to the Courant number ``max_co``;
+    ``functions`` are the function objects (sampling, forces, averages).
+    """
+    ctrl = _foam.require_foamlib().FoamFile(case_dir / "system" / "controlDict")
+    ctrl["application"] = "rhoCentralFoam"
+    for k, v in {
+        "startFrom": start_from,
+        "startTime": 0,
+        "stopAt": "endTime",
+        "endTime": end_time,
+        "deltaT": delta_t,
+        "writeControl": "adjustableRunTime",
+        "writeInterval": write_interval,
+        "purgeWrite": 0,
+        "writeFormat": "ascii",
+        "writePrecision": 8,
+        "writeCompression": False,
+        "timeFormat": "general",
+        "timePrecision": 8,
+        "runTimeModifiable": False,
+        "adjustTimeStep": True,
+        "maxCo": max_co,
+        "maxDeltaT": 1.0,
+    }.items():
+        ctrl[k] = v
+    ctrl["functions"] = functions
+
+
+def write_solver_setup(case_dir: Path, solvers: dict, gamma: float, mu: float) -> None:
+    """Write the schemes, the linear ``solvers`` and the gas (perfect, laminar) of a case."""
+    FoamFile = _foam.require_foamlib().FoamFile
+    write_central_schemes(case_dir)
+    FoamFile(case_dir / "system" / "fvSolution")["solvers"] = solvers
+    write_perfect_gas(case_dir, gamma, mu)
+    FoamFile(case_dir / "constant" / "turbulenceProperties")["simulationType"] = "laminar"
 
 
 def write_central_schemes(case_dir: Path) -> None:
@@ -551,7 +589,36 @@ def write_perfect_gas(case_dir: Path, gamma: float, mu: float) -> None:
     }
 
 
-# ------------------------------------------------------------------ reading
+# ------------------------------------------------------------------ results
+def finished_meta(meta_path: Path, key: str, *files: Path) -> dict | None:
+    """Return the stored metadata of a finished run with settings key ``key``, or ``None``.
+
+    ``None`` also when ``meta_path`` or one of ``files`` (its tables) is missing.
+    """
+    if not (meta_path.exists() and all(f.exists() for f in files)):
+        return None
+    meta = json.loads(meta_path.read_text())
+    return meta if meta.get("key") == key else None
+
+
+def run_meta(case, **results) -> dict:
+    """Metadata of a finished rhoCentralFoam run of ``case``.
+
+    Its name, settings key, solver, OpenFOAM version and cells, then the ``results``
+    (steps, CPU seconds, checks), then its settings and tags.
+    """
+    return {
+        "name": case.name,
+        "key": case.key(),
+        "solver": "rhoCentralFoam",
+        "openfoam_version": _foam.foam_version(),
+        "n_cells": case.n_cells,
+        **results,
+        "settings": case.settings(),
+        "tags": dict(case.tags),
+    }
+
+
 def _read_raw(path: Path) -> np.ndarray:
     return np.loadtxt(path, comments="#", ndmin=2)
 
@@ -671,12 +738,11 @@ def run_case(case: WallCase, root, *, nice: int = 19, keep_fields: bool = False)
     wall_path = root / f"{case.name}.wall.csv"
     jet_path = root / f"{case.name}.jet.csv"
     hist_path = root / f"{case.name}.history.csv"
-    if meta_path.exists() and wall_path.exists():
-        meta = json.loads(meta_path.read_text())
-        if meta.get("key") == case.key() and (case.sample_interval is None or hist_path.exists()):
-            jet = pd.read_csv(jet_path) if jet_path.exists() else None
-            hist = pd.read_csv(hist_path) if hist_path.exists() else None
-            return CaseResult(case, pd.read_csv(wall_path), meta, jet, hist)
+    meta = finished_meta(meta_path, case.key(), wall_path)
+    if meta is not None and (case.sample_interval is None or hist_path.exists()):
+        jet = pd.read_csv(jet_path) if jet_path.exists() else None
+        hist = pd.read_csv(hist_path) if hist_path.exists() else None
+        return CaseResult(case, pd.read_csv(wall_path), meta, jet, hist)
     case_dir = root / case.name
     write_case(case, case_dir)
     mesh_log = _foam.run_tool(case_dir, ["blockMesh"], "log.blockMesh", nice=nice)
@@ -684,19 +750,13 @@ def run_case(case: WallCase, root, *, nice: int = 19, keep_fields: bool = False)
     wall = read_surface(case, case_dir)
     jet = read_surface(case, case_dir, "jet") if case.jet is not None else None
     hist = read_history(case, case_dir) if case.sample_interval is not None else None
-    meta = {
-        "name": case.name,
-        "key": case.key(),
-        "solver": "rhoCentralFoam",
-        "openfoam_version": _foam.foam_version(),
-        "n_cells": case.n_cells,
-        "n_steps": _foam.n_time_steps(log),
-        "cpu_seconds": _foam.execution_time(log),
-        "max_abs_dp_last": float(np.max(np.abs(wall["dp_last"]))),
-        "blockmesh_ok": "End" in mesh_log,
-        "settings": case.settings(),
-        "tags": dict(case.tags),
-    }
+    meta = run_meta(
+        case,
+        n_steps=_foam.n_time_steps(log),
+        cpu_seconds=_foam.execution_time(log),
+        max_abs_dp_last=float(np.max(np.abs(wall["dp_last"]))),
+        blockmesh_ok="End" in mesh_log,
+    )
     if jet is not None:
         atomic_to_csv(jet, jet_path)
     if hist is not None:
