@@ -12,12 +12,12 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from _vehicle_modes import rigid_rotation_mode
 
 from fsji_cases.vehicle.aero import _pitot_ratio
 from fsji_cases.vehicle.aero3d import INCIDENCE_TREATMENTS, AeroModel3D
 from fsji_cases.vehicle.crossflow import ViscousCrossflow, jorgensen_normal_force
 from fsji_cases.vehicle.geometry import Vehicle
-from fsji_cases.vehicle.structure import Modes
 from fsji_cases.vehicle.unsteady import UnsteadyLoads
 
 P, T = 4500.0, 217.0
@@ -176,28 +176,12 @@ def test_physical_bounds_of_every_treatment(incidence):
         assert c[k] == pytest.approx(-m[k], rel=1e-10)
 
 
-def _rigid_modes(c=0.1):
-    x = np.linspace(0.0, 3.0, 41)
-    return Modes(
-        freqs_hz=np.array([10.0]),
-        x_nodes=x,
-        shapes=(-c * (x - 1.5))[:, None],
-        slopes=np.full((x.size, 1), -c),
-        damping_ratio=np.array([0.0]),
-        config=1,
-        sigma=0.0,
-        stiffness_percent=100.0,
-        ei_max=1.0,
-        mass_per_length=85 / 3,
-    )
-
-
 def test_rigid_rotation_mode_is_flight_at_alpha_plus_theta():
     """A rigid nose-up 'mode' of angle theta equals flying at alpha + theta (forces in
     rotated axes), steady and through UnsteadyLoads, with the viscous crossflow on."""
     v = Vehicle.baseline()
     c, th = 0.1, 0.05
-    m = AeroModel3D(v, _rigid_modes(c), n_x=40, n_phi=12)
+    m = AeroModel3D(v, rigid_rotation_mode(c), n_x=40, n_phi=12)
     alpha = math.radians(4.0)
     de = m.loads(3.0, P, T, alpha, eta=[th / c])
     rot = m.loads(3.0, P, T, alpha + th)

@@ -13,32 +13,16 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from _vehicle_modes import rigid_rotation_mode
 from scipy.integrate import quad
 
 from fsji_cases.vehicle.aero import R_AIR, _pitot_ratio
 from fsji_cases.vehicle.aero3d import AeroModel3D
 from fsji_cases.vehicle.geometry import Vehicle
-from fsji_cases.vehicle.structure import Modes
 from fsji_cases.vehicle.unsteady import UnsteadyLoads
 
 P, T = 4500.0, 217.0
 V = 3.0 * math.sqrt(1.4 * R_AIR * T)
-
-
-def _rigid_modes(c):
-    x = np.linspace(0.0, 3.0, 41)
-    return Modes(
-        freqs_hz=np.array([10.0]),
-        x_nodes=x,
-        shapes=(-c * (x - 1.5))[:, None],
-        slopes=np.full((x.size, 1), -c),
-        damping_ratio=np.array([0.0]),
-        config=1,
-        sigma=0.0,
-        stiffness_percent=100.0,
-        ei_max=1.0,
-        mass_per_length=85 / 3,
-    )
 
 
 @pytest.mark.parametrize("incidence", ["newtonian-increment", "slender-body"])
@@ -102,7 +86,7 @@ def test_pitch_damping_is_restoring_and_equals_the_theory_of_the_profile(inciden
 def test_rigid_rotation_step_is_an_alpha_step_at_every_time():
     v = Vehicle.baseline()
     c, th = 0.1, 0.05
-    m = AeroModel3D(v, _rigid_modes(c), n_x=40, n_phi=12)
+    m = AeroModel3D(v, rigid_rotation_mode(c), n_x=40, n_phi=12)
     n, k = 30, 5
     step = np.where(np.arange(n) >= k, 1.0, 0.0)
     alpha = math.radians(4.0)
