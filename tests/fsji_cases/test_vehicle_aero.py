@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from _vehicle_modes import prescribed_mode
 
 from fsji_cases import gasdynamics as gd
 from fsji_cases.vehicle import (
@@ -16,7 +17,6 @@ from fsji_cases.vehicle import (
     static_margin,
     static_sweep,
 )
-from fsji_cases.vehicle.structure import Modes
 
 ATM = atmosphere(21300.0)
 P, T = ATM.pressure, ATM.temperature
@@ -30,23 +30,6 @@ def modes(veh):
 @pytest.fixture(scope="module")
 def aero(veh, modes):
     return AeroModel(veh, modes)
-
-
-def _fake_modes(shape_fn, slope_fn):
-    """A single 'mode' with a prescribed shape (for rigid-motion checks)."""
-    x = np.linspace(0.0, 3.0, 41)
-    return Modes(
-        freqs_hz=np.array([10.0]),
-        x_nodes=x,
-        shapes=shape_fn(x)[:, None],
-        slopes=slope_fn(x)[:, None],
-        damping_ratio=np.array([0.0]),
-        config=1,
-        sigma=0.0,
-        stiffness_percent=100.0,
-        ei_max=1.0,
-        mass_per_length=85 / 3,
-    )
 
 
 def test_design_static_margin_is_7_percent():
@@ -112,7 +95,7 @@ def test_shock_expansion_is_strip_theory_on_the_cylinder():
 def test_elastic_slope_acts_like_local_incidence(veh):
     """A rigid nose-up 'mode' of angle th equals flying at alpha + th, seen in rotated axes."""
     c = 0.1
-    m = _fake_modes(lambda x: -c * (x - 1.5), lambda x: -c + 0 * x)
+    m = prescribed_mode(lambda x: -c * (x - 1.5), lambda x: -c + 0 * x)
     a = AeroModel(veh, m, n_x=40, n_phi=12)
     th = 0.05
     eta = np.array([th / c])
@@ -126,7 +109,7 @@ def test_elastic_slope_acts_like_local_incidence(veh):
     # small-displacement kinematics (w, u = -z w'): moment equal to O(th^2)
     assert de.pitch_moment == pytest.approx(rot.pitch_moment, rel=3 * th**2)
     # generalized force of a heave-like mode = phi * normal force
-    mh = _fake_modes(lambda x: 0.2 + 0 * x, lambda x: 0 * x)
+    mh = prescribed_mode(lambda x: 0.2 + 0 * x, lambda x: 0 * x)
     ah = AeroModel(veh, mh, n_x=40, n_phi=12)
     ld = ah.loads(3.0, P, T, alpha, 0.0, np.zeros(1))
     assert ld.generalized_forces[0] == pytest.approx(0.2 * ld.normal_force, rel=1e-12)
