@@ -75,6 +75,7 @@ from fsji_cases.cfd._cases import (
     data_dir,
     finished_meta,
     new_case_dir,
+    result_files,
     run_meta,
     settings_key,
     submit_cases,
@@ -705,7 +706,7 @@ def _run_zone(case, zone, zdir, inflow, nice):
 def run_body3d(case: Body3DCase, root, *, nice: int = 19, keep_fields: bool = False):
     """Generate, run (zone by zone) and read one 3-D case; resumable.
 
-    A finished zone leaves ``root/<name>.zone<k>.npz`` (its wall, force history,
+    A finished zone leaves ``root/<name>.zone<k>.pkl`` (its wall, force history,
     metadata and outlet state, written atomically), so an interrupted case restarts
     at the first unfinished zone; a finished case (``<name>.json`` with the same
     settings key) is read back without running.
@@ -715,10 +716,7 @@ def run_body3d(case: Body3DCase, root, *, nice: int = 19, keep_fields: bool = Fa
     Body3DResult
     """
     root = Path(root)
-    root.mkdir(parents=True, exist_ok=True)
-    meta_path = root / f"{case.name}.json"
-    wall_path = root / f"{case.name}.wall.csv"
-    hist_path = root / f"{case.name}.history.csv"
+    meta_path, wall_path, hist_path = result_files(root, case.name, "wall", "history")
     meta = finished_meta(meta_path, case.key(), wall_path, hist_path)
     if meta is not None:
         return Body3DResult(case, pd.read_csv(wall_path), pd.read_csv(hist_path), meta)

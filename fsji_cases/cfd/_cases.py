@@ -590,6 +590,15 @@ def write_perfect_gas(case_dir: Path, gamma: float, mu: float) -> None:
 
 
 # ------------------------------------------------------------------ results
+def result_files(root: Path, name: str, *tables: str) -> tuple[Path, ...]:
+    """Return the files of the stored result of case ``name`` under ``root`` (created).
+
+    ``<name>.json`` (the metadata), then ``<name>.<table>.csv`` for each of ``tables``.
+    """
+    root.mkdir(parents=True, exist_ok=True)
+    return (root / f"{name}.json", *(root / f"{name}.{t}.csv" for t in tables))
+
+
 def finished_meta(meta_path: Path, key: str, *files: Path) -> dict | None:
     """Return the stored metadata of a finished run with settings key ``key``, or ``None``.
 
@@ -733,11 +742,9 @@ def run_case(case: WallCase, root, *, nice: int = 19, keep_fields: bool = False)
     CaseResult
     """
     root = Path(root)
-    root.mkdir(parents=True, exist_ok=True)
-    meta_path = root / f"{case.name}.json"
-    wall_path = root / f"{case.name}.wall.csv"
-    jet_path = root / f"{case.name}.jet.csv"
-    hist_path = root / f"{case.name}.history.csv"
+    meta_path, wall_path, jet_path, hist_path = result_files(
+        root, case.name, "wall", "jet", "history"
+    )
     meta = finished_meta(meta_path, case.key(), wall_path)
     if meta is not None and (case.sample_interval is None or hist_path.exists()):
         jet = pd.read_csv(jet_path) if jet_path.exists() else None
