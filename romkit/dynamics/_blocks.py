@@ -367,6 +367,7 @@ class WienerHammerstein(_BlockModel):
     memory : int or (int, int), default 50
         Lags of ``g1`` and ``g2`` (one integer: both).
     dt : float, default 1.0
+        Sample interval of the records.
     refine : bool, default True
         Joint refinement of both starts; False returns the better start as it is.
 
