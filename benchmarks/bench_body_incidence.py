@@ -42,7 +42,19 @@ CANDIDATES = {
         "modified Newtonian both sides",
     ),
     "slender": (dict(incidence="slender-body"), "tangent cone at body slope + slender-body"),
-    "newt_inc": (dict(), "tangent cone at body slope + Newtonian increment (new default)"),
+    "newt_inc": (dict(), "tangent cone at body slope + Newtonian increment (default)"),
+    "cone_lee_nose": (
+        dict(incidence="cone-leeward-nose"),
+        "default, nose leeward at the tangent cone of its local inclination",
+    ),
+    "cone_lee": (
+        dict(incidence="cone-leeward"),
+        "default, nose and flare leeward at the tangent cone of the local inclination",
+    ),
+    "cone_nose": (
+        dict(incidence="cone-nose"),
+        "default, nose both sides at the tangent cone of the local inclination",
+    ),
 }
 
 

@@ -108,7 +108,16 @@ JET_NAMES = ("attitude", "divert", "divert_2")
 COEFFICIENTS = ("C_X", "C_Y", "C_Z", "C_MX", "C_MY", "C_MZ")
 ANGLE_CONVENTIONS = ("polar", "aircraft")
 #: Incidence treatments of the body of revolution (:class:`AeroModel3D`, ``incidence``).
-INCIDENCE_TREATMENTS = ("newtonian-increment", "slender-body", "local-inclination")
+INCIDENCE_TREATMENTS = (
+    "newtonian-increment",
+    "cone-leeward-nose",
+    "cone-leeward",
+    "cone-nose",
+    "slender-body",
+    "local-inclination",
+)
+#: The treatments built on the Newtonian increment (its crossflow share, its rate terms).
+_NEWTONIAN_FAMILY = ("newtonian-increment", "cone-leeward-nose", "cone-leeward", "cone-nose")
 #: Dissertation frame from vehicle axes (x aft, y starboard, z up): rotation by pi about y.
 _TO_DISSERTATION = np.array([-1.0, 1.0, -1.0])
 
@@ -268,9 +277,10 @@ class AeroModel3D(AeroModel):
         dissertation's Ch. 7 model) is 67-136 % high.
     crossflow : bool or ViscousCrossflow, default True
         Viscous crossflow (:mod:`fsji_cases.vehicle.crossflow`); False switches it off.
-    incidence : {"newtonian-increment", "slender-body", "local-inclination"}
-        How the body of revolution carries incidence (fin panels always use the
-        local-inclination kernels, the strip theory of a thin supersonic plate).
+    incidence : str, default "newtonian-increment"
+        How the body of revolution carries incidence, one of ``INCIDENCE_TREATMENTS``
+        (fin panels always use the local-inclination kernels, the strip theory of a
+        thin supersonic plate).
         Each body panel has its body slope ``delta_0`` (its inclination at zero
         incidence, ``sin delta_0 = -n_x``) and its local inclination ``delta`` in the
         actual flow (incidence, sideslip, elastic slope).
@@ -289,12 +299,34 @@ class AeroModel3D(AeroModel):
           velocity) enter the same increment as ``sin delta -> sin delta + w/V``
           (unsteady Newtonian impact theory; the slender-body option likewise), not
           as piston theory; the fins keep piston theory.
+        * ``"cone-leeward-nose"``: the Newtonian increment, except on the leeward
+          side of the nose (the rings ahead of the first ring of zero body slope,
+          where ``delta < delta_0``): there the windward kernel at the local
+          inclination, i.e. the tangent cone of half-angle ``delta`` (each leeward
+          meridian of a cone at incidence taken as the cone of its own inclination,
+          the tangent-cone idea that the cone-at-incidence tables of Sims, NASA
+          SP-3007, 1964, check), and the leeward (Prandtl-Meyer) kernel where
+          ``delta < 0``. Continuous at ``delta = delta_0`` (both give the body-slope
+          pressure); the windward side, the cylinder and the flare are those of
+          ``"newtonian-increment"``. The nose expands on its leeward side as in the
+          3-D Euler instead of stopping at the Newtonian shadow value.
+        * ``"cone-leeward"``: the same on the leeward side of every panel of positive
+          body slope (nose and flare).
+        * ``"cone-nose"``: the nose on both sides at the tangent cone of its local
+          inclination (the cone at ``delta_0 + alpha cos(phi)`` to first order) instead
+          of the Newtonian increment; cylinder and flare as ``"newtonian-increment"``.
         * ``"slender-body"``: ``Cp = Cp_kernel(delta_0) + 4 sin(delta_0) (sin delta -
           sin delta_0)``, the linear pressure of slender-body theory (``4 alpha r'
           cos(phi)`` in the thin limit); no load on a cylinder.
         * ``"local-inclination"``: every panel at its local inclination with the
           windward / leeward kernels (the 2-D :class:`AeroModel`'s treatment,
           dissertation Sec. 2.1), which gives a cylinder at incidence strip-theory lift.
+
+        The three ``cone-*`` options keep the default's cylinder, so the viscous crossflow
+        counts the same Newtonian crossflow share as inviscid, and their rate terms enter
+        the same way (``sin delta -> sin delta + w/V``). They are measured against the 3-D
+        Euler in ``benchmarks/bench_body_incidence.py``; none is the default
+        (docs/reproduction.md, Vehicle section).
     pressure_modifier : callable, optional
         Default :class:`~fsji_cases.jet_interaction.JetInteractionModifier` ().
     **kwargs
@@ -352,6 +384,10 @@ class AeroModel3D(AeroModel):
         self._xf_nr = np.sqrt(np.maximum(1.0 - self._xf_n0[..., 0] ** 2, 0.0))
         self._sin_body = np.ascontiguousarray(-m.normals[:nb, 0])  # sin(delta_0)
         self._sin_body_plus2 = np.maximum(self._sin_body, 0.0) ** 2
+        # the nose: the rings ahead of the first ring of zero (or negative) body slope
+        s0_ring = self._sin_body[first]
+        flat = np.flatnonzero(s0_ring <= 1e-9)
+        self._n_nose = int(flat[0] if flat.size else m.n_x) * m.n_phi
         self._nozzles = {n: vehicle.jets[n] for n in JET_NAMES if n in vehicle.jets}
         self._opposite = {n: opposite_nozzle(z) for n, z in self._nozzles.items()}
 
@@ -457,12 +493,28 @@ class AeroModel3D(AeroModel):
         The ``incidence`` treatment (class docstring) about the cached body-slope row.
         """
         ratio = self._body_ratio(mach, gamma)
-        if self.incidence == "newtonian-increment":
-            pitot = _pitot_ratio(mach, gamma)
-            sp = np.maximum(s, 0.0)
-            ratio = np.minimum(ratio + (pitot - 1.0) * (sp * sp - self._sin_body_plus2), pitot)
-        else:  # slender-body: Cp increment 4 sin(delta_0) (sin delta - sin delta_0)
+        inc = self.incidence
+        if inc == "slender-body":  # Cp increment 4 sin(delta_0) (sin delta - sin delta_0)
             ratio = ratio + 2.0 * gamma * mach * mach * self._sin_body * (s - self._sin_body)
+            return np.maximum(ratio, P_FLOOR)
+        pitot = _pitot_ratio(mach, gamma)
+        sp = np.maximum(s, 0.0)
+        ratio = np.minimum(ratio + (pitot - 1.0) * (sp * sp - self._sin_body_plus2), pitot)
+        if inc != "newtonian-increment":
+            # the tangent cone (or Prandtl-Meyer) at the local inclination on part of the body
+            k = self._n_nose if inc != "cone-leeward" else ratio.shape[-1]
+            if k:
+                sk = np.clip(s[..., :k], -1.0, 1.0)
+                local = super()._pressure_at(mach, gamma, sk, 1.0, 1.0, False)[0]
+                if inc == "cone-nose":
+                    use = np.ones(sk.shape, dtype=bool)
+                else:
+                    s0 = self._sin_body[:k]
+                    use = sk < s0
+                    if inc == "cone-leeward":
+                        use &= s0 > 1e-9
+                ratio = np.array(ratio, dtype=float, copy=True)
+                ratio[..., :k] = np.where(use, np.minimum(local, pitot), ratio[..., :k])
         return np.maximum(ratio, P_FLOOR)
 
     def _rate_pressure(self, p, a_l, sin_d, w, mach, p_inf, velocity, gamma, at_state=False):
@@ -548,7 +600,7 @@ class AeroModel3D(AeroModel):
         ndot, area, sn, n_r, cs = geo
         qdyn = 0.5 * gamma * np.asarray(p_inf) * np.asarray(mach) ** 2
         inviscid = None
-        if self.incidence == "newtonian-increment":
+        if self.incidence in _NEWTONIAN_FAMILY:
             inviscid = self.newtonian_crossflow_force(ndot, area, sn, cs, mach, qdyn, gamma)
         dp = self.crossflow_.ring_increment(
             ndot, area, sn, mach, qdyn, self.crossflow_eta_, n_r,
