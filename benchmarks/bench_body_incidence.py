@@ -127,6 +127,52 @@ def jorgensen_table():
     return pd.DataFrame(rows)
 
 
+#: Candidates of the static-margin table (the former default and the Newtonian family).
+MARGIN_CANDIDATES = ("local_tc", "newt_inc", "cone_lee_nose", "cone_lee", "cone_nose")
+
+
+def static_margin_table():
+    """Static margin (Eq. 7.2, % of L about the c.g.) of the 3-D stand-in, viscous crossflow on.
+
+    Baseline and finned vehicle, 21.3 km, Mach 2 / 3 / 4, alpha 0 / 10 deg, per candidate
+    (alpha 0: the neutral point, the limit of x_cp); then the inviscid part at the Euler's
+    conditions (Mach 3, alpha 5 / 10 / 20 deg) beside the Euler's own -C_m / C_N about the
+    same point.
+    """
+    from fsji_cases.cfd._body3d import load_body3d
+    from fsji_cases.vehicle import Vehicle
+    from fsji_cases.vehicle.aero import static_margin
+    from fsji_cases.vehicle.aero3d import AeroModel3D
+    from fsji_cases.vehicle.atmosphere import atmosphere
+
+    atm = atmosphere(21300.0)
+    p, t = float(atm.pressure), float(atm.temperature)
+    rows = []
+    for name in ("baseline", "finned"):
+        v = getattr(Vehicle, name)()
+        models = {k: AeroModel3D(v, **CANDIDATES[k][0]) for k in MARGIN_CANDIDATES}
+        for mach in (2.0, 3.0, 4.0):
+            for deg in (0.0, 10.0):
+                row = {"vehicle": name, "mach": mach, "alpha_deg": deg}
+                for k, m in models.items():
+                    sm = static_margin(m, mach, p, t, math.radians(deg))
+                    row[k] = 100.0 * sm["static_margin"]
+                rows.append(row)
+    raw = load_body3d()
+    cases = raw["body3d_cases"]
+    coarse = cases.sort_values("n_cells").groupby("alpha_deg").head(1)
+    v = Vehicle.baseline()
+    inviscid = {k: AeroModel3D(v, crossflow=False, **CANDIDATES[k][0]) for k in MARGIN_CANDIDATES}
+    for _, c in coarse.sort_values("alpha_deg").iterrows():
+        row = {"vehicle": "baseline, inviscid", "mach": c["mach"], "alpha_deg": c["alpha_deg"]}
+        row["euler"] = -100.0 * c["Cm"] / c["CN"]  # about x_ref_moment = the c.g.
+        for k, m in inviscid.items():
+            ld = m.loads(float(c["mach"]), p, t, math.radians(float(c["alpha_deg"])))
+            row[k] = -100.0 * ld.Cm / ld.CN
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def main():
     pd.set_option("display.width", 250)
     pd.set_option("display.max_columns", 30)
@@ -140,6 +186,11 @@ def main():
         " first row per Mach: small-incidence slope / slender-body theory (2 A_b/S_ref)"
     )
     print(jorgensen_table().to_string(index=False, float_format=lambda x: f"{x:.3f}"))
+    print(
+        "\nStatic margin (Eq. 7.2), % of L about the c.g., 21.3 km, viscous crossflow on "
+        "(alpha 0: neutral point); last rows: inviscid part vs the 3-D Euler's -C_m/C_N"
+    )
+    print(static_margin_table().to_string(index=False, float_format=lambda x: f"{x:.1f}"))
 
 
 if __name__ == "__main__":
