@@ -8,16 +8,21 @@ deg (coarse grid), regenerated from the shipped data each run:
 * C_N, C_m (about x = 1.5 m), C_A, and their relative differences;
 * the split of C_N into nose (x < 0.39 m), cylinder and flare (x > 2.40 m);
 * the RMS over phi of the circumferential Cp at x/L = 0.065, 0.5, 0.9;
+* the axial force of nose and flare split into windward and leeward halves (where the
+  candidates' C_A error comes from);
 
 then C_N of the pointed ogive-cylinder (L/D 23) against Jorgensen's body-alone
 correlation (NASA TR R-474) at Mach 2 and 3, where the viscous crossflow is on
-(Euler cannot check that term: it has no boundary layer).
+(Euler cannot check that term: it has no boundary layer), and the static margin
+(Eq. 7.2) of the baseline and finned vehicle at Mach 2 / 3 / 4, alpha 0 / 10 deg, with
+the inviscid part beside the Euler's own -C_m / C_N.
 
 Run:  python benchmarks/bench_body_incidence.py
 """
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -93,6 +98,56 @@ def euler_table():
         for lab in CANDIDATES:
             row[lab] = float(np.sqrt(np.mean((g[f"cp_{lab}"] - g["cp_cfd"]) ** 2)))
         rows.append(row)
+    return pd.DataFrame(rows)
+
+
+#: Candidates of the axial-force split (the former default and the Newtonian family).
+SPLIT_CANDIDATES = ("local_tc", "newt_inc", "cone_lee_nose", "cone_lee", "cone_nose")
+
+
+def axial_split_table():
+    """C_A of nose (x < 0.39 m) and flare (x > 2.40 m), windward (|phi| < 90 deg) / leeward.
+
+    From the Euler wall faces and from each candidate's panels (inviscid), both aft of the
+    Euler's cut tip (x > 0.02 m); the cylinder carries no axial pressure force.
+    """
+    from fsji_cases.cfd._body3d import load_body3d
+    from fsji_cases.vehicle import Vehicle
+    from fsji_cases.vehicle.aero3d import AeroModel3D
+
+    v = Vehicle.baseline()
+    models = {k: AeroModel3D(v, crossflow=False, **CANDIDATES[k][0]) for k in SPLIT_CANDIDATES}
+    raw = load_body3d()
+    cases = raw["body3d_cases"]
+    surf = raw["body3d_surface"]
+    coarse = cases.sort_values("n_cells").groupby("alpha_deg").head(1)
+
+    def split(x, phi_deg, ca):
+        sec = np.where(x < 0.39, "nose", np.where(x > 2.40, "flare", "cylinder"))
+        side = np.where(np.abs(phi_deg) < 90.0, "windward", "leeward")
+        d = pd.DataFrame({"sec": sec, "side": side, "CA": ca})
+        return d[d["sec"] != "cylinder"].groupby(["sec", "side"])["CA"].sum()
+
+    rows = []
+    for _, c in coarse.sort_values("alpha_deg").iterrows():
+        st = json.loads(c["settings"])
+        mach, p_inf = float(c["mach"]), float(st["p_inf"])
+        q = 0.5 * float(st["gamma"]) * mach**2
+        w = surf[surf["case"] == c["name"]]
+        parts = {
+            "cfd": split(w["x"], w["phi_deg"], 2.0 * (w["p_ratio"] - 1.0) * w["Ax"] / (q * v.s_ref))
+        }
+        for k, m in models.items():
+            ld = m.loads_at(mach, p_inf, float(st["T_inf"]), math.radians(float(c["alpha_deg"])))
+            me = m.mesh_
+            keep = (me.component == "body") & (me.x >= float(c["x_tip"]))
+            fx = -(ld.panel_pressure - p_inf) * me.areas * me.normals[:, 0] / (q * p_inf * v.s_ref)
+            phi = np.degrees(np.abs(np.mod(me.phi + math.pi, 2 * math.pi) - math.pi))
+            parts[k] = split(me.x[keep], phi[keep], fx[keep])
+        for key in parts["cfd"].index:
+            row = {"alpha_deg": c["alpha_deg"], "section": f"CA {key[0]} {key[1]}"}
+            row.update({k: float(s.loc[key]) for k, s in parts.items()})
+            rows.append(row)
     return pd.DataFrame(rows)
 
 
@@ -181,6 +236,8 @@ def main():
         print(f"  {k:14s} {d}")
     print("\nBaseline body, Mach 3, 3-D Euler (coarse grid) vs inviscid candidates:")
     print(euler_table().to_string(index=False, float_format=lambda x: f"{x:.4f}"))
+    print("\nAxial force split, Mach 3 (x > 0.02 m), 3-D Euler vs inviscid candidates:")
+    print(axial_split_table().to_string(index=False, float_format=lambda x: f"{x:.5f}"))
     print(
         "\nOgive-cylinder L/D 23, viscous crossflow on (newt_inc_no_xf: off): C_N / Jorgensen;"
         " first row per Mach: small-incidence slope / slender-body theory (2 A_b/S_ref)"
