@@ -11,11 +11,12 @@ another one given by ``--before``, e.g. a checkout of the main branch):
     motion.
 
 Each tree is timed with its own default model; this tree is also timed with the
-viscous crossflow switched off (``crossflow=False``) to show what the crossflow costs.
-Prints the ratios after / before (target: at most 1.5).
+viscous crossflow switched off (``crossflow=False``) to show what the crossflow costs,
+and with the ``--incidence`` options given (default: ``cone-leeward-nose``). Prints wall
+and CPU time and their ratios to the before tree (target: at most 1.5).
 
 Run:  python benchmarks/bench_vehicle_physics.py --before /path/to/main/checkout
-      [--samples 100] [--repeat 3]
+      [--samples 100] [--repeat 3] [--incidence cone-leeward-nose cone-nose]
 """
 
 from __future__ import annotations
@@ -33,12 +34,15 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _best(fn, repeat):
-    best = math.inf
+    """Best wall time of ``repeat`` calls and the CPU time of that call (s)."""
+    best, cpu = math.inf, math.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+        wall = time.perf_counter() - t0
+        if wall < best:
+            best, cpu = wall, time.process_time() - c0
+    return best, cpu
 
 
 def worker(samples, repeat, options):
@@ -80,7 +84,8 @@ def worker(samples, repeat, options):
                 pass
 
     run_steady()
-    out = {"steady_per_condition": _best(run_steady, repeat) / len(args)}
+    wall, cpu = _best(run_steady, repeat)
+    out = {"steady_per_condition": (wall / len(args), cpu / len(args))}
     model = AeroModel3D(veh, BeamStructure(veh).modes(1), **options)
     sim = UnsteadyLoads(model)
     for name, u in histories(1e-4).items():
@@ -108,6 +113,12 @@ def main():
     ap.add_argument("--before", type=Path, help="root of the code tree to compare against")
     ap.add_argument("--samples", type=int, default=100)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument(
+        "--incidence",
+        nargs="*",
+        default=["cone-leeward-nose"],
+        help="AeroModel3D incidence options of this tree timed beside its default",
+    )
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.worker:
@@ -120,16 +131,23 @@ def main():
         runs["before (its defaults)"] = _run(a.before.resolve(), a.samples, a.repeat, {})
     runs["after (defaults)"] = _run(ROOT, a.samples, a.repeat, {})
     runs["after, crossflow=False"] = _run(ROOT, a.samples, a.repeat, {"crossflow": False})
+    for inc in a.incidence:
+        runs[f"after, incidence={inc}"] = _run(ROOT, a.samples, a.repeat, {"incidence": inc})
     print(f"load average: {os.getloadavg()}")
     keys = list(next(iter(runs.values())))
     ref = runs.get("before (its defaults)")
+    print("wall / CPU seconds (best of --repeat by wall time)")
     for k in keys:
         unit = "s/condition (1440 panels)" if k == "steady_per_condition" else "s (960 panels)"
-        line = f"{k:28s} " + " | ".join(f"{n}: {r[k]:.4f}" for n, r in runs.items())
-        if ref is not None:
-            ratio = runs["after (defaults)"][k] / ref[k]
-            line += f" | after/before {ratio:.2f}"
-        print(line + f"  [{unit}]")
+        print(f"{k}  [{unit}]")
+        for n, r in runs.items():
+            line = f"  {n:40s} wall {r[k][0]:.4f}  CPU {r[k][1]:.4f}"
+            if ref is not None:
+                line += (
+                    f"  | wall ratio to before {r[k][0] / ref[k][0]:.2f},"
+                    f" CPU ratio {r[k][1] / ref[k][1]:.2f}"
+                )
+            print(line)
 
 
 if __name__ == "__main__":
