@@ -595,7 +595,8 @@ def _builtin_registry() -> dict[str, _Entry]:
         LocalKriging: {
             **_sk(),
             **_plain(
-                "poly corr theta_bounds nugget n_fit n_neighbors overlap n_starts random_state "
+                "poly corr theta_bounds nugget n_fit n_neighbors exact_max_n overlap n_starts "
+                "random_state "
                 "_F _Xn _Yn _hoods _ladder _centers_metric centers_ fit_indices_ n_neighbors_ "
                 "neighbourhood_nuggets_ nugget_ sigma2_ theta_ y_train_ X_train_",
                 kriging_=Kriging,

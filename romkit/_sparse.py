@@ -1,34 +1,40 @@
-"""Approximate Kriging for large designs: universal Kriging on local neighbourhoods.
+"""Kriging for large designs: the exact predictor up to a memory limit, local beyond.
 
-The exact fit (:class:`romkit.Kriging`) costs O(n^3) per likelihood evaluation and
-O(n^2) memory, which ends its use at a few thousand samples. :class:`LocalKriging`
-keeps the same model, ``y(x) = f(x)^T beta + z(x)``, and approximates it in the two
-places where n enters:
+The exact fit (:class:`romkit.Kriging`) costs O(n^3) per likelihood evaluation
+(about a hundred of them in an optimization) and holds a few n x n matrices, which
+ends its use at a few thousand samples. :class:`LocalKriging` keeps the same model,
+``y(x) = f(x)^T beta + z(x)``, and approximates it in the two places where n enters:
 
 * the correlation parameters, process variance and nugget are the maximum-likelihood
   estimates of an exact :class:`romkit.Kriging` fitted on a random subset of ``n_fit``
   samples (all of them when ``n <= n_fit``);
-* the design is covered by overlapping neighbourhoods: ``n_centers`` k-means centres
-  of the sites (in the metric of the fitted correlation, ``sqrt(theta_k) x_k`` for the
-  squared-distance kernels, ``theta_k x_k`` for "exp"), each with the
-  ``n_neighbors`` sites nearest to it, and one exact universal Kriging predictor
-  (BLUP, trend re-estimated by generalized least squares) per neighbourhood, fitted
-  once. A prediction uses the neighbourhood whose centre is nearest to the site
-  (kriging with a moving neighbourhood, shared by the sites of one cell; the screening
-  effect makes far sites carry little weight).
+* up to ``exact_max_n`` samples, the predictor is the exact universal Kriging
+  predictor (BLUP, trend by generalized least squares) of all n samples at those
+  hyperparameters: one Cholesky factorization of the n x n correlation matrix, held
+  as one array (8 n^2 bytes: 3.2 GB at n = 20,000) and factorized in place;
+* beyond it, the design is covered by overlapping neighbourhoods: ``n_centers``
+  k-means centres of the sites (in the metric of the fitted correlation,
+  ``sqrt(theta_k) x_k`` for the squared-distance kernels, ``theta_k x_k`` for
+  "exp"), each with the ``n_neighbors`` sites nearest to it, and one exact universal
+  Kriging predictor per neighbourhood, fitted once. A prediction uses the
+  neighbourhood whose centre is nearest to the site (kriging with a moving
+  neighbourhood, shared by the sites of one cell). The prediction is continuous
+  within a cell and may step by a small amount across the boundary of two cells.
 
-With ``n_neighbors >= n`` there is one neighbourhood, and with ``n_fit >= n`` as well
-the predictor and its standard deviation are those of the exact :class:`romkit.Kriging`
-fit. The fit costs one exact Kriging fit on ``n_fit`` samples plus one Cholesky
-factorization of size ``n_neighbors`` per neighbourhood; memory stays O(n_neighbors^2).
-The prediction is continuous within a cell and may step by a small amount across the
-boundary of two cells.
+With ``n_fit >= n`` the predictor and its standard deviation are those of the exact
+:class:`romkit.Kriging` fit. Memory stays at one square matrix of the size of a
+factorization (n, or ``n_neighbors`` beyond ``exact_max_n``).
 
-Local and not inducing points, by measurement (``benchmarks/bench_scale.py``): on the
-smooth deterministic functions a surrogate of simulations is used for, a low-rank
-(inducing-point, FITC/VFE) approximation replaces the interpolator by a smoother and
-loses most of the accuracy that many samples buy; the benchmark runs SMT's SGP (the
-inducing-point method) beside it.
+Why the exact predictor first, by measurement (``benchmarks/bench_scale.py``, 5-D
+sum of sines): with the long correlation lengths a smooth function fits, the sites
+of a whole 5-D design stay correlated, and neighbourhoods of 1500-3000 sites were
+1.3-1.9x the error of the exact predictor at the same hyperparameters at n = 5000;
+a conjugate-gradient solve of the full system preconditioned by the neighbourhood
+factorizations (additive Schwarz) needed more than 160 iterations for that accuracy.
+The exact factorization costs n^3 / 3 flops: about 70 s of one core at n = 20,000,
+half that on two. A low-rank (inducing-point, FITC/VFE) model smooths the
+interpolant and loses most of what many samples buy; the benchmark runs SMT's SGP
+(the inducing-point method) beside it.
 """
 
 from __future__ import annotations
@@ -39,6 +45,7 @@ import warnings
 import numpy as np
 from scipy import linalg
 from scipy.cluster.vq import kmeans2
+from scipy.linalg import lapack
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator, RegressorMixin
@@ -56,28 +63,38 @@ __all__ = ["EXPECTED_FAILED_CHECKS", "LocalKriging"]
 #: the subset fit is an exact Kriging fit)
 EXPECTED_FAILED_CHECKS: dict[str, str] = dict(_KRIGING_FAILED_CHECKS)
 
-#: prediction sites per block of the cross-correlation matrix (bounds its memory)
+#: prediction sites per block of the cross-correlation matrix (at most)
 _BLOCK = 2048
+#: entries of one block of the cross-correlation matrix (bounds its memory: 128 MiB)
+_BLOCK_ENTRIES = 2**24
 
 
 class LocalKriging(RegressorMixin, BaseEstimator):
-    """Universal Kriging for large designs: subset hyperparameters, local neighbourhoods.
+    """Universal Kriging for large designs: subset hyperparameters, exact or local predictor.
 
     The approximate path of romkit for n beyond a few thousand samples (see the module
     notes): theta, the process variance and the nugget come from an exact
-    :class:`romkit.Kriging` fitted on ``n_fit`` randomly chosen samples; the design is
-    covered by overlapping neighbourhoods of ``n_neighbors`` sites around k-means
-    centres, each with its own exact universal Kriging predictor (trend re-estimated
-    in it), and a prediction uses the neighbourhood of the nearest centre. With
-    ``n_neighbors >= n`` and ``n_fit >= n`` it is the exact :class:`romkit.Kriging`
-    model.
+    :class:`romkit.Kriging` fitted on ``n_fit`` randomly chosen samples. Up to
+    ``exact_max_n`` samples the predictor is the exact universal Kriging predictor of
+    all samples at these hyperparameters (one factorization, no optimization); beyond,
+    the design is covered by overlapping neighbourhoods of ``n_neighbors`` sites around
+    k-means centres, each with its own exact universal Kriging predictor (trend
+    re-estimated in it), and a prediction uses the neighbourhood of the nearest
+    centre. With ``n_fit >= n`` it is the exact :class:`romkit.Kriging` model.
 
     Parameters
     ----------
     n_neighbors : int, default 1500
-        Sites per neighbourhood; must exceed the number of trend terms. Larger is
-        closer to the exact predictor and slower (one Cholesky factorization of this
-        size per neighbourhood).
+        Sites per neighbourhood when ``n > exact_max_n`` (with ``n_neighbors >= n``
+        there is one neighbourhood of all sites); must exceed the number of trend
+        terms. Larger is closer to the exact predictor and slower (one Cholesky
+        factorization of this size per neighbourhood).
+    exact_max_n : int, default 20000
+        Largest number of samples for which the predictor is the exact one of all
+        samples (one neighbourhood). Its factorization holds one n x n float64 array
+        (8 n^2 bytes: 0.8 GB at 10,000, 3.2 GB at 20,000) and costs n^3 / 3 flops
+        (about 70 s of one core, 35-40 s on two, at 20,000); lower it to bound memory
+        or time, ``0`` for neighbourhoods at every size.
     n_fit : int, default 1000
         Size of the random subset on which the hyperparameters are fitted by
         maximum likelihood (an exact Kriging fit, O(n_fit^3) per evaluation).
@@ -120,7 +137,8 @@ class LocalKriging(RegressorMixin, BaseEstimator):
     centers_ : numpy.ndarray of shape (n_centers, n_features)
         Neighbourhood centres, in the units of ``X``.
     n_neighbors_ : int
-        Neighbourhood size used: ``min(n_neighbors, n_samples)``.
+        Neighbourhood size used: ``n_samples`` if ``n_samples <= exact_max_n``, else
+        ``min(n_neighbors, n_samples)``.
     n_features_in_ : int
         Number of input features.
     X_train_, y_train_ : numpy.ndarray
@@ -135,14 +153,16 @@ class LocalKriging(RegressorMixin, BaseEstimator):
     The predicted standard deviation is the universal Kriging one of the
     neighbourhood, ``sigma2 (1 - r^T R^-1 r + u^T (F^T R^-1 F)^-1 u)`` with
     ``u = F^T R^-1 r - f``; it ignores the sites outside the neighbourhood, so it is
-    slightly larger than the exact one. ``predict(return_std=True)`` refactorizes the
-    neighbourhoods it needs (their factors are not kept, to hold memory at one
-    ``n_neighbors`` square matrix).
+    slightly larger than the exact one (equal to it up to ``exact_max_n`` samples).
+    ``predict(return_std=True)`` refactorizes the neighbourhoods it needs (their
+    factors are not kept, to hold memory at one square matrix of their size): with
+    the exact predictor of n samples it costs one more n x n factorization.
     """
 
     def __init__(
         self,
         n_neighbors=1500,
+        exact_max_n=20000,
         n_fit=1000,
         overlap=2.0,
         poly=0,
@@ -153,6 +173,7 @@ class LocalKriging(RegressorMixin, BaseEstimator):
         random_state=0,
     ):
         self.n_neighbors = n_neighbors
+        self.exact_max_n = exact_max_n
         self.n_fit = n_fit
         self.overlap = overlap
         self.poly = poly
@@ -170,6 +191,7 @@ class LocalKriging(RegressorMixin, BaseEstimator):
 
     _PARAMETER_CONSTRAINTS = {
         "n_neighbors": [Interval(int, 2, None)],
+        "exact_max_n": [Interval(int, 0, None)],
         "n_fit": [Interval(int, 2, None)],
         "overlap": [Interval(float, 1, None, closed="left")],
         "poly": [Interval(int, 0, 3)],
@@ -211,6 +233,8 @@ class LocalKriging(RegressorMixin, BaseEstimator):
                 f"must exceed the {p} trend terms of poly={self.poly} with {d} features; "
                 "raise `n_neighbors` or lower `poly`."
             )
+        if n <= self.exact_max_n:
+            k = n  # the exact predictor of all samples
         rng = _gp.as_generator(self.random_state)
         sub = np.arange(n)
         if n > self.n_fit:
@@ -277,7 +301,7 @@ class LocalKriging(RegressorMixin, BaseEstimator):
         if raised and self.nugget is None:
             warnings.warn(
                 f"LocalKriging: the correlation matrix of {raised} of {len(members)} "
-                "neighbourhoods was not numerically positive definite at the subset's nugget "
+                "neighbourhoods was not numerically positive definite at the nugget "
                 f"{self._ladder[0]:.3g} (they are denser than the subset); the nugget was "
                 f"raised there up to {self.neighbourhood_nuggets_.max():.3g}.",
                 IllConditionedWarning,
@@ -303,18 +327,40 @@ class LocalKriging(RegressorMixin, BaseEstimator):
         return Z / scale * km._x_std + km._x_mean
 
     def _nugget_ladder(self, k):
+        """Nuggets to try in a neighbourhood of ``k`` sites.
+
+        The subset's nugget, or the smallest of the exact fit's ladder for ``k``
+        samples (:func:`romkit._gp.nugget_ladder`) where that is larger, then that
+        ladder: a neighbourhood is factorized as :class:`romkit.Kriging` would
+        factorize its sites.
+        """
         if self.nugget is not None:
             return [float(self.nugget)]
-        start = self.nugget_
-        return [start] + [v for v in _gp.nugget_ladder(k, None) if v > start]
+        ladder = _gp.nugget_ladder(k, None)
+        start = max(self.nugget_, ladder[0])
+        return [start] + [v for v in ladder if v > start]
+
+    def _cholesky(self, J, nugget):
+        """Lower Cholesky factor of the correlation of sites ``J`` plus ``nugget``, or None.
+
+        The correlation matrix is computed and factorized in place: one square array
+        of the size of ``J`` (the symmetric matrix's transpose is the Fortran-ordered
+        array LAPACK factorizes without a copy).
+        """
+        Psi, _ = _gp.correlation(self._Xn[J], None, self.theta_, self.corr, derivative=False)
+        R = Psi.T
+        R.flat[:: R.shape[0] + 1] += nugget
+        L, info = lapack.dpotrf(R, lower=1, clean=1, overwrite_a=1)
+        if info != 0 or not np.all(np.isfinite(np.diag(L))):
+            return None
+        return L
 
     def _factor(self, J):
         """Cholesky factor, whitened-trend QR and GLS fit of neighbourhood ``J``."""
-        Psi, _ = _gp.correlation(self._Xn[J], None, self.theta_, self.corr)
         Fj, Yj = self._F[J], self._Yn[J]
         p = Fj.shape[1]
         for nug in self._ladder:
-            L = _gp.cholesky(Psi, nug)
+            L = self._cholesky(J, nug)
             if L is None:
                 continue
             B = linalg.solve_triangular(L, np.hstack([Fj, Yj]), lower=True, check_finite=False)
@@ -365,8 +411,9 @@ class LocalKriging(RegressorMixin, BaseEstimator):
             rows = np.flatnonzero(cell == c)
             J, beta, gamma = self._hoods[c]
             fac = self._factor(J) if return_std else None
-            for a in range(0, rows.size, _BLOCK):
-                sel = rows[a : a + _BLOCK]
+            block = max(1, min(_BLOCK, _BLOCK_ENTRIES // J.size))
+            for a in range(0, rows.size, block):
+                sel = rows[a : a + block]
                 xb = Xn[sel]
                 r, _ = _gp.correlation(xb, self._Xn[J], self.theta_, self.corr)
                 f = _gp.trend_matrix(xb, km._powers)

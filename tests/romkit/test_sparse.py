@@ -55,8 +55,9 @@ def test_local_neighbourhoods_are_accurate_and_interpolate():
     y = _smooth(X)
     Xt = _design(300, 3, seed=6)
     yt = _smooth(Xt)
-    local = LocalKriging(n_neighbors=200, n_fit=200, poly=1).fit(X, y)
+    local = LocalKriging(n_neighbors=200, n_fit=200, poly=1, exact_max_n=599).fit(X, y)
     assert len(local.centers_) == 6  # ceil(2 * 600 / 200)
+    assert local.n_neighbors_ == 200
     assert local.fit_indices_.size == 200
     exact = Kriging(poly=1, theta_bounds=local.theta_bounds).fit(X, y)
     err_l = np.sqrt(np.mean((local.predict(Xt) - yt) ** 2))
@@ -72,6 +73,55 @@ def test_local_neighbourhoods_are_accurate_and_interpolate():
     assert local.score(Xt, yt) > 0.999
 
 
+def _subset_theta_on_full_scaling(local, X):
+    """The subset fit's theta (gauss) for inputs normalized by the std of all of ``X``."""
+    return local.theta_ * (X.std(axis=0, ddof=1) / local.kriging_._x_std) ** 2
+
+
+@pytest.mark.parametrize("poly", [0, 1])
+def test_exact_predictor_up_to_exact_max_n(poly):
+    # n > n_fit but n <= exact_max_n: the exact predictor of all n sites at the subset's theta
+    X = _design(400, 3, seed=7)
+    y = _smooth(X)
+    Xt = _design(200, 3, seed=8)
+    local = LocalKriging(n_fit=120, poly=poly).fit(X, y)
+    assert local.fit_indices_.size == 120 and local.n_neighbors_ == 400
+    assert len(local.centers_) == 1
+    theta = _subset_theta_on_full_scaling(local, X)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        exact = Kriging(poly=poly, theta0=theta, optimize=False).fit(X, y)
+    assert exact.nugget_ == pytest.approx(local.neighbourhood_nuggets_[0])
+    m_l, s_l = local.predict(Xt, return_std=True)
+    m_e, s_e = exact.predict(Xt, return_std=True)
+    # equal up to the rounding of the two input scalings, amplified by the conditioning
+    np.testing.assert_allclose(m_l, m_e, rtol=0, atol=1e-5 * np.ptp(y))
+    # the std differs only by the process variance (the subset's against all sites')
+    ratio = s_l / s_e
+    np.testing.assert_allclose(ratio, np.median(ratio), rtol=1e-2)
+    # it beats neighbourhoods of a quarter of the sites with the same hyperparameters
+    hoods = LocalKriging(n_fit=120, poly=poly, n_neighbors=100, exact_max_n=0).fit(X, y)
+    np.testing.assert_allclose(hoods.theta_, local.theta_)
+    yt = _smooth(Xt)
+    assert np.mean((m_l - yt) ** 2) < np.mean((hoods.predict(Xt) - yt) ** 2)
+
+
+def test_exact_path_holds_one_square_array():
+    # the correlation matrix is built and factorized in place: peak ~ one n x n float64
+    import tracemalloc
+
+    X = _design(1200, 4, seed=9)
+    y = _smooth(X)
+    tracemalloc.start()
+    try:
+        LocalKriging(n_fit=150, n_starts=1).fit(X, y)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    square = 8 * X.shape[0] ** 2
+    assert square < peak < 1.3 * square
+
+
 def test_bad_inputs_raise_clear_errors():
     X = _design(30, 2)
     y = _smooth(X)
@@ -83,6 +133,8 @@ def test_bad_inputs_raise_clear_errors():
         LocalKriging(overlap=0.5).fit(X, y)
     with pytest.raises(ValueError, match="n_fit"):
         LocalKriging(n_fit=1).fit(X, y)
+    with pytest.raises(ValueError, match="exact_max_n"):
+        LocalKriging(exact_max_n=-1).fit(X, y)
     with pytest.raises(ValueError, match="X contains NaN"):
         LocalKriging().fit(np.where(np.arange(60).reshape(30, 2) == 3, np.nan, X), y)
     with pytest.raises(ValueError, match="`X` must be a numeric"):
@@ -92,6 +144,8 @@ def test_bad_inputs_raise_clear_errors():
     Xd = np.vstack([X, X[:1]])
     with pytest.raises(ValueError, match="duplicated"):
         LocalKriging(n_fit=10, n_neighbors=10).fit(Xd, np.append(y, y[0]))
+    with pytest.raises(ValueError, match="duplicated"):
+        LocalKriging(n_fit=10).fit(Xd, np.append(y, y[0]))  # the exact path too
     model = LocalKriging().fit(X, y)
     with pytest.raises(ValueError, match="features"):
         model.predict(np.ones((3, 3)))
@@ -103,7 +157,7 @@ def test_public_name():
 
 
 @parametrize_with_checks(
-    [LocalKriging(), LocalKriging(n_neighbors=60, n_fit=50)],
+    [LocalKriging(), LocalKriging(n_neighbors=60, n_fit=50, exact_max_n=0)],
     expected_failed_checks=lambda est: S.EXPECTED_FAILED_CHECKS,
 )
 @pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # expected on tiny data
