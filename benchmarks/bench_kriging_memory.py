@@ -7,11 +7,15 @@
    of one n x n float64 array (8 n^2 bytes). Beside it scikit-learn's
    ``GaussianProcessRegressor.log_marginal_likelihood(eval_gradient=True)`` at the same
    point (its gradient holds an n x n x d array). Then the whole optimized fit (scan,
-   L-BFGS-B, final fit) at a smaller n (default 1500).
+   L-BFGS-B, final fit) at a smaller n (default 1500). Then ``LocalKriging().fit`` at
+   the same n (its exact-predictor path: a subset fit on 1000 samples, then one n x n
+   correlation matrix built and factorized in place) and its ``predict(return_std=True)``
+   (which refactorizes it).
 2. CPU time of one likelihood-and-gradient evaluation with ``poly=2`` (21 trend terms)
    against ``poly=0`` at n = 2000, d = 5 (best of repeats, romkit's BLAS thread choice).
 
 Run:  python benchmarks/bench_kriging_memory.py [--n 5000] [--n-cost 2000] [--no-sklearn]
+      [--only-local]
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ import tracemalloc
 
 import numpy as np
 
-from romkit import Kriging, _gp
+from romkit import Kriging, LocalKriging, _gp
 
 
 def data(n, d, seed=0):
@@ -50,10 +54,30 @@ def evaluation(Xn, F, Y, theta):
     return fit.loglik, g
 
 
+def print_rows(n, d, rows):
+    unit = 8.0 * n * n
+    print(f"\nPeak traced memory at n = {n}, d = {d} (one n x n array = {unit / 2**20:.0f} MiB):")
+    print("| step | peak MiB | n x n arrays |\n|---|---|---|")
+    for name, b in rows:
+        print(f"| {name} | {b / 2**20:.0f} | {b / unit:.2f} |")
+
+
+def local(n):
+    """Peak of ``LocalKriging().fit`` and of its ``predict(return_std=True)`` at ``n``."""
+    d = 5
+    X, y, _, _ = data(n, d)
+    rows = []
+    b, lk = peak(lambda: LocalKriging().fit(X, y))
+    rows.append((f"romkit LocalKriging().fit ({lk.fit_indices_.size}-sample subset)", b))
+    Xt = np.random.default_rng(1).uniform(-2, 2, (2000, d))
+    b, _ = peak(lambda: lk.predict(Xt, return_std=True))
+    rows.append(("romkit LocalKriging predict(return_std=True), 2000 points", b))
+    print_rows(n, d, rows)
+
+
 def memory(n, use_sklearn):
     d = 5
     X, y, Xn, Y = data(n, d)
-    unit = 8.0 * n * n
     theta = np.full(d, 0.3)
     F = _gp.trend_matrix(Xn, _gp.trend_powers(0, d))
     rows = []
@@ -75,10 +99,7 @@ def memory(n, use_sklearn):
         gpr = GaussianProcessRegressor(kern, optimizer=None, normalize_y=True).fit(Xn, Y[:, 0])
         b, _ = peak(lambda: gpr.log_marginal_likelihood(gpr.kernel_.theta, eval_gradient=True))
         rows.append(("sklearn log_marginal_likelihood(eval_gradient=True)", b))
-    print(f"\nPeak traced memory at n = {n}, d = {d} (one n x n array = {unit / 2**20:.0f} MiB):")
-    print("| step | peak MiB | n x n arrays |\n|---|---|---|")
-    for name, b in rows:
-        print(f"| {name} | {b / 2**20:.0f} | {b / unit:.2f} |")
+    print_rows(n, d, rows)
 
 
 def full_fit(n):
@@ -121,8 +142,13 @@ def main():
     ap.add_argument("--n-full", type=int, default=1500, help="size of the whole optimized fit")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--no-sklearn", action="store_true")
+    ap.add_argument("--only-local", action="store_true", help="the LocalKriging rows only")
     args = ap.parse_args()
+    if args.only_local:
+        local(args.n)
+        return
     memory(args.n, not args.no_sklearn)
+    local(args.n)
     full_fit(args.n_full)
     cost(args.n_cost, args.repeats)
 

@@ -160,6 +160,7 @@ def bench_one(n, args, header):
             print(f"  n={n} {name}: failed: {res['failed']}\n{res['tb']}", flush=True)
         else:
             extra = f", {res['evals']} likelihood evaluations" if "evals" in res else ""
+            extra += f", nugget {res['nugget']:.3g}" if "nugget" in res else ""
             print(
                 f"  n={n} {name}: RMSE {res['err']:.4g}, fit {res['t_fit']:.1f} s "
                 f"(CPU {res['c_fit']:.1f} s){extra}",
@@ -178,6 +179,7 @@ def bench_one(n, args, header):
             info["theta"] = model.theta_
             info["x_std"] = model.kriging_._x_std
             info["hoods"] = len(model.centers_)
+            info["nugget"] = float(model.neighbourhood_nuggets_.max())
             return model.predict
 
         res = add("romkit LocalKriging", fit_local)

@@ -344,10 +344,19 @@ class LocalKriging(RegressorMixin, BaseEstimator):
         """Lower Cholesky factor of the correlation of sites ``J`` plus ``nugget``, or None.
 
         The correlation matrix is computed and factorized in place: one square array
-        of the size of ``J`` (the symmetric matrix's transpose is the Fortran-ordered
-        array LAPACK factorizes without a copy).
+        of the size of ``J``. Only its upper triangle (C order) is computed, by blocks
+        of rows: its transpose, a Fortran-ordered view, is the lower triangle LAPACK
+        reads and factorizes without a copy.
         """
-        Psi, _ = _gp.correlation(self._Xn[J], None, self.theta_, self.corr, derivative=False)
+        Xj = self._Xn[J]
+        k = Xj.shape[0]
+        Psi = np.empty((k, k))
+        rows = max(1, min(k // 16, _BLOCK_ENTRIES // (4 * k)))  # <= 1/16 of Psi, 32 MiB
+        for a in range(0, k, rows):
+            b = min(k, a + rows)
+            Psi[a:b, a:], _ = _gp.correlation(
+                Xj[a:b], Xj[a:], self.theta_, self.corr, derivative=False
+            )
         R = Psi.T
         R.flat[:: R.shape[0] + 1] += nugget
         L, info = lapack.dpotrf(R, lower=1, clean=1, overwrite_a=1)
@@ -415,16 +424,18 @@ class LocalKriging(RegressorMixin, BaseEstimator):
             for a in range(0, rows.size, block):
                 sel = rows[a : a + block]
                 xb = Xn[sel]
-                r, _ = _gp.correlation(xb, self._Xn[J], self.theta_, self.corr)
+                r, _ = _gp.correlation(xb, self._Xn[J], self.theta_, self.corr, derivative=False)
                 f = _gp.trend_matrix(xb, km._powers)
                 mean[sel] = f @ beta + r @ gamma
                 if return_std:
                     L, Q, G = fac[:3]
-                    rt = linalg.solve_triangular(L, r.T, lower=True, check_finite=False)
+                    rt = linalg.solve_triangular(  # r is not needed again: solved in place
+                        L, r.T, lower=True, overwrite_b=True, check_finite=False
+                    )
                     u = Q.T @ rt - linalg.solve_triangular(
                         G, f.T, lower=False, trans="T", check_finite=False
                     )
-                    mse[sel] = 1.0 + np.sum(u**2, axis=0) - np.sum(rt**2, axis=0)
+                    mse[sel] = 1.0 + np.einsum("ij,ij->j", u, u) - np.einsum("ij,ij->j", rt, rt)
         mean = mean * km._y_std + km._y_mean
         single = self.y_train_.ndim == 1
         if not return_std:
