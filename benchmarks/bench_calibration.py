@@ -1,10 +1,11 @@
 """Calibration of Kriging's predictive standard deviation on small designs.
 
 Coverage of the central 50 / 90 / 95 % Gaussian intervals ``mean +- z std`` on 2000
-uniform test points, for romkit ``Kriging()`` (default), romkit
-``Kriging(std_calibration="cv")`` (10-fold refits rescale the std), the same two with
-``likelihood="reml"``, SMT ``KRG()`` and SMT ``GPX()`` (their defaults: constant trend,
-squared-exponential correlation), side by side in one run
+uniform test points, for romkit ``Kriging()`` (default), ``Kriging(std_calibration="loo")``
+(closed-form leave-one-out scale), ``Kriging(std_calibration="cv")`` (10-fold refits rescale
+the std; ``cv_rms``: the same fit without its Student-t factor ``sqrt(n / (n - 2))``), the
+default and ``cv`` with ``likelihood="reml"``, SMT ``KRG()`` and SMT ``GPX()`` (their
+defaults: constant trend, squared-exponential correlation), side by side in one run
 on the same Latin-hypercube designs of 5, 10 and 20 points per input (scipy.stats.qmc,
 seeded), over 8 test functions (Branin, six-hump camel, Rosenbrock, Ishigami,
 Hartmann-3, Park, Friedman, Borehole). romkit's leave-one-out coverage (Dubrule's closed
@@ -18,7 +19,9 @@ second thread made small SMT fits many times slower.
 ``--noise-seeds N`` instead measures ``Kriging(noise="estimate")`` on functions with known
 Gaussian noise at n = 60 over N designs (Latin hypercube and noise draws seeded together):
 the estimated variance over the truth per design, and beside it the sample variance of the
-60 noise draws themselves (what an estimator that saw the noise could reach).
+60 noise draws themselves (what an estimator that saw the noise could reach), with the
+maximum and the restricted likelihood (``likelihood="ml"`` / ``"reml"``), and the hold-out
+RMSE and 95 % coverage of the latent mean on 1000 uniform points.
 
 Run:  python benchmarks/bench_calibration.py [--seeds 2] [--no-smt] [--csv out.csv]
       python benchmarks/bench_calibration.py --noise-seeds 20
@@ -27,6 +30,7 @@ Run:  python benchmarks/bench_calibration.py [--seeds 2] [--no-smt] [--csv out.c
 from __future__ import annotations
 
 import argparse
+import itertools
 import time
 import warnings
 
@@ -35,6 +39,7 @@ import pandas as pd
 from scipy.stats import qmc
 
 from romkit import Kriging
+from romkit._kriging import student_t_factor
 from romkit.validation import calibration_report, interval_coverage
 
 
@@ -138,6 +143,7 @@ def smt_gpx(X, y, Xt):
 #: romkit variants of the table: label -> Kriging keywords
 ROMKIT = {
     "default": {},
+    "loo": {"std_calibration": "loo"},
     "cv": {"std_calibration": "cv"},
     "reml": {"likelihood": "reml"},
     "reml_cv": {"likelihood": "reml", "std_calibration": "cv"},
@@ -166,6 +172,13 @@ def run(seeds: int, use_smt: bool) -> pd.DataFrame:
                             row[f"{label}_test_{lv}"] = rep.loc["test", f"coverage_{lv}"]
                             row[f"{label}_loo_{lv}"] = rep.loc["loo", f"coverage_{lv}"]
                         row[f"{label}_rmse"] = float(np.sqrt(np.mean((k.predict(Xt) - yt) ** 2)))
+                        if label == "cv":  # the same fit without the Student-t factor
+                            mean, std = k.predict(Xt, return_std=True)
+                            cov = interval_coverage(yt, mean, std / student_t_factor(n))
+                            for lv in ("50", "90", "95"):
+                                row[f"cv_rms_test_{lv}"] = cov[f"coverage_{lv}"]
+                            row["cv_rms_rmse"] = row["cv_rmse"]
+                            row["cv_rms_fit_s"] = row["cv_fit_s"]
                     ke = Kriging(noise="estimate").fit(X, y)
                     row["estimate_rmse_ratio"] = (
                         float(np.sqrt(np.mean((ke.predict(Xt) - yt) ** 2))) / row["default_rmse"]
@@ -205,7 +218,7 @@ def markdown(df: pd.DataFrame, index: bool = True) -> str:
 
 
 def summarize(df: pd.DataFrame, use_smt: bool) -> None:
-    methods = list(ROMKIT) + (["smt", "gpx"] if use_smt else [])
+    methods = list(ROMKIT) + ["cv_rms"] + (["smt", "gpx"] if use_smt else [])
     cols = {f"{m}_test_95": m for m in methods}
     table = df.groupby(["function", "n"], sort=False)[list(cols)].median().rename(columns=cols)
     print("\nTest coverage of the 95 % interval (median over seeds), per function and n:")
@@ -250,29 +263,35 @@ NOISY = {
     "smooth 3-D + N(0, 0.1^2)": (smooth3, 3, 0.1, {}),
     "Friedman + N(0, 1)": (friedman, 5, 1.0, {}),
     "Friedman + N(0, 0.3^2)": (friedman, 5, 0.3, {}),
-    "Friedman + N(0, 1), REML": (friedman, 5, 1.0, {"likelihood": "reml"}),
     "Friedman + N(0, 1), poly=2": (friedman, 5, 1.0, {"poly": 2}),
-    "Friedman + N(0, 1), poly=2, REML": (friedman, 5, 1.0, {"poly": 2, "likelihood": "reml"}),
 }
+#: likelihoods compared in ``--noise-seeds`` (each function row is run with both)
+NOISE_LIKELIHOODS = ("ml", "reml")
 
 
 def noise_seeds(seeds: int, n: int = 60) -> None:
     """Noise variance estimated by ``Kriging(noise="estimate")`` over ``seeds`` designs."""
     rows = []
-    for name, (f, d, sd, kw) in NOISY.items():
-        est, draws = [], []
+    for (name, (f, d, sd, kw)), lik in itertools.product(NOISY.items(), NOISE_LIKELIHOODS):
+        Xt = np.random.default_rng(123).uniform(size=(1000, d))
+        ft = f(Xt)
+        est, draws, rmse, cover = [], [], [], []
         for seed in range(seeds):
             X = qmc.LatinHypercube(d=d, seed=seed).random(n)
             e = np.random.default_rng(seed).normal(0.0, sd, n)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                k = Kriging(noise="estimate", **kw).fit(X, f(X) + e)
+                k = Kriging(noise="estimate", likelihood=lik, **kw).fit(X, f(X) + e)
+                mean, std = k.predict(Xt, return_std=True)
             est.append(k.noise_ / sd**2)
             draws.append(np.var(e) / sd**2)
+            rmse.append(np.sqrt(np.mean((mean - ft) ** 2)) / sd)
+            cover.append(interval_coverage(ft, mean, std)["coverage_95"])
         est, draws = np.array(est), np.array(draws)
         rows.append(
             {
                 "function": name,
+                "likelihood": lik,
                 "median var / truth": np.median(est),
                 "min": est.min(),
                 "max": est.max(),
@@ -281,9 +300,11 @@ def noise_seeds(seeds: int, n: int = 60) -> None:
                 "noise draws' var outside 25 %": (
                     f"{int(np.sum(np.abs(draws - 1) > 0.25))}/{seeds}"
                 ),
+                "median latent RMSE / noise std": np.median(rmse),
+                "median latent 95% coverage": np.median(cover),
             }
         )
-        print(f"{name}: done", flush=True)
+        print(f"{name} {lik}: done", flush=True)
     print(f"\nKriging(noise='estimate') at n = {n}, {seeds} designs per function:")
     print(markdown(pd.DataFrame(rows), index=False))
 

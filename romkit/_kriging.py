@@ -16,6 +16,7 @@ with :class:`romkit.CoKriging`; this module is the estimator around them.
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -163,11 +164,14 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         their intervals cover the errors: ``"cv"`` refits the model (theta and
         noise re-estimated) on 10 folds, ``"loo"`` uses the closed-form
         leave-one-out (theta fixed, no refit), and ``std_scale_`` is the root
-        mean square of the standardized held-out errors, at least 1. Only the
-        standard deviations change, never the mean. Plain Kriging standard
-        deviations are too small on small designs because theta is treated as
-        known; ``"cv"`` costs 10 more fits and is the one that helps (see
-        Notes and ``benchmarks/bench_calibration.py``).
+        mean square ``s`` of the ``n`` standardized held-out errors (at least 1)
+        times ``sqrt(n / (n - 2))``, the standard deviation of the Student-t
+        predictive of a new error when its scale is estimated from ``n`` errors
+        (:func:`student_t_factor`). Only the standard deviations change, never
+        the mean. Plain Kriging standard deviations are too small on small
+        designs because theta is treated as known; ``"cv"`` costs 10 more fits
+        and is the one that helps (see Notes and
+        ``benchmarks/bench_calibration.py``). Needs at least 3 samples.
     likelihood : {"ml", "reml"}, default "ml"
         Objective of theta (and of the noise ratio): the concentrated
         likelihood (DACE, ``sigma2 = |r|^2 / n``) or the restricted likelihood
@@ -380,6 +384,8 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
                 f"`X` has {n} samples but poly={self.poly} with {d} features has {p} "
                 f"trend terms; Kriging needs more samples than trend terms."
             )
+        if self.std_calibration is not None:
+            _check_calibration_size(self.std_calibration, n, p, self.poly)
         # a constant output column has zero process variance: it is predicted as that
         # constant (zero std) and left out of the likelihood, so the other columns get
         # the fit they would get without it
@@ -522,7 +528,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         self.std_scale_ = 1.0 if single else np.ones(Y.shape[1])
         if self.std_calibration is not None:
             z = self._loo_standardized() if self.std_calibration == "loo" else self._cv_z(X, y)
-            scale = np.maximum(1.0, np.sqrt(np.mean(z**2, axis=0)))
+            scale = np.maximum(1.0, np.sqrt(np.mean(z**2, axis=0))) * student_t_factor(n)
             self.std_scale_ = float(scale[0]) if single else scale
         return self
 
@@ -797,6 +803,43 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         e, var = self._loo_n()
         # a constant output column has zero LOO error and zero variance: z = 0 there
         return np.where(var > 0, e / np.sqrt(np.where(var > 0, var, 1.0)), 0.0)
+
+
+def student_t_factor(n: int) -> float:
+    """Return the standard deviation of Student's t with ``n`` degrees of freedom.
+
+    That is ``sqrt(n / (n - 2))``.
+
+    ``std_calibration`` estimates the scale ``s`` of the standardized errors
+    from ``n`` held-out errors, ``s^2 = mean(z_i^2)``. For a new standardized
+    error ``z`` of the same Gaussian law, ``z / s`` follows Student's t with
+    ``n`` degrees of freedom (the prediction interval of a new draw when the
+    variance is estimated), whose standard deviation is ``s sqrt(n / (n - 2))``:
+    that is the calibrated factor, so that ``mean +- 1.96 std`` is close to the
+    t interval (``n = 10``: 2.19 s against ``t_0.975 = 2.23`` s). It tends to 1 as
+    ``n`` grows (1.05 at ``n = 20``, 1.01 at ``n = 100``).
+    """
+    if n < 3:
+        raise ValueError(f"the t factor needs at least 3 held-out errors; got {n}.")
+    return math.sqrt(n / (n - 2.0))
+
+
+def _check_calibration_size(how: str, n: int, p: int, poly: int) -> None:
+    """Clear error when ``std_calibration`` cannot work with ``n`` samples and ``p`` terms."""
+    if n < 3:
+        raise ValueError(
+            f"`std_calibration`={how!r} needs at least 3 samples (its scale is estimated "
+            f"from the held-out errors); got {n}. Use std_calibration=None."
+        )
+    if how == "cv":
+        k = min(CV_FOLDS, n)
+        smallest = n - math.ceil(n / k)
+        if smallest <= p:
+            raise ValueError(
+                f"`std_calibration`='cv' refits on folds of {smallest} of the {n} samples, "
+                f"not more than the {p} trend terms of poly={poly}; use more samples, a "
+                "lower `poly` or std_calibration='loo'."
+            )
 
 
 def noise_ratio_bounds(n: int) -> tuple[float, float]:

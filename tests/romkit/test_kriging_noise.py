@@ -187,6 +187,34 @@ def test_std_calibration_scales_std_only():
     assert cover > cover0 and kc.std_scale_ > 1.2
 
 
+def test_std_scale_is_the_rms_of_held_out_z_times_the_t_factor():
+    # "loo": the scale is computed from the closed-form LOO residuals of the same fit,
+    # so it can be checked exactly against the uncalibrated model's LOO z-scores
+    X = _design(2, 12, 3)
+    y = branin(X)
+    plain = Kriging().fit(X, y)
+    pred, std = plain.loo_predict(return_std=True)
+    rms = np.sqrt(np.mean(((y - pred) / std) ** 2))
+    k = Kriging(std_calibration="loo").fit(X, y)
+    assert k.std_scale_ == pytest.approx(max(1.0, rms) * np.sqrt(12 / 10), rel=1e-10)
+    # the factor is the std of Student's t with n degrees of freedom
+    from scipy.stats import t
+
+    for n in (3, 10, 40):
+        assert K.student_t_factor(n) == pytest.approx(t(n).std(), rel=1e-12)
+    assert 1.0 < K.student_t_factor(1000) < 1.0011
+
+
+@pytest.mark.parametrize(
+    ("how", "n", "poly", "match"),
+    [("loo", 2, 0, "at least 3 samples"), ("cv", 7, 2, "trend terms of poly=2")],
+)
+def test_std_calibration_needs_enough_samples(how, n, poly, match):
+    X = _design(2, n, 0)
+    with pytest.raises(ValueError, match=match):
+        Kriging(std_calibration=how, poly=poly).fit(X, branin(X))
+
+
 @pytest.mark.parametrize(
     ("noise", "match"),
     [("guess", "'estimate'"), (-1.0, ">= 0"), (np.ones(3), "one variance per sample")],
