@@ -63,7 +63,7 @@ _VARIANCE_RESOLUTION = 1.0
 #: ``std_calibration`` choices (see :class:`Kriging`)
 STD_CALIBRATIONS = ("loo", "cv")
 #: ``likelihood`` choices (see :class:`Kriging`)
-LIKELIHOODS = ("ml", "reml")
+LIKELIHOODS = ("auto", "ml", "reml")
 #: folds of ``std_calibration="cv"`` (fewer when there are fewer samples)
 CV_FOLDS = 10
 #: upper bound and start of the estimated noise-to-signal variance ratio (normalized data);
@@ -147,10 +147,10 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
     noise : None, "estimate", float or array-like of shape (n_samples,), default None
         Observation noise. ``None``: the model interpolates (only the nugget
         above). ``"estimate"``: homoscedastic Gaussian noise whose variance
-        ratio to the process variance is estimated by maximum likelihood
-        jointly with theta (``R = Psi + lambda I``, ``lambda`` from DACE's
-        nugget ``(10 + n) eps`` to 10 on normalized data); the variance is
-        ``noise_``. A float is a
+        ratio to the process variance is estimated jointly with theta (by the
+        restricted likelihood unless ``likelihood="ml"``; ``R = Psi + lambda I``,
+        ``lambda`` from DACE's nugget ``(10 + n) eps`` to 10 on normalized
+        data); the variance is ``noise_``. A float is a
         known noise variance (units of ``y`` squared), an array one known
         variance per sample (heteroscedastic, e.g. from replicates); the process
         variance is then estimated without concentrating it out
@@ -167,26 +167,30 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         mean square ``s`` of the ``n`` standardized held-out errors (at least 1)
         times ``sqrt(n / (n - 2))``, the standard deviation of the Student-t
         predictive of a new error when its scale is estimated from ``n`` errors
-        (:func:`student_t_factor`). Only the standard deviations change, never
+        (``romkit._kriging.student_t_factor``). Only the standard deviations change, never
         the mean. Plain Kriging standard deviations are too small on small
         designs because theta is treated as known; ``"cv"`` costs 10 more fits
         and is the one that helps (see Notes and
         ``benchmarks/bench_calibration.py``). Needs at least 3 samples.
-    likelihood : {"ml", "reml"}, default "ml"
+    likelihood : {"auto", "ml", "reml"}, default "auto"
         Objective of theta (and of the noise ratio): the concentrated
         likelihood (DACE, ``sigma2 = |r|^2 / n``) or the restricted likelihood
         of the ``n - p`` error contrasts (Patterson and Thompson 1971),
         ``-(n - p)/2 log(sigma2) - 1/2 log|R| - 1/2 log|F^T R^-1 F|`` with
         ``sigma2 = |r|^2 / (n - p)``: the process variance is not biased low by
         the ``p`` fitted trend terms, which matters when ``p`` is a sizeable
-        fraction of ``n`` (``poly=2`` in 5-D has 21 terms). Measured
-        (``benchmarks/bench_gpx.py --reml``, ``bench_calibration.py``): at or below
-        the default's test error on 15 of 17 rows of the GPX comparison, and with
-        ``noise="estimate"`` and ``poly=2`` at n = 60 a median noise estimate of
-        0.56 of the truth where the full likelihood gave ~0; but a lower 95 %
-        coverage of the plain standard deviation on small designs (median 80 %
-        against 83 %, 22 against 27 of 48 cases at 80 %). The default stays
-        DACE's (and the dissertation's) "ml".
+        fraction of ``n`` (``poly=2`` in 5-D has 21 terms). ``"auto"`` is
+        ``"reml"`` with ``noise="estimate"`` and ``"ml"`` otherwise
+        (``likelihood_`` says which). Measured with ``benchmarks/bench_calibration.py
+        --noise-seeds 20`` (n = 60, 20 designs per function, 6 noisy functions):
+        with an estimated noise REML's latent-mean test RMSE was at or below ML's
+        on all 6 (Friedman 5-D with ``poly=2``: 1.07 against 1.67 noise std) and
+        its noise estimate nearer the truth (median ratio 0.56 against 0.00 with
+        ``poly=2``, 0.78 against 0.73 with a constant trend). Without noise the
+        default stays DACE's (and the dissertation's) ``"ml"``: REML was at or
+        below its test error on 15 of 17 rows of ``benchmarks/bench_gpx.py
+        --reml`` but passed no row ML missed, and its plain 95 % coverage on
+        small designs was lower (median 80 % against 83 %).
 
     Attributes
     ----------
@@ -199,8 +203,10 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
     nugget_ : float
         Nugget added to the diagonal of the correlation matrix at ``theta_``.
     log_likelihood_ : float
-        Concentrated log-likelihood at ``theta_`` on the normalized data,
-        summed over outputs.
+        Concentrated (or restricted) log-likelihood at ``theta_`` on the
+        normalized data, summed over outputs.
+    likelihood_ : {"ml", "reml"}
+        The likelihood that was maximized (``likelihood="auto"`` resolved).
     n_trend_terms_ : int
         Number of trend terms ``p``.
     n_features_in_ : int
@@ -294,7 +300,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         output_variance="pooled",
         noise=None,
         std_calibration=None,
-        likelihood="ml",
+        likelihood="auto",
     ):
         self.poly = poly
         self.corr = corr
@@ -432,7 +438,8 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         if noise_model is not None and varying.any():
             noise = noise_model(y_std)
         eta = None
-        reml = self.likelihood == "reml"
+        estimate = isinstance(self.noise, str) and self.noise == "estimate"
+        reml = self.likelihood == "reml" or (self.likelihood == "auto" and estimate)
         with _gp.blas_threads(n):
             if self.optimize and varying.any():
                 theta, runs = _gp.maximize_likelihood(
@@ -503,6 +510,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         self.sigma2_ = float(sigma2[0]) if single else sigma2
         self.nugget_ = float(fit.nugget)
         self.log_likelihood_ = fit.loglik
+        self.likelihood_ = "reml" if reml else "ml"
         self.n_trend_terms_ = p
         self.optimization_runs_ = runs
         self._x_mean, self._x_std, self._y_mean, self._y_std = x_mean, x_std, y_mean, y_std

@@ -150,11 +150,15 @@ def test_known_heteroscedastic_noise():
     _, s = k.predict(Xt, return_std=True, include_noise=np.full(5, 2.0))
     assert np.all(np.isfinite(s))
     # a known homoscedastic variance equal to the estimate reproduces the estimated model
+    # (with either likelihood; the default "auto" is the restricted one with an estimate)
     y2 = branin(X) + rng.normal(0, 5, 50)
-    ke = Kriging(noise="estimate").fit(X, y2)
-    kk = Kriging(noise=ke.noise_, theta0=ke.theta_, optimize=False).fit(X, y2)
-    assert kk.sigma2_ == pytest.approx(ke.sigma2_, rel=1e-3)
-    np.testing.assert_allclose(kk.predict(Xt), ke.predict(Xt), rtol=1e-4, atol=1e-3)
+    for lik, used in (("auto", "reml"), ("ml", "ml")):
+        ke = Kriging(noise="estimate", likelihood=lik).fit(X, y2)
+        assert ke.likelihood_ == used
+        kk = Kriging(noise=ke.noise_, theta0=ke.theta_, optimize=False, likelihood=used)
+        kk.fit(X, y2)
+        assert kk.sigma2_ == pytest.approx(ke.sigma2_, rel=1e-3)
+        np.testing.assert_allclose(kk.predict(Xt), ke.predict(Xt), rtol=1e-4, atol=1e-3)
 
 
 def test_duplicated_sites_allowed_with_noise():
