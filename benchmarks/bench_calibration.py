@@ -234,8 +234,7 @@ def summarize(df: pd.DataFrame, use_smt: bool) -> None:
         r["cases 95% >= 0.80"] = f"{int((df[f'{m}_test_95'] >= 0.8).sum())}/{len(df)}"
         r["median fit s"] = df[f"{m}_fit_s"].median()
         r["median RMSE / default's"] = (df[f"{m}_rmse"] / df["default_rmse"]).median()
-        if m in ROMKIT:
-            r["LOO median 95%"] = df[f"{m}_loo_95"].median()
+        r["LOO median 95%"] = df[f"{m}_loo_95"].median() if m in ROMKIT else "-"
         out.append(r)
     print(markdown(pd.DataFrame(out), index=False))
     print(

@@ -14,7 +14,8 @@ Both at their defaults with the same trend, side by side in one process on the s
 Error: hold-out RMSE divided by the standard deviation of the function there. ``--variants``
 adds romkit with other lower theta bounds beside the default call (the measurement behind the
 default lower bound); ``--reml`` adds romkit with the restricted likelihood
-(``Kriging(likelihood="reml")``, 3 and 6 starts).
+(``Kriging(likelihood="reml")``, 3 and 6 starts); ``--starts N`` adds romkit with N
+optimizer starts (ML and REML), to tell a worse optimum from a worse likelihood.
 
 GPX needs ``egobox`` (SMT 2.15's GPX needs egobox 0.38): ``pip install "egobox==0.38.*"``.
 
@@ -70,8 +71,13 @@ def fit_gpx(X, y, poly):
     return lambda Z: sm.predict_values(Z)[:, 0]
 
 
-def models(variants, reml=False):
+def models(variants, reml=False, starts=0):
     out = {"romkit": lambda X, y, p: fit_romkit(X, y, p), "SMT GPX": fit_gpx}
+    if starts:
+        out[f"romkit {starts} starts"] = lambda X, y, p: fit_romkit(X, y, p, n_starts=starts)
+        out[f"romkit reml {starts} starts"] = lambda X, y, p: fit_romkit(
+            X, y, p, likelihood="reml", n_starts=starts
+        )
     if reml:
         out["romkit reml"] = lambda X, y, p: fit_romkit(X, y, p, likelihood="reml")
         out["romkit reml 6 starts"] = lambda X, y, p: fit_romkit(
@@ -135,6 +141,13 @@ def main(argv=None):
         action="store_true",
         help="also romkit with likelihood='reml' (3 and 6 starts) beside the default call",
     )
+    ap.add_argument(
+        "--starts",
+        type=int,
+        default=0,
+        help="also romkit (ML and REML) with this many optimizer starts (e.g. 25): is the "
+        "default's optimum the best the likelihood has?",
+    )
     args = ap.parse_args(argv)
     import egobox
     import smt
@@ -143,7 +156,7 @@ def main(argv=None):
         f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}, SMT {smt.__version__}, "
         f"egobox {egobox.__version__}"
     )
-    fits = models(args.variants or [], args.reml)
+    fits = models(args.variants or [], args.reml, args.starts)
     ratios = []
     if not args.no_suite:
         import bench_kriging_problems as kp

@@ -255,11 +255,15 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
     2000 test points each) the 95 % interval of the plain standard deviation
     covered a median 83 % of the test errors (minimum 35 %; SMT KRG: 80 % and
     14 %, SMT GPX: 83 % and 17 %); ``std_calibration="cv"`` gave a median of
-    96 % (minimum 60 %, 44 of the 48 cases at 80 % or more) for 11.5x the fit
-    time. A closed-form LOO scale (``"loo"``) keeps theta fixed and inherits
-    its overconfidence (33 of 48 cases). The default stays ``None``: ``"cv"``
-    costs 10 more fits and a single scale cannot follow errors concentrated
-    where a function is steepest.
+    97 % (minimum 65 %, 45 of the 48 cases at 80 % or more; 44 without the
+    Student-t factor) for 12x the fit time. A closed-form LOO scale
+    (``"loo"``) keeps theta fixed and inherits its overconfidence (34 of 48
+    cases). A locally adaptive scale (a kernel smoother of the held-out
+    z-scores), choosing ML or REML by cross-validation and a variance floor
+    did no better on the same designs. The default stays ``None``: ``"cv"``
+    costs 10 more fits and the three cases it misses (an unresolved 10-point
+    design, a bad maximum-likelihood optimum, errors concentrated where Park's
+    function is steepest) are not fixed by any scale.
 
     Silent failures are reported: a theta on a bound and training sites that
     are all uncorrelated at the fitted theta (e.g. ``normalize=False`` with
