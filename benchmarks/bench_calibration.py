@@ -179,10 +179,12 @@ def run(seeds: int, use_smt: bool) -> pd.DataFrame:
                                 row[f"cv_rms_test_{lv}"] = cov[f"coverage_{lv}"]
                             row["cv_rms_rmse"] = row["cv_rmse"]
                             row["cv_rms_fit_s"] = row["cv_fit_s"]
-                    ke = Kriging(noise="estimate").fit(X, y)
-                    row["estimate_rmse_ratio"] = (
-                        float(np.sqrt(np.mean((ke.predict(Xt) - yt) ** 2))) / row["default_rmse"]
-                    )
+                    for lik in ("auto", "ml"):  # the default (REML with an estimate) and ML
+                        ke = Kriging(noise="estimate", likelihood=lik).fit(X, y)
+                        row[f"estimate_{lik}_rmse_ratio"] = (
+                            float(np.sqrt(np.mean((ke.predict(Xt) - yt) ** 2)))
+                            / row["default_rmse"]
+                        )
                     for label, peer in (("smt", smt_krg), ("gpx", smt_gpx))[: 2 * use_smt]:
                         t = time.perf_counter()
                         mean, std = peer(X, y, Xt)
@@ -244,11 +246,13 @@ def summarize(df: pd.DataFrame, use_smt: bool) -> None:
             for m in methods[1:]
         )
     )
-    r = df["estimate_rmse_ratio"]
-    print(
-        f"noise='estimate' on noiseless data: test RMSE / default's median {r.median():.2f}, "
-        f"max {r.max():.2f}, worse than 1.1x in {int((r > 1.1).sum())}/{len(r)} cases"
-    )
+    for lik in ("auto", "ml"):
+        r = df[f"estimate_{lik}_rmse_ratio"]
+        print(
+            f"noise='estimate', likelihood={lik!r} on noiseless data: test RMSE / default's "
+            f"median {r.median():.2f}, max {r.max():.2f}, worse than 1.1x in "
+            f"{int((r > 1.1).sum())}/{len(r)} cases"
+        )
 
 
 def smooth3(X):
