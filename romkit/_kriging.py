@@ -16,6 +16,7 @@ with :class:`romkit.CoKriging`; this module is the estimator around them.
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -62,7 +63,7 @@ _VARIANCE_RESOLUTION = 1.0
 #: ``std_calibration`` choices (see :class:`Kriging`)
 STD_CALIBRATIONS = ("loo", "cv")
 #: ``likelihood`` choices (see :class:`Kriging`)
-LIKELIHOODS = ("ml", "reml")
+LIKELIHOODS = ("auto", "ml", "reml")
 #: folds of ``std_calibration="cv"`` (fewer when there are fewer samples)
 CV_FOLDS = 10
 #: upper bound and start of the estimated noise-to-signal variance ratio (normalized data);
@@ -146,10 +147,10 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
     noise : None, "estimate", float or array-like of shape (n_samples,), default None
         Observation noise. ``None``: the model interpolates (only the nugget
         above). ``"estimate"``: homoscedastic Gaussian noise whose variance
-        ratio to the process variance is estimated by maximum likelihood
-        jointly with theta (``R = Psi + lambda I``, ``lambda`` from DACE's
-        nugget ``(10 + n) eps`` to 10 on normalized data); the variance is
-        ``noise_``. A float is a
+        ratio to the process variance is estimated jointly with theta (by the
+        restricted likelihood unless ``likelihood="ml"``; ``R = Psi + lambda I``,
+        ``lambda`` from DACE's nugget ``(10 + n) eps`` to 10 on normalized
+        data); the variance is ``noise_``. A float is a
         known noise variance (units of ``y`` squared), an array one known
         variance per sample (heteroscedastic, e.g. from replicates); the process
         variance is then estimated without concentrating it out
@@ -163,26 +164,33 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         their intervals cover the errors: ``"cv"`` refits the model (theta and
         noise re-estimated) on 10 folds, ``"loo"`` uses the closed-form
         leave-one-out (theta fixed, no refit), and ``std_scale_`` is the root
-        mean square of the standardized held-out errors, at least 1. Only the
-        standard deviations change, never the mean. Plain Kriging standard
-        deviations are too small on small designs because theta is treated as
-        known; ``"cv"`` costs 10 more fits and is the one that helps (see
-        Notes and ``benchmarks/bench_calibration.py``).
-    likelihood : {"ml", "reml"}, default "ml"
+        mean square ``s`` of the ``n`` standardized held-out errors (at least 1)
+        times ``sqrt(n / (n - 2))``, the standard deviation of the Student-t
+        predictive of a new error when its scale is estimated from ``n`` errors
+        (``romkit._kriging.student_t_factor``). Only the standard deviations change, never
+        the mean. Plain Kriging standard deviations are too small on small
+        designs because theta is treated as known; ``"cv"`` costs 10 more fits
+        and is the one that helps (see Notes and
+        ``benchmarks/bench_calibration.py``). Needs at least 3 samples.
+    likelihood : {"auto", "ml", "reml"}, default "auto"
         Objective of theta (and of the noise ratio): the concentrated
         likelihood (DACE, ``sigma2 = |r|^2 / n``) or the restricted likelihood
         of the ``n - p`` error contrasts (Patterson and Thompson 1971),
         ``-(n - p)/2 log(sigma2) - 1/2 log|R| - 1/2 log|F^T R^-1 F|`` with
         ``sigma2 = |r|^2 / (n - p)``: the process variance is not biased low by
         the ``p`` fitted trend terms, which matters when ``p`` is a sizeable
-        fraction of ``n`` (``poly=2`` in 5-D has 21 terms). Measured
-        (``benchmarks/bench_gpx.py --reml``, ``bench_calibration.py``): at or below
-        the default's test error on 15 of 17 rows of the GPX comparison, and with
-        ``noise="estimate"`` and ``poly=2`` at n = 60 a median noise estimate of
-        0.56 of the truth where the full likelihood gave ~0; but a lower 95 %
-        coverage of the plain standard deviation on small designs (median 80 %
-        against 83 %, 22 against 27 of 48 cases at 80 %). The default stays
-        DACE's (and the dissertation's) "ml".
+        fraction of ``n`` (``poly=2`` in 5-D has 21 terms). ``"auto"`` is
+        ``"reml"`` with ``noise="estimate"`` and ``"ml"`` otherwise
+        (``likelihood_`` says which). Measured with ``benchmarks/bench_calibration.py
+        --noise-seeds 20`` (n = 60, 20 designs per function, 6 noisy functions):
+        with an estimated noise REML's latent-mean test RMSE was at or below ML's
+        on all 6 (Friedman 5-D with ``poly=2``: 1.07 against 1.67 noise std) and
+        its noise estimate nearer the truth (median ratio 0.56 against 0.00 with
+        ``poly=2``, 0.78 against 0.73 with a constant trend). Without noise the
+        default stays DACE's (and the dissertation's) ``"ml"``: REML was at or
+        below its test error on 15 of 17 rows of ``benchmarks/bench_gpx.py
+        --reml`` but passed no row ML missed, and its plain 95 % coverage on
+        small designs was lower (median 80 % against 83 %).
 
     Attributes
     ----------
@@ -195,8 +203,10 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
     nugget_ : float
         Nugget added to the diagonal of the correlation matrix at ``theta_``.
     log_likelihood_ : float
-        Concentrated log-likelihood at ``theta_`` on the normalized data,
-        summed over outputs.
+        Concentrated (or restricted) log-likelihood at ``theta_`` on the
+        normalized data, summed over outputs.
+    likelihood_ : {"ml", "reml"}
+        The likelihood that was maximized (``likelihood="auto"`` resolved).
     n_trend_terms_ : int
         Number of trend terms ``p``.
     n_features_in_ : int
@@ -245,11 +255,15 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
     2000 test points each) the 95 % interval of the plain standard deviation
     covered a median 83 % of the test errors (minimum 35 %; SMT KRG: 80 % and
     14 %, SMT GPX: 83 % and 17 %); ``std_calibration="cv"`` gave a median of
-    96 % (minimum 60 %, 44 of the 48 cases at 80 % or more) for 11.5x the fit
-    time. A closed-form LOO scale (``"loo"``) keeps theta fixed and inherits
-    its overconfidence (33 of 48 cases). The default stays ``None``: ``"cv"``
-    costs 10 more fits and a single scale cannot follow errors concentrated
-    where a function is steepest.
+    97 % (minimum 65 %, 45 of the 48 cases at 80 % or more; 44 without the
+    Student-t factor) for 12x the fit time. A closed-form LOO scale
+    (``"loo"``) keeps theta fixed and inherits its overconfidence (34 of 48
+    cases). A locally adaptive scale (a kernel smoother of the held-out
+    z-scores), choosing ML or REML by cross-validation and a variance floor
+    did no better on the same designs. The default stays ``None``: ``"cv"``
+    costs 10 more fits and the three cases it misses (an unresolved 10-point
+    design, a bad maximum-likelihood optimum, errors concentrated where Park's
+    function is steepest) are not fixed by any scale.
 
     Silent failures are reported: a theta on a bound and training sites that
     are all uncorrelated at the fitted theta (e.g. ``normalize=False`` with
@@ -290,7 +304,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         output_variance="pooled",
         noise=None,
         std_calibration=None,
-        likelihood="ml",
+        likelihood="auto",
     ):
         self.poly = poly
         self.corr = corr
@@ -380,6 +394,8 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
                 f"`X` has {n} samples but poly={self.poly} with {d} features has {p} "
                 f"trend terms; Kriging needs more samples than trend terms."
             )
+        if self.std_calibration is not None:
+            _check_calibration_size(self.std_calibration, n, p, self.poly)
         # a constant output column has zero process variance: it is predicted as that
         # constant (zero std) and left out of the likelihood, so the other columns get
         # the fit they would get without it
@@ -426,7 +442,8 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         if noise_model is not None and varying.any():
             noise = noise_model(y_std)
         eta = None
-        reml = self.likelihood == "reml"
+        estimate = isinstance(self.noise, str) and self.noise == "estimate"
+        reml = self.likelihood == "reml" or (self.likelihood == "auto" and estimate)
         with _gp.blas_threads(n):
             if self.optimize and varying.any():
                 theta, runs = _gp.maximize_likelihood(
@@ -497,6 +514,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         self.sigma2_ = float(sigma2[0]) if single else sigma2
         self.nugget_ = float(fit.nugget)
         self.log_likelihood_ = fit.loglik
+        self.likelihood_ = "reml" if reml else "ml"
         self.n_trend_terms_ = p
         self.optimization_runs_ = runs
         self._x_mean, self._x_std, self._y_mean, self._y_std = x_mean, x_std, y_mean, y_std
@@ -522,7 +540,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         self.std_scale_ = 1.0 if single else np.ones(Y.shape[1])
         if self.std_calibration is not None:
             z = self._loo_standardized() if self.std_calibration == "loo" else self._cv_z(X, y)
-            scale = np.maximum(1.0, np.sqrt(np.mean(z**2, axis=0)))
+            scale = np.maximum(1.0, np.sqrt(np.mean(z**2, axis=0))) * student_t_factor(n)
             self.std_scale_ = float(scale[0]) if single else scale
         return self
 
@@ -797,6 +815,43 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         e, var = self._loo_n()
         # a constant output column has zero LOO error and zero variance: z = 0 there
         return np.where(var > 0, e / np.sqrt(np.where(var > 0, var, 1.0)), 0.0)
+
+
+def student_t_factor(n: int) -> float:
+    """Return the standard deviation of Student's t with ``n`` degrees of freedom.
+
+    That is ``sqrt(n / (n - 2))``.
+
+    ``std_calibration`` estimates the scale ``s`` of the standardized errors
+    from ``n`` held-out errors, ``s^2 = mean(z_i^2)``. For a new standardized
+    error ``z`` of the same Gaussian law, ``z / s`` follows Student's t with
+    ``n`` degrees of freedom (the prediction interval of a new draw when the
+    variance is estimated), whose standard deviation is ``s sqrt(n / (n - 2))``:
+    that is the calibrated factor, so that ``mean +- 1.96 std`` is close to the
+    t interval (``n = 10``: 2.19 s against ``t_0.975 = 2.23`` s). It tends to 1 as
+    ``n`` grows (1.05 at ``n = 20``, 1.01 at ``n = 100``).
+    """
+    if n < 3:
+        raise ValueError(f"the t factor needs at least 3 held-out errors; got {n}.")
+    return math.sqrt(n / (n - 2.0))
+
+
+def _check_calibration_size(how: str, n: int, p: int, poly: int) -> None:
+    """Clear error when ``std_calibration`` cannot work with ``n`` samples and ``p`` terms."""
+    if n < 3:
+        raise ValueError(
+            f"`std_calibration`={how!r} needs at least 3 samples (its scale is estimated "
+            f"from the held-out errors); got {n}. Use std_calibration=None."
+        )
+    if how == "cv":
+        k = min(CV_FOLDS, n)
+        smallest = n - math.ceil(n / k)
+        if smallest <= p:
+            raise ValueError(
+                f"`std_calibration`='cv' refits on folds of {smallest} of the {n} samples, "
+                f"not more than the {p} trend terms of poly={poly}; use more samples, a "
+                "lower `poly` or std_calibration='loo'."
+            )
 
 
 def noise_ratio_bounds(n: int) -> tuple[float, float]:

@@ -150,11 +150,15 @@ def test_known_heteroscedastic_noise():
     _, s = k.predict(Xt, return_std=True, include_noise=np.full(5, 2.0))
     assert np.all(np.isfinite(s))
     # a known homoscedastic variance equal to the estimate reproduces the estimated model
+    # (with either likelihood; the default "auto" is the restricted one with an estimate)
     y2 = branin(X) + rng.normal(0, 5, 50)
-    ke = Kriging(noise="estimate").fit(X, y2)
-    kk = Kriging(noise=ke.noise_, theta0=ke.theta_, optimize=False).fit(X, y2)
-    assert kk.sigma2_ == pytest.approx(ke.sigma2_, rel=1e-3)
-    np.testing.assert_allclose(kk.predict(Xt), ke.predict(Xt), rtol=1e-4, atol=1e-3)
+    for lik, used in (("auto", "reml"), ("ml", "ml")):
+        ke = Kriging(noise="estimate", likelihood=lik).fit(X, y2)
+        assert ke.likelihood_ == used
+        kk = Kriging(noise=ke.noise_, theta0=ke.theta_, optimize=False, likelihood=used)
+        kk.fit(X, y2)
+        assert kk.sigma2_ == pytest.approx(ke.sigma2_, rel=1e-3)
+        np.testing.assert_allclose(kk.predict(Xt), ke.predict(Xt), rtol=1e-4, atol=1e-3)
 
 
 def test_duplicated_sites_allowed_with_noise():
@@ -185,6 +189,34 @@ def test_std_calibration_scales_std_only():
     cover0 = np.mean(err <= 1.96 * s0)
     cover = np.mean(err <= 1.96 * kc.predict(Xt, return_std=True)[1])
     assert cover > cover0 and kc.std_scale_ > 1.2
+
+
+def test_std_scale_is_the_rms_of_held_out_z_times_the_t_factor():
+    # "loo": the scale is computed from the closed-form LOO residuals of the same fit,
+    # so it can be checked exactly against the uncalibrated model's LOO z-scores
+    X = _design(2, 12, 3)
+    y = branin(X)
+    plain = Kriging().fit(X, y)
+    pred, std = plain.loo_predict(return_std=True)
+    rms = np.sqrt(np.mean(((y - pred) / std) ** 2))
+    k = Kriging(std_calibration="loo").fit(X, y)
+    assert k.std_scale_ == pytest.approx(max(1.0, rms) * np.sqrt(12 / 10), rel=1e-10)
+    # the factor is the std of Student's t with n degrees of freedom
+    from scipy.stats import t
+
+    for n in (3, 10, 40):
+        assert K.student_t_factor(n) == pytest.approx(t(n).std(), rel=1e-12)
+    assert 1.0 < K.student_t_factor(1000) < 1.0011
+
+
+@pytest.mark.parametrize(
+    ("how", "n", "poly", "match"),
+    [("loo", 2, 0, "at least 3 samples"), ("cv", 7, 2, "trend terms of poly=2")],
+)
+def test_std_calibration_needs_enough_samples(how, n, poly, match):
+    X = _design(2, n, 0)
+    with pytest.raises(ValueError, match=match):
+        Kriging(std_calibration=how, poly=poly).fit(X, branin(X))
 
 
 @pytest.mark.parametrize(
