@@ -47,6 +47,7 @@ import warnings
 
 import numpy as np
 from scipy import linalg
+from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.utils.validation import check_is_fitted, validate_data
 
@@ -335,7 +336,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
             return self
         self.estimators_ = None
         self.joint_ = None
-        if cheap is None and self._resolved_rho(ye) == "joint":
+        if cheap is None and self._resolved_rho(ye, Xc, Xe) == "joint":
             return self._fit_joint(Xc, yc, Xe, ye, poly, poly_diff, bounds)
         n_e, d = Xe.shape
         p_d = n_trend_terms(poly_diff, d)
@@ -428,8 +429,16 @@ class CoKriging(RegressorMixin, BaseEstimator):
         self.n_outputs_ = Ye.shape[1]
         return self
 
-    def _resolved_rho(self, y_exp):
-        """``rho=None``: "joint" for one output without noise, calibration or fixed theta."""
+    def _resolved_rho(self, y_exp, X_cheap, X_exp):
+        """``rho=None``: "joint" for one output on non-nested designs, else "mle".
+
+        "joint" needs a single output without noise, calibration or fixed theta. On a
+        nested design (every expensive site is a cheap site) the joint likelihood of the
+        autoregressive model factorizes into the cheap level's and the difference
+        level's (Le Gratiet 2013, Le Gratiet & Garnier 2014), so the recursive
+        maximum-likelihood fit is already the joint one and the joint refit would only
+        repeat it at 2-4x the cost.
+        """
         if self.rho is not None:
             return self.rho
         plain = all(
@@ -437,7 +446,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
             for name in ("noise", "std_calibration", "theta_cheap", "theta_diff")
         )
         one = y_exp.ndim == 1 or y_exp.shape[1] == 1
-        return "joint" if plain and one else "mle"
+        return "joint" if plain and one and not is_nested(X_cheap, X_exp) else "mle"
 
     def _fit_joint(self, Xc, yc, Xe, ye, poly, poly_diff, bounds):
         """``rho="joint"``: the recursive ``"mle"`` fit, then the joint likelihood of both."""
@@ -621,6 +630,32 @@ class CoKriging(RegressorMixin, BaseEstimator):
         return self._combine(
             self._yc_hat_exp, *(np.asarray(a, dtype=float).reshape(n, -1) for a in (yd, sc, sd))
         )
+
+
+def is_nested(X_cheap, X_exp, rtol=1e-10):
+    """Whether every row of ``X_exp`` is (to ``rtol`` of each input's range) a row of ``X_cheap``.
+
+    Parameters
+    ----------
+    X_cheap : numpy.ndarray of shape (n_cheap, d)
+    X_exp : numpy.ndarray of shape (n_exp, d)
+    rtol : float, default 1e-10
+        Tolerance on the largest input difference, relative to that input's range over
+        both designs.
+
+    Returns
+    -------
+    bool
+    """
+    Xc = np.asarray(X_cheap, dtype=float)
+    Xe = np.asarray(X_exp, dtype=float)
+    span = np.ptp(np.vstack([Xc, Xe]), axis=0)
+    span = np.where(span > 0, span, 1.0)
+    for a in range(0, Xe.shape[0], 256):
+        gap = cdist(Xe[a : a + 256] / span, Xc / span, "chebyshev").min(axis=1)
+        if np.any(gap > rtol):
+            return False
+    return True
 
 
 def _check_joint_options(est, owner):

@@ -197,3 +197,29 @@ def test_default_rho_resolution():
     np.testing.assert_allclose(multi.rho_, CoKriging(rho="mle").fit(Xc, Yc, Xe, Ye).rho_)
     fixed = CoKriging(theta_cheap=5.0).fit(Xc, yc, Xe, ye)  # fixed theta: mle
     assert fixed.joint_ is None and fixed.cheap_model_.theta_[0] == 5.0
+
+
+def test_is_nested():
+    from romkit._cokriging import is_nested
+
+    Xc = np.linspace(0, 1, 11)[:, None]
+    assert is_nested(Xc, Xc[[0, 4, 10]])
+    assert is_nested(Xc, Xc[[2, 5]] + 1e-13)  # within the tolerance of the input range
+    assert not is_nested(Xc, np.array([[0.0], [0.45]]))  # one site is not a cheap site
+    X2 = np.column_stack([Xc[:, 0], Xc[::-1, 0]])
+    assert not is_nested(X2, np.array([[0.0, 0.0]]))  # matching coordinates, not a row
+
+
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # small designs
+def test_default_is_the_recursive_fit_on_nested_designs():
+    """Nested designs: the joint likelihood factorizes, so the default is the recursive fit."""
+    Xc = np.linspace(0, 1, 11)[:, None]
+    Xe = Xc[[0, 4, 6, 10]]
+    yc, ye = f_cheap(Xc[:, 0]), f_exp(Xe[:, 0])
+    default = CoKriging().fit(Xc, yc, Xe, ye)
+    assert default.joint_ is None
+    np.testing.assert_array_equal(
+        default.predict(XT), CoKriging(rho="mle").fit(Xc, yc, Xe, ye).predict(XT)
+    )
+    # the same expensive sites moved off the cheap grid: the joint fit
+    assert CoKriging().fit(Xc, yc, Xe + 0.01, f_exp(Xe[:, 0] + 0.01)).joint_ is not None
