@@ -17,6 +17,7 @@ Problems
    same outputs.
 
 Run:  python benchmarks/bench_cokriging.py [--quick] [--mfk-outputs 3]
+      python benchmarks/bench_cokriging.py --quick --mfpod-time   (MultiFidelityPOD fit cost)
 """
 
 from __future__ import annotations
@@ -230,6 +231,44 @@ def field_defaults(quick: bool, rho: str, per_output: bool):
             )
 
 
+def mfpod_time(quick: bool):
+    """``MultiFidelityPOD`` fit cost and field error: default co-Kriging, ``"mle"``, ``"joint"``.
+
+    The fields of :func:`field_problem`, default ``mode_groups="auto"``, on a nested design
+    (the expensive sites are the first cheap ones) and a non-nested one (an independent
+    Latin hypercube). CPU time of this process beside the wall time (the machine is shared).
+    """
+    from romkit import MultiFidelityPOD
+
+    n_c, n_e, n_t, d = (120, 25, 100, 5) if quick else (300, 40, 300, 5)
+    cheap, exp = field_problem()
+    bounds = [[0.0, 1.0]] * d
+    Xc = latin_hypercube(n_c, bounds, random_state=1)
+    Xt = latin_hypercube(n_t, bounds, random_state=2)
+    Pt = exp(Xt)
+    print(f"\n== MultiFidelityPOD fit cost: n_cheap={n_c}, n_exp={n_e}, {n_t} hold-out ==")
+    print("| design | co-Kriging | groups (modes) | fit CPU s | fit wall s | field L2 (median) |")
+    print("|---|---|---|---|---|---|")
+    Xe_free = latin_hypercube(n_e, bounds, random_state=3)
+    for kind, Xe in (("nested", Xc[:n_e]), ("non-nested", Xe_free)):
+        for label, ck in (
+            ("CoKriging() (default)", None),
+            ('rho="mle"', CoKriging(rho="mle")),
+            ('rho="joint"', CoKriging(rho="joint")),
+        ):
+            c0, w0 = time.process_time(), time.perf_counter()
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                m = MultiFidelityPOD(cokriging=ck).fit(Xc, cheap(Xc), Xe, exp(Xe))
+            c, w = time.process_time() - c0, time.perf_counter() - w0
+            err = np.linalg.norm(m.predict(Xt) - Pt, axis=1) / np.linalg.norm(Pt, axis=1)
+            sizes = ", ".join(str(len(g)) for g in m.mode_groups_)
+            print(
+                f"| {kind} | {label} | {sizes} | {c:.2f} | {w:.2f} | {np.median(err):.4f} |",
+                flush=True,
+            )
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller field problem")
@@ -245,8 +284,14 @@ def main():
     )
     ap.add_argument("--rho", default="mle", help="rho of the --field-defaults co-Kriging")
     ap.add_argument("--no-per-mode", action="store_true", help="skip the per-mode reference")
+    ap.add_argument(
+        "--mfpod-time", action="store_true", help="only MultiFidelityPOD's fit cost by co-Kriging"
+    )
     args = ap.parse_args()
     print(f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}")
+    if args.mfpod_time:
+        mfpod_time(args.quick)
+        return
     if args.field_defaults:
         field_defaults(args.quick, args.rho, not args.no_per_mode)
         return

@@ -282,6 +282,7 @@ MODELS = {
     **{k: PEERS[k] for k in ("SMT MFK", "SMT MFCK")},
     "romkit CoKriging() (default)": romkit_ck(),
     "romkit joint": romkit_ck("joint"),
+    "romkit joint, no discrepancy prior": romkit_ck(discrepancy_prior=None),
     "romkit mle (recursive)": romkit_ck("mle"),
     "romkit ls": romkit_ck("ls"),
     "romkit fast, poly_diff=1": romkit_ck("fast", poly_diff=1),

@@ -29,11 +29,14 @@ differences ``y_e - rho y_c_hat(X_e)`` on the expensive points (Eq. 2.36).
     The ``"mle"`` fit, then the likelihood of **all** data of both levels
     (:mod:`romkit._mf_joint`: Eq. 2.31 as one Gaussian process over both
     levels, Kennedy & O'Hagan 2000) is maximized over both levels' theta,
-    ``rho`` and the variance ratio, started from the recursive estimates and
-    from the difference theta tied to the cheap one; the predictor and the
-    leave-one-out formulas use the joint covariance. The expensive level's
-    correlation is then informed by the cheap data, not by the few expensive
-    points alone. Multi-output data share one ``rho`` on normalized data.
+    ``rho`` and the variance ratio, started from the recursive estimates, from
+    the difference theta tied to the cheap one and from two smooth
+    (small-theta) discrepancies, with a one-sided prior that keeps the
+    discrepancy no rougher than the cheap response unless the data insist
+    (``discrepancy_prior``); the predictor and the leave-one-out formulas use
+    the joint covariance. The expensive level's correlation is then informed
+    by the cheap data, not by the few expensive points alone. Multi-output
+    data share one ``rho`` on normalized data.
 
 Multi-output data get one ``rho`` per output column (``"joint"``: one on
 normalized data) and one shared correlation model per level (as
@@ -60,6 +63,8 @@ from romkit.utils import Interval, Options, check_array, check_scalar, validate_
 __all__ = ["CoKriging", "MultiLevelCoKriging"]
 
 _RHO_MODES = ("fast", "ls", "mle", "joint")
+#: theta of the extra starts of the joint fit with smooth (near-polynomial) discrepancies
+FLAT_STARTS = (1e-4, 1e-2)
 
 
 class CoKriging(RegressorMixin, BaseEstimator):
@@ -75,17 +80,19 @@ class CoKriging(RegressorMixin, BaseEstimator):
         recursive; ``"joint"`` the ``"mle"`` fit followed by the maximum of the
         likelihood of both levels' data at once (theta of both levels, ``rho``
         and the variance ratio), its predictor conditioning on all
-        observations. ``None`` is ``"joint"`` for a single output without
-        ``noise``, ``std_calibration`` or fixed theta (which ``"joint"`` does
-        not support), ``"mle"`` otherwise (one ``rho`` per output column). Chosen
-        by measurement over the two-fidelity suite and the emukit designs,
-        non-nested, 5 seeds (``benchmarks/bench_mf_suite.py``): the joint fit
-        cut the median error of the recursive one by 1.4-1.9x on Currin 12/5,
-        Borehole and Hartmann-3, left Branin unchanged and was 1.1x worse on
-        Park 30/5 and Forrester. The default was ``"fast"`` (the dissertation's
-        method) until the suite showed that its order-3 difference trend cannot
-        fit the small expensive designs; pass ``rho="fast"`` for the
-        dissertation's setting.
+        observations. ``None`` is ``"joint"`` for a single output on a
+        non-nested design without ``noise``, ``std_calibration`` or fixed theta
+        (which ``"joint"`` does not support), ``"mle"`` otherwise (one ``rho``
+        per output column). On a nested design (every expensive site is a cheap
+        site) the joint likelihood factorizes into the two levels' (Le Gratiet
+        2013), so the recursive fit is the joint one at a fraction of the cost.
+        Chosen by measurement over the two-fidelity suite and the emukit
+        designs, non-nested, 5 seeds (``benchmarks/bench_mf_suite.py``): the
+        joint fit cut the median error of the recursive one by up to 1.9x
+        (Currin 12/5, Borehole, Hartmann-3) and lost to it only on Park 30/5.
+        The default was ``"fast"`` (the dissertation's method) until the suite
+        showed that its order-3 difference trend cannot fit the small expensive
+        designs; pass ``rho="fast"`` for the dissertation's setting.
     poly : int, optional
         Trend order of the cheap Kriging. Default: 3 for ``"fast"`` (the
         dissertation), 0 (ordinary Kriging, as SMT's MFK) otherwise.
@@ -143,6 +150,18 @@ class CoKriging(RegressorMixin, BaseEstimator):
         theta: better when outputs of very different energy (POD modes) share
         one model (docs/reproduction.md, "A limitation found (shared theta across
         many outputs)"; benchmarks/README.md, "5-D field problem").
+    discrepancy_prior : float or None, default 1.0
+        ``rho="joint"`` only: scale ``s`` of a one-sided prior on the difference
+        level's correlation, ``log(theta_d / theta_c)`` half-normal with std ``s``
+        per input (the fit maximizes the posterior, not the likelihood): a
+        difference no rougher than the cheap response costs nothing, one ``e``
+        times rougher along an input costs ``1 / (2 s^2)`` log-likelihood units.
+        The discrepancy is then as smooth as the data allow (Kennedy & O'Hagan's
+        smooth discrepancy); with a few expensive points in several inputs the
+        likelihood alone tends to a short-correlation discrepancy. ``None``:
+        maximum likelihood. Over the twelve benchmark designs the prior lowered
+        the median error on ten and raised it on one (Hartmann-3 40/12, 2 %)
+        (``benchmarks/bench_mf_suite.py``).
 
     Attributes
     ----------
@@ -201,6 +220,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
         shared_theta=True,
         noise=None,
         std_calibration=None,
+        discrepancy_prior=1.0,
     ):
         self.rho = rho
         self.poly = poly
@@ -215,6 +235,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
         self.shared_theta = shared_theta
         self.noise = noise
         self.std_calibration = std_calibration
+        self.discrepancy_prior = discrepancy_prior
 
     # ------------------------------------------------------------------
     #: declarative constraints of the scalar hyperparameters (checked in ``fit``)
@@ -227,6 +248,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
         "n_starts": [Interval(int, 1, None)],
         "random_state": _gp.RANDOM_STATE,
         "shared_theta": ["boolean"],
+        "discrepancy_prior": [None, Interval(float, 0, None, closed="neither")],
     }
 
     def _settings(self):
@@ -682,6 +704,10 @@ def _joint_from_recursive(est, Xs, ys, models, rhos, polys, bounds):
     rho0 = np.array([float(np.mean(np.atleast_1d(r))) for r in rhos])
     lo, hi = _gp.check_theta_bounds(bounds, d, type(est).__name__)
     starts = [(thetas, rho0, var), (np.repeat(thetas[:1], len(models), axis=0), rho0, var)]
+    for t in FLAT_STARTS:  # smooth discrepancies: small theta, variance scaled by 1/theta
+        flat = thetas.copy()
+        flat[1:] = np.clip(t, lo, hi)
+        starts.append((flat, rho0, np.concatenate([var[:1], var[1:] / t])))
     Ys = [np.asarray(y, dtype=float).reshape(len(y), -1) for y in ys]
     fit = _mf_joint.fit_joint(
         Xs,
@@ -692,6 +718,7 @@ def _joint_from_recursive(est, Xs, ys, models, rhos, polys, bounds):
         hi=hi,
         ladder=_gp.nugget_ladder(len(Xall), est.nugget),
         starts=starts,
+        smoothness=est.discrepancy_prior,
     )
     if fit is None:
         raise ValueError(
@@ -756,6 +783,9 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
     poly, poly_diff, corr, theta_bounds, nugget, n_starts, random_state
         As :class:`CoKriging`'s; ``poly`` is the trend of level 0, ``poly_diff`` that of
         every difference level.
+    discrepancy_prior : float or None, default 1.0
+        As :class:`CoKriging`'s (``rho="joint"``): each difference level's theta
+        against the level below it.
 
     Attributes
     ----------
@@ -793,6 +823,7 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
         nugget=None,
         n_starts=3,
         random_state=0,
+        discrepancy_prior=1.0,
     ):
         self.rho = rho
         self.poly = poly
@@ -802,6 +833,7 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
         self.nugget = nugget
         self.n_starts = n_starts
         self.random_state = random_state
+        self.discrepancy_prior = discrepancy_prior
 
     def _step(self, rho):
         return CoKriging(
@@ -813,6 +845,7 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
             nugget=self.nugget,
             n_starts=self.n_starts,
             random_state=self.random_state,
+            discrepancy_prior=self.discrepancy_prior,
         )
 
     def fit(self, levels):

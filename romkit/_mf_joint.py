@@ -26,9 +26,14 @@ from scipy.optimize import minimize
 
 from romkit import _gp
 
-#: bounds of ``log(lam)`` and of the normalized ``rho``
-LAM_BOUNDS = (1e-8, 1e3)
+#: bounds of ``lam`` and of the normalized ``rho``. A smooth discrepancy is the flat limit
+#: of its kernel (small theta), whose amplitude is ``lam * theta``: the upper bound of
+#: ``lam`` must leave that reachable at the smallest theta (it was 1e3, which capped a
+#: discrepancy at theta 1e-6 to a constant).
+LAM_BOUNDS = (1e-8, 1e8)
 RHO_BOUND = 20.0
+#: L-BFGS-B settings of each start
+OPTIONS = {"maxiter": 300}
 
 
 @dataclass
@@ -135,13 +140,24 @@ class _Problem:
     def covariance(self, theta, rho, lam, derivative=False):
         A = weights(rho)
         W = A[self.level]  # (N, L)
-        K = np.zeros((len(self.level), len(self.level)))
+        N = len(self.level)
+        K = np.zeros((N, N))
         Rs, Gs = [], []
+        # only matern52 needs its own derivative array: gauss's is -R, exp's is -R too
+        deriv = derivative and self.corr == "matern52"
         for lv, r in enumerate(self.rows):
-            R, G = _gp.correlation(self.Xn[r], None, theta[lv], self.corr, derivative=derivative)
+            full = len(r) == N
+            R, G = _gp.correlation(
+                self.Xn if full else self.Xn[r], None, theta[lv], self.corr, derivative=deriv
+            )
             Rs.append(R)
             Gs.append(G)
-            K[np.ix_(r, r)] += lam[lv] * np.outer(W[r, lv], W[r, lv]) * R
+            w = W[r, lv]
+            block = (lam[lv] * w)[:, None] * R * w[None, :]
+            if full:
+                K += block
+            else:
+                K[np.ix_(r, r)] += block
         return K, A, W, Rs, Gs
 
     def fit(self, p, derivative=False):
@@ -185,14 +201,19 @@ class _Problem:
         dA = _weight_derivatives(f["rho"])
         for lv, r in enumerate(self.rows):
             w = W[r, lv]
-            Mr = M[np.ix_(r, r)]
-            MW = Mr * np.outer(w, w) * lam[lv]
-            # dR/dlog theta_k: -theta_k |dx_k| R ("exp"), theta_k dx_k^2 G (squared kernels)
-            H = -f["Rs"][lv] if self.corr == "exp" else f["Gs"][lv]
-            g[lv * d : (lv + 1) * d] = 0.5 * f["theta"][lv] * ((MW * H).ravel() @ self.diffs[lv])
-            MR = Mr * f["Rs"][lv]
+            R = f["Rs"][lv]
+            Mr = M if len(r) == N else M[np.ix_(r, r)]
+            MR = Mr * R
+            # lam (w w^T) * M * R: M times the derivative of K's block over log lam_l
+            MWR = (lam[lv] * w)[:, None] * MR * w[None, :]
+            # dR/dlog theta_k: -theta_k |dx_k| R ("exp", "gauss"), theta_k dx_k^2 G (matern52)
+            if self.corr == "matern52":
+                H = (lam[lv] * w)[:, None] * Mr * w[None, :] * f["Gs"][lv]
+            else:
+                H = -MWR
+            g[lv * d : (lv + 1) * d] = 0.5 * f["theta"][lv] * (H.ravel() @ self.diffs[lv])
             if lv > 0:  # d/dlog lam_l
-                g[L * d + L - 1 + lv - 1] = 0.5 * float(np.sum(MW * f["Rs"][lv]))
+                g[L * d + L - 1 + lv - 1] = 0.5 * float(np.sum(MWR))
             for j, D in enumerate(dA):  # d/drho_j: lam (dw w^T + w dw^T) R
                 dw = D[self.level[r], lv]
                 if np.any(dw):
@@ -200,7 +221,32 @@ class _Problem:
         return g
 
 
-def fit_joint(levels_X, levels_Y, *, powers, corr, lo, hi, ladder, starts, optimize=True):
+def smoothness_penalty(p, n_levels, d, scale):
+    """One-sided prior on each difference level's theta against the level below.
+
+    ``sum_(l >= 1, k) max(0, log theta_lk - log theta_(l-1)k)^2 / (2 scale^2)``: a
+    difference process no rougher than the response below it costs nothing, one that is
+    ``e`` times rougher along an input costs ``1 / (2 scale^2)`` log-likelihood units
+    (a half-Gaussian prior on the log ratio, as Kennedy & O'Hagan's smooth discrepancy).
+
+    Returns
+    -------
+    value : float
+    gradient : numpy.ndarray, same shape as ``p``
+    """
+    lt = p[: n_levels * d].reshape(n_levels, d)
+    u = np.maximum(lt[1:] - lt[:-1], 0.0)
+    G = np.zeros((n_levels, d))
+    G[1:] += u / scale**2
+    G[:-1] -= u / scale**2
+    grad = np.zeros_like(p)
+    grad[: n_levels * d] = G.ravel()
+    return float(np.sum(u**2)) / (2.0 * scale**2), grad
+
+
+def fit_joint(
+    levels_X, levels_Y, *, powers, corr, lo, hi, ladder, starts, optimize=True, smoothness=None
+):
     """Maximize the joint likelihood from each start; return the best :class:`JointFit`.
 
     Parameters
@@ -219,6 +265,9 @@ def fit_joint(levels_X, levels_Y, *, powers, corr, lo, hi, ladder, starts, optim
         process variance of each level's ``D_l`` in the units of the data.
     optimize : bool, default True
         ``False``: the first start is used as given (no likelihood maximization).
+    smoothness : float or None, default None
+        Scale of :func:`smoothness_penalty` (maximum a posteriori instead of maximum
+        likelihood); ``None``: none.
 
     Returns
     -------
@@ -250,8 +299,12 @@ def fit_joint(levels_X, levels_Y, *, powers, corr, lo, hi, ladder, starts, optim
         if f is None:
             return worst[0] + 10.0, np.zeros_like(p)
         val = -f["loglik"] * scale
+        grad = -prob.gradient(f) * scale
+        if smoothness is not None:
+            pv, pg = smoothness_penalty(p, L, Xn.shape[1], smoothness)
+            val, grad = val + pv * scale, grad + pg * scale
         worst[0] = max(worst[0], val)
-        return val, -prob.gradient(f) * scale
+        return val, grad
 
     best, best_val = None, np.inf
     for theta0, rho_raw0, lam0 in starts:
@@ -267,9 +320,7 @@ def fit_joint(levels_X, levels_Y, *, powers, corr, lo, hi, ladder, starts, optim
         if not optimize:
             best = p0 if prob.fit(p0) is not None else None
             break
-        res = minimize(
-            objective, p0, jac=True, method="L-BFGS-B", bounds=bounds, options={"maxiter": 300}
-        )
+        res = minimize(objective, p0, jac=True, method="L-BFGS-B", bounds=bounds, options=OPTIONS)
         if res.fun < best_val and prob.fit(res.x) is not None:
             best, best_val = res.x, res.fun
     if best is None:

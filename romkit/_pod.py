@@ -714,8 +714,11 @@ class MultiFidelityPOD(_IntegratedQuantitiesMixin, RegressorMixin, BaseEstimator
         ``PODBasis()``: all modes, as the dissertation (Fig. 4.8 shows that
         an ``energy`` truncation loses little).
     cokriging : CoKriging, optional
-        Unfitted co-Kriging (cloned). Default ``CoKriging()`` (``rho="mle"``;
-        the dissertation's fast rho is ``CoKriging(rho="fast")``).
+        Unfitted co-Kriging (cloned). Default ``CoKriging()``: the recursive
+        ``rho="mle"`` fit for groups of several modes and for nested designs
+        (expensive sites among the cheap ones), the joint fit of both levels for
+        a single-mode group on a non-nested design; the dissertation's fast rho
+        is ``CoKriging(rho="fast")``.
     functionals : array_like of shape (n_quantities, n_points), optional
         Linear functionals for :meth:`predict_integrated` (forces, moments,
         generalized forces).

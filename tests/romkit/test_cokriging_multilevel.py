@@ -125,8 +125,8 @@ def test_joint_likelihood_gradient_and_improvement():
         # central differences (the Gaussian correlation is ill-conditioned here)
         num = [(prob.fit(p + e)["loglik"] - prob.fit(p - e)["loglik"]) / 2e-5 for e in 1e-5 * I7]
         np.testing.assert_allclose(g, num, rtol=1e-3, atol=1e-4 * np.abs(num).max())
-    # the joint optimum is at least as likely as the recursive fit it starts from
-    m = MultiLevelCoKriging(rho="joint").fit(levels)
+    # the joint optimum is at least as likely (a posteriori, with the discrepancy prior) as
+    # the recursive fit it starts from
     rec = MultiLevelCoKriging(rho="mle").fit(levels)
     models = [rec.steps_[0].cheap_model_] + [s.diff_model_ for s in rec.steps_]
     theta = np.vstack([mm.theta_ * (x_std / mm._x_std) ** 2 for mm in models])
@@ -136,7 +136,65 @@ def test_joint_likelihood_gradient_and_improvement():
         lo=np.full(1, 1e-6), hi=np.full(1, 1e2), ladder=_gp.nugget_ladder(len(Xall), None),
         starts=[(theta, rec.rho_, var)], optimize=False,
     )  # fmt: skip
-    assert m.joint_.loglik >= start.loglik - 1e-8
+    for prior in (None, 1.0):
+        m = MultiLevelCoKriging(rho="joint", discrepancy_prior=prior).fit(levels)
+        assert _log_posterior(m.joint_, prior) >= _log_posterior(start, prior) - 1e-8
+
+
+def _log_posterior(fit, prior):
+    p = np.concatenate([np.log(fit.theta).ravel(), fit.rho, np.log(fit.lam[1:])])
+    return fit.loglik - (
+        0.0 if prior is None else J.smoothness_penalty(p, *fit.theta.shape, prior)[0]
+    )
+
+
+def test_smoothness_penalty_value_and_gradient():
+    rng = np.random.default_rng(3)
+    L, d = 3, 2
+    p = np.concatenate([rng.normal(size=L * d), [0.8, 1.1], [-1.0, -2.0]])
+    val, g = J.smoothness_penalty(p, L, d, 0.7)
+    lt = p[: L * d].reshape(L, d)
+    expect = sum(max(0.0, lt[k, j] - lt[k - 1, j]) ** 2 for k in (1, 2) for j in range(d))
+    assert val == pytest.approx(expect / (2 * 0.7**2))
+    num = [
+        (J.smoothness_penalty(p + e, L, d, 0.7)[0] - J.smoothness_penalty(p - e, L, d, 0.7)[0])
+        / 2e-6
+        for e in 1e-6 * np.eye(len(p))
+    ]
+    np.testing.assert_allclose(g, num, atol=1e-6)
+    assert np.all(g[L * d :] == 0)
+    smooth = np.concatenate([[0.0, 0.0, -1.0, -3.0, -2.0, -5.0], [1.0, 1.0], [0.0, 0.0]])
+    assert J.smoothness_penalty(smooth, L, d, 1.0)[0] == 0.0  # smoother levels cost nothing
+
+
+def _park(X, cheap=False):
+    x1, x2, x3, x4 = X.T
+    f = x1 / 2 * (np.sqrt(1 + (x2 + x3**2) * x4 / x1**2) - 1) + (x1 + 3 * x4) * np.exp(
+        1 + np.sin(x3)
+    )
+    return (1 + np.sin(x1) / 10) * f - 2 * x1 + x2**2 + x3**2 + 0.5 if cheap else f
+
+
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.ThetaBoundWarning")  # small designs
+@pytest.mark.filterwarnings("ignore::romkit.exceptions.IllConditionedWarning")  # 5 points
+def test_discrepancy_prior_keeps_the_discrepancy_smooth():
+    """Park (4 inputs), 30 cheap / 5 expensive points, non-nested: the likelihood alone gives
+    the difference level a correlation far shorter than the cheap level's along one input;
+    the prior keeps it within a few e-folds, and is inactive where the data agree."""
+    from romkit.sampling import latin_hypercube
+
+    bounds = [[0.01, 1.0]] * 4
+    Xc = latin_hypercube(30, bounds, random_state=200)
+    Xe = latin_hypercube(5, bounds, random_state=100)
+    yc, ye = _park(Xc, cheap=True), _park(Xe)
+    ml = CoKriging(discrepancy_prior=None).fit(Xc, yc, Xe, ye).joint_
+    mp = CoKriging().fit(Xc, yc, Xe, ye).joint_
+    ratio = lambda f: np.max(np.log(f.theta[1] / f.theta[0]))  # noqa: E731
+    assert ratio(ml) > 3.0
+    assert ratio(mp) < ratio(ml) - 1.0
+    assert ml.loglik >= mp.loglik - 1e-8  # the prior costs likelihood, never gains it
+    with pytest.raises(ValueError, match="discrepancy_prior"):
+        CoKriging(discrepancy_prior=-1.0).fit(Xc, yc, Xe, ye)
 
 
 def test_joint_cokriging_forrester_and_std():
