@@ -160,7 +160,8 @@ class CoKriging(RegressorMixin, BaseEstimator):
         smooth discrepancy); with a few expensive points in several inputs the
         likelihood alone tends to a short-correlation discrepancy. ``None``:
         maximum likelihood. Over the twelve benchmark designs the prior lowered
-        the median error on ten and raised it on one (Hartmann-3 40/12, 2 %)
+        the median error on nine (by up to 28 %, Park 30/5), left two unchanged
+        and raised it on one (Hartmann-3 40/12, 3 %)
         (``benchmarks/bench_mf_suite.py``).
 
     Attributes
