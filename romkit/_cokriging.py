@@ -160,7 +160,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
         smooth discrepancy); with a few expensive points in several inputs the
         likelihood alone tends to a short-correlation discrepancy. ``None``:
         maximum likelihood. Over the twelve benchmark designs the prior lowered
-        the median error on nine (by up to 28 %, Park 30/5), left two unchanged
+        the median error on eight (by up to 28 %, Park 30/5), left three unchanged
         and raised it on one (Hartmann-3 40/12, 3 %)
         (``benchmarks/bench_mf_suite.py``).
 
