@@ -88,8 +88,8 @@ class CoKriging(RegressorMixin, BaseEstimator):
         2013), so the recursive fit is the joint one at a fraction of the cost.
         Chosen by measurement over the two-fidelity suite and the emukit
         designs, non-nested, 5 seeds (``benchmarks/bench_mf_suite.py``): the
-        joint fit cut the median error of the recursive one by up to 1.9x
-        (Currin 12/5, Borehole, Hartmann-3) and lost to it only on Park 30/5.
+        joint fit's median error is at or below the recursive one's on all
+        twelve designs, by up to 2.1x (Borehole; 1.7x on Currin 12/5).
         The default was ``"fast"`` (the dissertation's method) until the suite
         showed that its order-3 difference trend cannot fit the small expensive
         designs; pass ``rho="fast"`` for the dissertation's setting.
