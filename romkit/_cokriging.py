@@ -29,11 +29,14 @@ differences ``y_e - rho y_c_hat(X_e)`` on the expensive points (Eq. 2.36).
     The ``"mle"`` fit, then the likelihood of **all** data of both levels
     (:mod:`romkit._mf_joint`: Eq. 2.31 as one Gaussian process over both
     levels, Kennedy & O'Hagan 2000) is maximized over both levels' theta,
-    ``rho`` and the variance ratio, started from the recursive estimates and
-    from the difference theta tied to the cheap one; the predictor and the
-    leave-one-out formulas use the joint covariance. The expensive level's
-    correlation is then informed by the cheap data, not by the few expensive
-    points alone. Multi-output data share one ``rho`` on normalized data.
+    ``rho`` and the variance ratio, started from the recursive estimates, from
+    the difference theta tied to the cheap one and from two smooth
+    (small-theta) discrepancies, with a one-sided prior that keeps the
+    discrepancy no rougher than the cheap response unless the data insist
+    (``discrepancy_prior``); the predictor and the leave-one-out formulas use
+    the joint covariance. The expensive level's correlation is then informed
+    by the cheap data, not by the few expensive points alone. Multi-output
+    data share one ``rho`` on normalized data.
 
 Multi-output data get one ``rho`` per output column (``"joint"``: one on
 normalized data) and one shared correlation model per level (as
@@ -47,6 +50,7 @@ import warnings
 
 import numpy as np
 from scipy import linalg
+from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.utils.validation import check_is_fitted, validate_data
 
@@ -59,6 +63,8 @@ from romkit.utils import Interval, Options, check_array, check_scalar, validate_
 __all__ = ["CoKriging", "MultiLevelCoKriging"]
 
 _RHO_MODES = ("fast", "ls", "mle", "joint")
+#: theta of the extra starts of the joint fit with smooth (near-polynomial) discrepancies
+FLAT_STARTS = (1e-4, 1e-2)
 
 
 class CoKriging(RegressorMixin, BaseEstimator):
@@ -74,17 +80,19 @@ class CoKriging(RegressorMixin, BaseEstimator):
         recursive; ``"joint"`` the ``"mle"`` fit followed by the maximum of the
         likelihood of both levels' data at once (theta of both levels, ``rho``
         and the variance ratio), its predictor conditioning on all
-        observations. ``None`` is ``"joint"`` for a single output without
-        ``noise``, ``std_calibration`` or fixed theta (which ``"joint"`` does
-        not support), ``"mle"`` otherwise (one ``rho`` per output column). Chosen
-        by measurement over the two-fidelity suite and the emukit designs,
-        non-nested, 5 seeds (``benchmarks/bench_mf_suite.py``): the joint fit
-        cut the median error of the recursive one by 1.4-1.9x on Currin 12/5,
-        Borehole and Hartmann-3, left Branin unchanged and was 1.1x worse on
-        Park 30/5 and Forrester. The default was ``"fast"`` (the dissertation's
-        method) until the suite showed that its order-3 difference trend cannot
-        fit the small expensive designs; pass ``rho="fast"`` for the
-        dissertation's setting.
+        observations. ``None`` is ``"joint"`` for a single output on a
+        non-nested design without ``noise``, ``std_calibration`` or fixed theta
+        (which ``"joint"`` does not support), ``"mle"`` otherwise (one ``rho``
+        per output column). On a nested design (every expensive site is a cheap
+        site) the joint likelihood factorizes into the two levels' (Le Gratiet
+        2013), so the recursive fit is the joint one at a fraction of the cost.
+        Chosen by measurement over the two-fidelity suite and the emukit
+        designs, non-nested, 5 seeds (``benchmarks/bench_mf_suite.py``): the
+        joint fit's median error is at or below the recursive one's on all
+        twelve designs, by up to 2.1x (Borehole; 1.7x on Currin 12/5).
+        The default was ``"fast"`` (the dissertation's method) until the suite
+        showed that its order-3 difference trend cannot fit the small expensive
+        designs; pass ``rho="fast"`` for the dissertation's setting.
     poly : int, optional
         Trend order of the cheap Kriging. Default: 3 for ``"fast"`` (the
         dissertation), 0 (ordinary Kriging, as SMT's MFK) otherwise.
@@ -142,6 +150,19 @@ class CoKriging(RegressorMixin, BaseEstimator):
         theta: better when outputs of very different energy (POD modes) share
         one model (docs/reproduction.md, "A limitation found (shared theta across
         many outputs)"; benchmarks/README.md, "5-D field problem").
+    discrepancy_prior : float or None, default 1.0
+        ``rho="joint"`` only: scale ``s`` of a one-sided prior on the difference
+        level's correlation, ``log(theta_d / theta_c)`` half-normal with std ``s``
+        per input (the fit maximizes the posterior, not the likelihood): a
+        difference no rougher than the cheap response costs nothing, one ``e``
+        times rougher along an input costs ``1 / (2 s^2)`` log-likelihood units.
+        The discrepancy is then as smooth as the data allow (Kennedy & O'Hagan's
+        smooth discrepancy); with a few expensive points in several inputs the
+        likelihood alone tends to a short-correlation discrepancy. ``None``:
+        maximum likelihood. Over the twelve benchmark designs the prior lowered
+        the median error on eight (by up to 28 %, Park 30/5), left three unchanged
+        and raised it on one (Hartmann-3 40/12, 3 %)
+        (``benchmarks/bench_mf_suite.py``).
 
     Attributes
     ----------
@@ -200,6 +221,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
         shared_theta=True,
         noise=None,
         std_calibration=None,
+        discrepancy_prior=1.0,
     ):
         self.rho = rho
         self.poly = poly
@@ -214,6 +236,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
         self.shared_theta = shared_theta
         self.noise = noise
         self.std_calibration = std_calibration
+        self.discrepancy_prior = discrepancy_prior
 
     # ------------------------------------------------------------------
     #: declarative constraints of the scalar hyperparameters (checked in ``fit``)
@@ -226,6 +249,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
         "n_starts": [Interval(int, 1, None)],
         "random_state": _gp.RANDOM_STATE,
         "shared_theta": ["boolean"],
+        "discrepancy_prior": [None, Interval(float, 0, None, closed="neither")],
     }
 
     def _settings(self):
@@ -335,7 +359,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
             return self
         self.estimators_ = None
         self.joint_ = None
-        if cheap is None and self._resolved_rho(ye) == "joint":
+        if cheap is None and self._resolved_rho(ye, Xc, Xe) == "joint":
             return self._fit_joint(Xc, yc, Xe, ye, poly, poly_diff, bounds)
         n_e, d = Xe.shape
         p_d = n_trend_terms(poly_diff, d)
@@ -428,8 +452,16 @@ class CoKriging(RegressorMixin, BaseEstimator):
         self.n_outputs_ = Ye.shape[1]
         return self
 
-    def _resolved_rho(self, y_exp):
-        """``rho=None``: "joint" for one output without noise, calibration or fixed theta."""
+    def _resolved_rho(self, y_exp, X_cheap, X_exp):
+        """``rho=None``: "joint" for one output on non-nested designs, else "mle".
+
+        "joint" needs a single output without noise, calibration or fixed theta. On a
+        nested design (every expensive site is a cheap site) the joint likelihood of the
+        autoregressive model factorizes into the cheap level's and the difference
+        level's (Le Gratiet 2013, Le Gratiet & Garnier 2014), so the recursive
+        maximum-likelihood fit is already the joint one and the joint refit would only
+        repeat it at 2-4x the cost.
+        """
         if self.rho is not None:
             return self.rho
         plain = all(
@@ -437,7 +469,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
             for name in ("noise", "std_calibration", "theta_cheap", "theta_diff")
         )
         one = y_exp.ndim == 1 or y_exp.shape[1] == 1
-        return "joint" if plain and one else "mle"
+        return "joint" if plain and one and not is_nested(X_cheap, X_exp) else "mle"
 
     def _fit_joint(self, Xc, yc, Xe, ye, poly, poly_diff, bounds):
         """``rho="joint"``: the recursive ``"mle"`` fit, then the joint likelihood of both."""
@@ -623,6 +655,32 @@ class CoKriging(RegressorMixin, BaseEstimator):
         )
 
 
+def is_nested(X_cheap, X_exp, rtol=1e-10):
+    """Whether every row of ``X_exp`` is (to ``rtol`` of each input's range) a row of ``X_cheap``.
+
+    Parameters
+    ----------
+    X_cheap : numpy.ndarray of shape (n_cheap, d)
+    X_exp : numpy.ndarray of shape (n_exp, d)
+    rtol : float, default 1e-10
+        Tolerance on the largest input difference, relative to that input's range over
+        both designs.
+
+    Returns
+    -------
+    bool
+    """
+    Xc = np.asarray(X_cheap, dtype=float)
+    Xe = np.asarray(X_exp, dtype=float)
+    span = np.ptp(np.vstack([Xc, Xe]), axis=0)
+    span = np.where(span > 0, span, 1.0)
+    for a in range(0, Xe.shape[0], 256):
+        gap = cdist(Xe[a : a + 256] / span, Xc / span, "chebyshev").min(axis=1)
+        if np.any(gap > rtol):
+            return False
+    return True
+
+
 def _check_joint_options(est, owner):
     for name in ("theta_cheap", "theta_diff", "noise", "std_calibration"):
         if getattr(est, name, None) is not None:
@@ -647,6 +705,10 @@ def _joint_from_recursive(est, Xs, ys, models, rhos, polys, bounds):
     rho0 = np.array([float(np.mean(np.atleast_1d(r))) for r in rhos])
     lo, hi = _gp.check_theta_bounds(bounds, d, type(est).__name__)
     starts = [(thetas, rho0, var), (np.repeat(thetas[:1], len(models), axis=0), rho0, var)]
+    for t in FLAT_STARTS:  # smooth discrepancies: small theta, variance scaled by 1/theta
+        flat = thetas.copy()
+        flat[1:] = np.clip(t, lo, hi)
+        starts.append((flat, rho0, np.concatenate([var[:1], var[1:] / t])))
     Ys = [np.asarray(y, dtype=float).reshape(len(y), -1) for y in ys]
     fit = _mf_joint.fit_joint(
         Xs,
@@ -657,6 +719,7 @@ def _joint_from_recursive(est, Xs, ys, models, rhos, polys, bounds):
         hi=hi,
         ladder=_gp.nugget_ladder(len(Xall), est.nugget),
         starts=starts,
+        smoothness=est.discrepancy_prior,
     )
     if fit is None:
         raise ValueError(
@@ -721,6 +784,9 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
     poly, poly_diff, corr, theta_bounds, nugget, n_starts, random_state
         As :class:`CoKriging`'s; ``poly`` is the trend of level 0, ``poly_diff`` that of
         every difference level.
+    discrepancy_prior : float or None, default 1.0
+        As :class:`CoKriging`'s (``rho="joint"``): each difference level's theta
+        against the level below it.
 
     Attributes
     ----------
@@ -758,6 +824,7 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
         nugget=None,
         n_starts=3,
         random_state=0,
+        discrepancy_prior=1.0,
     ):
         self.rho = rho
         self.poly = poly
@@ -767,6 +834,7 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
         self.nugget = nugget
         self.n_starts = n_starts
         self.random_state = random_state
+        self.discrepancy_prior = discrepancy_prior
 
     def _step(self, rho):
         return CoKriging(
@@ -778,6 +846,7 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
             nugget=self.nugget,
             n_starts=self.n_starts,
             random_state=self.random_state,
+            discrepancy_prior=self.discrepancy_prior,
         )
 
     def fit(self, levels):
