@@ -470,7 +470,31 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> c
         return SerialExecutor()
     if int(workers) != workers or workers < 1:
         raise ValueError(f"`workers` must be a positive integer; got {workers!r}.")
-    return cf.ProcessPoolExecutor(max_workers=int(workers), initializer=_init_worker)
+    executor = cf.ProcessPoolExecutor(max_workers=int(workers), initializer=_init_worker)
+    _start_workers(executor)
+    return executor
+
+
+def _start_workers(executor: cf.ProcessPoolExecutor) -> None:
+    """Start the worker processes of ``executor`` now, with Ctrl-C held while they fork.
+
+    A SIGINT that arrives while the parent forks a worker is handled inside the
+    interpreter's after-fork hooks (the logging module's lock release), where Python
+    prints "Exception ignored" and drops the KeyboardInterrupt: the run went on as if
+    Ctrl-C had not been pressed. Blocked during the fork, the signal stays pending and
+    is raised here, as soon as the workers exist.
+    """
+    import signal  # lazy: only for a process pool
+    import threading
+
+    can_block = hasattr(signal, "pthread_sigmask")
+    can_block = can_block and threading.current_thread() is threading.main_thread()
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if can_block else None
+    try:
+        executor.submit(int)  # the first task starts the workers (all of them with fork)
+    finally:
+        if can_block:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _init_worker() -> None:
@@ -491,6 +515,8 @@ def _init_worker() -> None:
     threadpool_limits(limits=1)
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+        if hasattr(signal, "pthread_sigmask"):  # forked while the parent held SIGINT back
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     parent = os.getppid()
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
 

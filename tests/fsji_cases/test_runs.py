@@ -214,7 +214,8 @@ import pandas as pd
 from fsji_cases.studies._resume import PieceStore
 
 def task(i):
-    time.sleep(float(sys.argv[2]))
+    if i >= 2:  # the first two finish at once, the others wait (the kill comes first)
+        time.sleep(float(sys.argv[2]))
     return pd.DataFrame({"i": [i], "sq": [i * i]})
 
 out = sys.argv[1]
@@ -231,10 +232,12 @@ def test_killed_serial_run_resumes_from_finished_pieces(tmp_path):
     script.write_text(_SLOW_STUDY)
     out = tmp_path / "out"
     proc = subprocess.Popen(
-        [sys.executable, str(script), str(out), "0.3"], env=_env(), stdout=subprocess.PIPE
+        [sys.executable, str(script), str(out), "600"], env=_env(), stdout=subprocess.PIPE
     )
     try:
-        _wait_for(lambda: len(list(out.glob("cache/*/p*.csv.sha256"))) >= 2, what="2 pieces")
+        _wait_for(
+            lambda: len(list(out.glob("cache/*/p*.csv.sha256"))) >= 2, timeout=300, what="2 pieces"
+        )
         proc.kill()  # SIGKILL: no cleanup at all
         proc.wait(30)
     finally:
@@ -242,7 +245,7 @@ def test_killed_serial_run_resumes_from_finished_pieces(tmp_path):
             proc.kill()
         proc.stdout.close()
     done = sorted(int(p.name[1]) for p in out.glob("cache/*/p*.csv.sha256"))
-    assert 2 <= len(done) < 6  # results were saved as each task finished
+    assert done == [0, 1]  # results were saved as each task finished
     rerun = subprocess.run(
         [sys.executable, str(script), str(out), "0"],
         env=_env(),
@@ -306,17 +309,24 @@ def test_cli_ctrl_c_is_one_line_and_exit_130(tmp_path, monkeypatch, capsys):
 
 
 _SLEEPY_STUDY = """
+import os
 import time
+from pathlib import Path
 
 DESCRIPTION = "sleeps"
 FIGURES = "sleepy"
+
+
+def nap(i):
+    Path(os.environ["SLEEPY_MARKS"], str(i)).touch()  # the test waits for these
+    time.sleep(0.2)
 
 
 def run(out_dir, *, quick=False, executor=None):
     from romkit.utils import executor_map
 
     print("started", flush=True)
-    executor_map(time.sleep, [0.2] * 500, executor)
+    executor_map(nap, range(500), executor)
     return {}
 
 
@@ -341,6 +351,9 @@ def test_cli_sigint_prints_one_line_no_traceback(tmp_path, workers):
     (tmp_path / "launch.py").write_text(textwrap.dedent(_LAUNCH))
     env = _env()
     env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env["PYTHONPATH"]])
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    env["SLEEPY_MARKS"] = str(marks)
     proc = subprocess.Popen(
         [sys.executable, str(tmp_path / "launch.py"), str(tmp_path / "out"), *workers],
         env=env,
@@ -351,9 +364,10 @@ def test_cli_sigint_prints_one_line_no_traceback(tmp_path, workers):
     try:
         assert proc.stdout.readline().strip().endswith("sleeps")
         assert proc.stdout.readline().strip() == "started"
-        time.sleep(0.5)  # let it get into the tasks
+        # in the tasks: two have started (a fixed sleep was too short on a loaded machine)
+        _wait_for(lambda: len(list(marks.iterdir())) >= 2, timeout=300, what="two tasks")
         proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:
             proc.kill()
