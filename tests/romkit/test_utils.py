@@ -83,11 +83,14 @@ def _blas_threads():
 
 
 def test_process_workers_use_one_blas_thread():
-    ex = make_executor(workers=2)
-    try:
-        threads = ex.submit(_blas_threads).result()
-    finally:
-        ex.shutdown()
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=2):  # the forked workers would inherit two (conftest: one)
+        ex = make_executor(workers=2)
+        try:
+            threads = ex.submit(_blas_threads).result()
+        finally:
+            ex.shutdown()
     assert threads and all(t == 1 for t in threads)
 
 
@@ -143,6 +146,41 @@ time.sleep(0.5)
 print(" ".join(str(p) for p in ex._processes), flush=True)
 time.sleep(600)
 """
+
+
+_CTRL_C_AT_FORK = """
+import os, signal
+from romkit.utils import make_executor
+
+# Ctrl-C exactly while the parent forks a worker (the window a loaded machine widens)
+os.register_at_fork(before=lambda: os.kill(os.getpid(), signal.SIGINT))
+try:
+    ex = make_executor(workers=2)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+else:
+    print("not interrupted", flush=True)
+    ex.shutdown()
+"""
+
+
+def test_ctrl_c_while_the_workers_fork_is_not_lost():
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, PYTHONPATH=str(root))
+    done = subprocess.run(
+        [sys.executable, "-c", _CTRL_C_AT_FORK],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.stdout.split() == ["interrupted"], done.stdout + done.stderr
+    assert "Exception ignored" not in done.stderr and "Traceback" not in done.stderr
 
 
 def test_worker_processes_exit_when_the_parent_is_killed(tmp_path):
