@@ -5,9 +5,28 @@ They are shared objects: a test must not modify them (copy first).
 
 from __future__ import annotations
 
+import os
 import shutil
 
+import numpy  # noqa: F401 - load the BLAS libraries before the limit below
 import pytest
+import scipy.linalg  # noqa: F401
+from threadpoolctl import threadpool_limits
+
+# One BLAS / OpenMP thread for the test run. The matrices of the tests are small: a second
+# OpenBLAS thread only adds synchronization, and on a loaded machine its spin-waiting costs
+# more CPU than the work (the CoKriging bad-input matrix: 56 s CPU with two threads at
+# load 13, 7 s with one). Tests about thread counts set their own limits (threadpoolctl),
+# which override this one. Subprocesses started by tests inherit the environment variables;
+# they are set after numpy / scipy are loaded, so they do not affect this process.
+_THREAD_LIMIT = threadpool_limits(limits=1)
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+
+def pytest_collection_finish(session):
+    """Apply the one-thread limit also to the libraries the test modules loaded (OpenMP)."""
+    threadpool_limits(limits=1)
 
 
 @pytest.fixture(scope="session")
