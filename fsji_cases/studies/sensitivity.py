@@ -28,7 +28,13 @@ and figure written here says so.
   pressure;
 - ``frequency.csv`` / ``frequency_summary.csv`` (Sec. 5.4, finless): pitch, bending
   and jet-pulse histories at reduced frequencies 0.01, 0.1, 1 (Eq. 5.1) with the
-  memory model and the quasi-steady model;
+  memory model and the quasi-steady model. "Pitch" is the dissertation's rigid-body pitch
+  motion (Sec. 5.4: "rigid-body pitch motion", "rigid-body pitch angle"): a pitching
+  oscillation ``theta = A sin(omega t)`` about the c.g. (the moment reference) on a fixed
+  flight path, so ``alpha = theta`` and the pitch rate ``q = d(theta)/dt`` enters; the
+  bending oscillation carries its modal velocity. The quasi-steady model is the steady
+  solution at each instantaneous state (no rates), as the dissertation's quasi-steady
+  curves;
 - ``fig_5_20_21_jet_pulse_overlay.csv`` (Figs. 5.20-5.21): the jet-pulse half-period
   responses, jet-on and inverted jet-off, normalized by the quasi-steady change
   (:func:`jet_pulse_overlay`);
@@ -143,8 +149,9 @@ TABLE_5_6 = {
     "jet0": (0.0, 10e6, "cosine"),
 }
 SWEEP_STEPS = {"alpha": 8.8, "jet": 1.47e6}
-#: Version of the cached pieces (2: jet pulses switch at exact sample counts).
-PIECES_VERSION = 2
+#: Version of the cached pieces (2: jet pulses switch at exact sample counts; 3: pitch and
+#: bending oscillations with their rates, apparent mass and crossflow lag of the body).
+PIECES_VERSION = 3
 
 
 @dataclass(frozen=True)
@@ -253,6 +260,7 @@ def simulate_case(spec: dict, st: SensitivitySettings) -> pd.DataFrame:
         alpha = np.radians(spec["alpha0"] + spec["alpha"] * on)
         tip = spec["tip"] * on
         jet = spec["jet0"] + spec["jet"] * on
+        q = tip_dot = np.zeros(n)
     else:  # periodic input at reduced frequency k (Eq. 5.1)
         u_inf = spec["mach"] * math.sqrt(1.4 * 287.05 * atmosphere(spec["altitude"]).temperature)
         omega = 2.0 * u_inf * spec["k"] / model.l_ref_
@@ -263,19 +271,27 @@ def simulate_case(spec: dict, st: SensitivitySettings) -> pd.DataFrame:
         wave = np.sin(omega * t)
         alpha = np.radians(spec["alpha"]) * wave
         tip = spec["tip"] * wave
+        if memory:  # the unsteady run moves the body: the rates of the prescribed motion
+            rate = omega * np.cos(omega * t)
+            q = np.radians(spec["alpha"]) * rate  # rigid pitch about the c.g.
+            tip_dot = spec["tip"] * rate
         # the jet is off for the first half of each cycle (the history starts jet-off);
         # the phase is counted in samples (np.mod of the times misplaced switches by one)
         i = np.arange(n)
         spc = st.samples_per_cycle
         pulse = (i % spc >= spc // 2) & (i < st.n_cycles * spc)
         jet = spec["jet"] * pulse.astype(float)
+        if not memory:  # quasi-steady: the steady solution at each instantaneous state
+            q = tip_dot = np.zeros(n)
     u = pd.DataFrame(
         {
             "time": t,
             "altitude": spec["altitude"],
             "mach": spec["mach"],
             "alpha": alpha,
+            "q": q,
             "tip_long": tip,
+            "tip_long_dot": tip_dot,
             "attitude": jet,
         }
     )

@@ -40,8 +40,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fsji_cases.vehicle.slender import relieved_rate
+
 __all__ = [
     "CDC_TABLE",
+    "CROSSFLOW_LAG_FORMS",
+    "CrossflowLag",
     "ETA_TABLE",
     "ViscousCrossflow",
     "base_pressure",
@@ -180,6 +184,90 @@ class ViscousCrossflow:
         k_w = np.divide(short, den_w, out=np.zeros_like(short), where=den_w > 0.0)
         dp_wind = (ndot * (-k_w[..., None])) * ~lee
         return dp_lee + dp_wind
+
+
+#: Forms of :class:`CrossflowLag`.
+CROSSFLOW_LAG_FORMS = ("delay", "first-order")
+
+
+@dataclass(frozen=True)
+class CrossflowLag:
+    """Convective time lag of the separated (viscous) crossflow of a body at incidence.
+
+    The separated leeward flow at station ``x`` is not set by today's incidence but by the
+    incidence the flow had when it passed the onset of the separation: Ericsson & Reding's
+    convective time lag, ``dt(x) = (x - x_s) / U`` (Ericsson & Reding, "Unsteady
+    aerodynamics of slender bodies", AIAA 79-0133 / J. Spacecraft; and their chapter in
+    Hemsch & Nielsen, *Tactical Missile Aerodynamics*, 1986; named for the form, not
+    checked against their data). The crossflow state of each ring (the direction of the
+    relative flow in the ring's frame, from incidence, sideslip and the elastic slope) is
+    lagged, and the viscous-crossflow increment of :class:`ViscousCrossflow` is evaluated
+    at the lagged state (the inviscid share it subtracts included); the leeward floor
+    stays the current panel pressure.
+
+    Parameters
+    ----------
+    form : {"delay", "first-order"}, default "delay"
+        ``"delay"``: the ring sees its state of ``dt(x)`` ago (linear interpolation
+        between samples); ``"first-order"``: a one-pole lag with time constant ``dt(x)``
+        (exact for inputs linear between samples).
+    onset : float, default 0
+        Station ``x_s`` (m from the nose) where the separated crossflow starts; ahead of
+        it the crossflow follows the incidence at once. The default, the nose tip, is the
+        station from which the model applies the crossflow.
+
+    Notes
+    -----
+    Both forms are causal, leave a steady state unchanged (the quasi-steady crossflow) and
+    carry no load at zero incidence. The convective speed is the free-stream speed of the
+    history's first sample.
+    """
+
+    form: str = "delay"
+    onset: float = 0.0
+
+    def validate(self):
+        """Raise ValueError for a bad ``form`` or ``onset``."""
+        if self.form not in CROSSFLOW_LAG_FORMS:
+            raise ValueError(f"`form` must be one of {CROSSFLOW_LAG_FORMS}; got {self.form!r}.")
+        o = float(self.onset)
+        if not (math.isfinite(o) and o >= 0.0):
+            raise ValueError(f"`onset` must be finite and >= 0 (m); got {self.onset!r}.")
+
+    def lag_time(self, x, speed):
+        """``dt(x) = max(x - onset, 0) / speed`` (s) at stations ``x`` (m)."""
+        speed = float(speed)
+        if not (math.isfinite(speed) and speed > 0.0):
+            raise ValueError(f"`speed` must be finite and > 0; got {speed!r}.")
+        return np.maximum(np.asarray(x, dtype=float) - float(self.onset), 0.0) / speed
+
+    def apply(self, g, x, speed, dt):
+        """Lagged history of ring states ``g`` (n, R, ...) at ring stations ``x`` (R,).
+
+        The history is taken to be at rest at ``g[0]`` before its first sample.
+        """
+        self.validate()
+        g = np.asarray(g, dtype=float)
+        n, nr = g.shape[:2]
+        lag = self.lag_time(x, speed) / float(dt)  # in samples, (R,)
+        if lag.shape != (nr,):
+            raise ValueError(f"`x` must have the {nr} ring stations of `g`; got {lag.shape}.")
+        live = lag > 0.0
+        out = g.copy()
+        if not np.any(live) or n < 2:
+            return out
+        if self.form == "delay":
+            s = np.maximum(np.arange(n)[:, None] - lag[None, live], 0.0)  # source sample
+            k0 = np.floor(s).astype(np.intp)
+            w = (s - k0).reshape(s.shape + (1,) * (g.ndim - 2))
+            k1 = np.minimum(k0 + 1, n - 1)
+            cols = np.flatnonzero(live)[None, :]
+            out[:, live] = (1.0 - w) * g[k0, cols] + w * g[k1, cols]
+        else:
+            tau = (lag[live] * float(dt)).reshape((-1,) + (1,) * (g.ndim - 2))
+            tau = np.broadcast_to(tau, g[:, live].shape[1:])
+            out[:, live] = g[:, live] - relieved_rate(g[:, live], tau, dt)
+        return out
 
 
 def base_pressure(mach, p_inf, gamma=1.4):

@@ -147,6 +147,8 @@ from fsji_cases.vehicle.aero3d import (
     flow_direction,
 )
 from fsji_cases.vehicle.atmosphere import atmosphere
+from fsji_cases.vehicle.crossflow import CrossflowLag
+from fsji_cases.vehicle.slender import relieved_rate
 
 __all__ = [
     "DEFAULT_INDICIAL_STATE",
@@ -290,6 +292,8 @@ class UnsteadyLoads:
         jet_transient="default",
         min_local_mach=None,
         indicial_state=DEFAULT_INDICIAL_STATE,
+        apparent_mass=None,
+        crossflow_lag="default",
     ):
         if not isinstance(model, AeroModel3D):
             raise ValueError(f"`model` must be an AeroModel3D; got {type(model).__name__}.")
@@ -317,6 +321,41 @@ class UnsteadyLoads:
         self.indicial_state = indicial_state
         mesh = model.mesh_
         self._x = np.maximum(np.asarray(mesh.x, float), 1e-6)
+        body_rates = model.incidence != "local-inclination"
+        if apparent_mass is None:
+            apparent_mass = self.memory and body_rates
+        elif apparent_mass and not body_rates:
+            raise ValueError(
+                "`apparent_mass=True` needs a body incidence treatment with impact-theory "
+                "rate terms (`incidence` 'newtonian-increment' or 'slender-body'); with "
+                "'local-inclination' the body panels carry local piston theory and the "
+                "indicial kernel, whose t = 0+ response is the acoustic part already."
+            )
+        self.apparent_mass = bool(apparent_mass)
+        if isinstance(crossflow_lag, str) and crossflow_lag == "default":
+            crossflow_lag = CrossflowLag() if self.memory else None
+        elif crossflow_lag is False:
+            crossflow_lag = None
+        if crossflow_lag is not None:
+            if not isinstance(crossflow_lag, CrossflowLag):
+                raise ValueError(
+                    "`crossflow_lag` must be a CrossflowLag, None or False; "
+                    f"got {type(crossflow_lag).__name__}."
+                )
+            crossflow_lag.validate()
+        self.crossflow_lag = crossflow_lag
+        # body rings: stations, mid radii, apparent mass per ring and load distribution
+        first = model._ring_first
+        cen = mesh.centroids[first]
+        self._ring_x = np.asarray(mesh.x[first], float)
+        self._ring_r = np.hypot(cen[:, 1], cen[:, 2])
+        n0 = model._xf_n0
+        area = model._xf_area
+        planform = np.sum(area * model._xf_nr, axis=-1) / math.pi  # D dx per ring
+        self._ring_volume = 0.5 * math.pi * self._ring_r * planform  # S dx = pi r^2 dx
+        self._ring_den = np.sum(area * n0[..., 2] ** 2, axis=-1)  # sum A n_z^2 = sum A n_y^2
+        self._ring_dphi = model.dphi_panels_[first]
+        self._ring_phi = model.phi_panels_[first]
 
     # -- inputs ------------------------------------------------------------------
     def _parse(self, inputs, dt):
@@ -343,6 +382,7 @@ class UnsteadyLoads:
             if c not in cols:
                 raise ValueError(f"`inputs` must have a `{c}` column; got {sorted(cols)}.")
         known = {"time", "altitude", "mach", "alpha", "beta", "tip_long", "tip_lat", "p", "q", "r"}
+        known |= {"tip_long_dot", "tip_lat_dot"}
         known |= set(JET_NAMES)
         k = self.model.n_modes_
         for pre in ("eta_", "eta_lat_", "eta_dot_", "eta_lat_dot_"):
@@ -381,9 +421,13 @@ class UnsteadyLoads:
         keys = [f"{pre}{i}" for i in range(k)]
         present = [kk in cols for kk in keys]
         tip = "tip_long" if plane == "long" else "tip_lat"
+        if rate:
+            tip += "_dot"
         if any(present):
+            if tip in cols and np.any(cols[tip] != 0.0):
+                raise ValueError(f"Give `{tip}` or `{pre}<i>`, not both.")
             return np.stack([cols.get(kk, np.zeros(n)) for kk in keys], axis=1)
-        if not rate and tip in cols and np.any(cols[tip] != 0.0):
+        if tip in cols and np.any(cols[tip] != 0.0):
             if not k:
                 raise ValueError(f"`{tip}` given but the model has no `modes`.")
             unit = self.model.modes.eta_for_tip_deflection(1.0, self.model.vehicle.length)
@@ -732,7 +776,16 @@ class UnsteadyLoads:
                 p[rows] = self._rates(p[rows], a_l[rows], b, rows, w[rows], gamma)
         if m.crossflow_ is not None:
             need = any(j in cols and np.any(cols[j] != 0.0) for j in JET_NAMES)
+            p_pre = p
             p, p_u = self._crossflow(b, p, p_u, first, gamma, need)
+            if self.crossflow_lag is not None and n > 1:
+                p = self._lagged_crossflow(cols, n, dt, b, p_pre, p, gamma)
+        if self.apparent_mass and n > 1:
+            dp = self.apparent_mass_pressure(cols, n, dt, b)
+            if dp is not None:
+                nb = m._n_body
+                p = p.copy()
+                p[:, :nb] = np.maximum(p[:, :nb] + dp, P_FLOOR * b.p_inf[:, None])
         incs = self._jet_increments(cols, n, dt, b, p_u, gamma)
         if incs:
             p = combine_increments(p, incs)
@@ -809,6 +862,101 @@ class UnsteadyLoads:
             )
             p[rows, :nb] = m._crossflow_bounds(p[rows, :nb], dp, b.mach[rows], b.p_inf[rows], gamma)
         return p, p_u
+
+    # -- body of revolution: ring crossflow, its lag, apparent mass ------------------------
+    def _ring_states(self, cols, n, b: _Batch, rates):
+        """Relative flow at each body ring, in the ring's frame (n, R, 3).
+
+        ``rates=False``: the unit free-stream direction (``(cos sigma, sin sigma e_c)``
+        of the ring, as :meth:`AeroModel3D.crossflow_geometry`); ``rates=True``: the
+        velocity (m/s) of the fluid relative to the ring axis, ``U V - v_axis`` with the
+        axis velocity from the body rates (about the c.g.) and the modal velocities.
+        """
+        m = self.model
+        nr = self._ring_x.shape[0]
+        v = b.direction
+        if rates:
+            u = (b.mach * b.a_inf)[:, None] * v
+            rr = np.stack([cols.get(c, np.zeros(n)) for c in ("p", "q", "r")], axis=1)
+            om = rr * np.array([-1.0, 1.0, -1.0])  # dissertation frame -> vehicle axes
+            arm = self._ring_x - m.x_cg_  # axis point relative to the c.g. (x only)
+            vel = np.zeros((n, nr, 3))
+            vel[..., 1] = om[:, 2:3] * arm[None, :]
+            vel[..., 2] = -om[:, 1:2] * arm[None, :]
+            ed = self._modal(cols, n, "long", rate=True)
+            if ed is not None:
+                vel[..., 2] += ed @ self._ring_phi.T
+            el = self._modal(cols, n, "lat", rate=True)
+            if el is not None:
+                vel[..., 1] += el @ self._ring_phi.T
+            rel = u[:, None, :] - vel
+        else:
+            rel = np.broadcast_to(v[:, None, :], (n, nr, 3))
+        eta = self._modal(cols, n, "long")
+        eta_lat = self._modal(cols, n, "lat")
+        sl = np.zeros((n, nr)) if eta is None else eta @ self._ring_dphi.T
+        st = np.zeros((n, nr)) if eta_lat is None else eta_lat @ self._ring_dphi.T
+        c1, s1, c2, s2 = np.cos(sl), np.sin(sl), np.cos(st), np.sin(st)
+        # undo the lateral, then the longitudinal rotation of the ring (crossflow_geometry)
+        x = rel[..., 0] * c2 + rel[..., 1] * s2
+        y = rel[..., 1] * c2 - rel[..., 0] * s2
+        z = rel[..., 2]
+        return np.stack([x * c1 + z * s1, y, z * c1 - x * s1], axis=-1)
+
+    def _lagged_crossflow(self, cols, n, dt, b: _Batch, p_pre, p, gamma):
+        """Viscous crossflow at the lagged ring states (:class:`CrossflowLag`) where they lag.
+
+        ``p_pre`` are the pressures before the crossflow, ``p`` with the quasi-steady one;
+        rows whose lagged state equals their own keep ``p``.
+        """
+        m = self.model
+        g = self._ring_states(cols, n, b, rates=False)
+        if not np.any(g != g[:1]):
+            return p
+        u0 = float(b.mach[0] * b.a_inf[0])
+        gl = self.crossflow_lag.apply(g, self._ring_x, u0, dt)
+        rows = np.flatnonzero(np.any(np.abs(gl - g) > 1e-15, axis=(1, 2)))
+        if not rows.size:
+            return p
+        gr = gl[rows]
+        sn = np.hypot(gr[..., 1], gr[..., 2])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ey = np.where(sn > 1e-300, gr[..., 1] / sn, 0.0)
+            ez = np.where(sn > 1e-300, gr[..., 2] / sn, 0.0)
+        n0 = m._xf_n0
+        ndot = ey[..., None] * n0[None, ..., 1] + ez[..., None] * n0[None, ..., 2]
+        cs = gr[..., 0] / np.maximum(np.hypot(gr[..., 0], sn), 1e-300)
+        sn = sn / np.maximum(np.hypot(gr[..., 0], sn), 1e-300)
+        nb = m._n_body
+        geo = (ndot, m._xf_area, sn, m._xf_nr, cs)
+        mach, p_inf = b.mach[rows], b.p_inf[rows]
+        dp = m.crossflow_increment(geo, p_pre[rows, :nb], mach, p_inf, gamma)
+        p = p.copy()
+        p[rows, :nb] = m._crossflow_bounds(p_pre[rows, :nb], dp, mach, p_inf, gamma)
+        return p
+
+    def apparent_mass_pressure(self, cols, n, dt, b: _Batch):
+        """Apparent-mass pressure increments (Pa) of the body panels (n, n_body) or None.
+
+        The ``d/dt`` part of slender-body theory, ``f = rho S dv_c/dt`` per ring
+        (:mod:`fsji_cases.vehicle.slender`, with its acoustic relief ``tau = r/a_inf``),
+        ``v_c`` the crossflow velocity of the fluid relative to the ring axis
+        (:meth:`_ring_states`), put on the ring as ``dp_j = -F . n_j / sum A n_z^2``
+        (the cosine distribution of slender-body theory, ``-rho r cos(phi) dv_c/dt`` on
+        a circle). None when ``v_c`` is constant.
+        """
+        m = self.model
+        vc = self._ring_states(cols, n, b, rates=True)[..., 1:]  # (n, R, 2): y, z
+        if not np.any(vc != vc[:1]):
+            return None
+        tau = np.maximum(self._ring_r, 1e-9) / float(b.a_inf[0])
+        rel = relieved_rate(vc, tau[:, None], dt)
+        rho = b.p_inf / (R_AIR * b.T_inf)
+        force = rel * (rho[:, None] * (self._ring_volume / tau)[None, :])[..., None]
+        n0 = m._xf_n0
+        dp = -(force[..., 0:1] * n0[None, ..., 1] + force[..., 1:2] * n0[None, ..., 2])
+        dp = dp / self._ring_den[None, :, None]
+        return dp.reshape(n, -1)
 
     def _integrate(self, b: _Batch, p, cols, gamma):
         m = self.model

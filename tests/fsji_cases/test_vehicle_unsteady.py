@@ -205,9 +205,14 @@ def test_long_time_is_the_steady_state_at_any_amplitude(model, modes, veh, cols,
     np.testing.assert_allclose(
         y[["Q_long_0", "Q_lat_0"]].iloc[-1], ss.generalized_forces, rtol=1e-9, atol=1e-10
     )
-    # the default (Newtonian increment, finless): impact theory has no memory, t = 0+ is
-    # already the steady state; local inclination: the transient differs right after it
-    np.testing.assert_allclose(pq[k], ss.p_over_q, rtol=1e-12)
+    # the default (Newtonian increment, finless): impact theory has no memory, so without
+    # the apparent mass and the crossflow lag t = 0+ is already the steady state; with them
+    # (the default) it is not; local inclination: the transient differs right after it
+    bare = UnsteadyLoads(model, apparent_mass=False, crossflow_lag=None)
+    np.testing.assert_allclose(
+        bare.simulate(u, return_pressures=True)[1][k], ss.p_over_q, rtol=1e-12
+    )
+    assert np.abs(pq[k] - ss.p_over_q).max() > 1e-4
     li = AeroModel3D(veh, modes, n_x=40, n_phi=12, incidence="local-inclination")
     y = UnsteadyLoads(li).simulate(u)
     ss = li.loads_altitude(
@@ -225,7 +230,9 @@ def test_long_time_is_the_steady_state_at_any_amplitude(model, modes, veh, cols,
     [
         ("shock-expansion", "local-inclination", 2e-3),
         ("tangent-cone", "local-inclination", 1e-2),
-        ("tangent-cone", "newtonian-increment", 5e-3),
+        # finned, default body terms: the fins' kernel and the crossflow's convective delay
+        # (up to L/U = 3.4 ms behind the incidence) lag; both fall with the rate (below)
+        ("tangent-cone", "newtonian-increment", 1e-2),
     ],
 )
 def test_slow_input_is_quasi_steady(veh, modes, windward, incidence, tol):

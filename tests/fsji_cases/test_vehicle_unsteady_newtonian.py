@@ -125,7 +125,9 @@ def test_finless_step_has_no_memory_and_finned_step_keeps_the_fin_kernel():
     steady = {}
     for name in ("baseline", "finned"):
         m = AeroModel3D(getattr(Vehicle, name)(), n_x=30, n_phi=12)
-        y = UnsteadyLoads(m, jet_transient=None).simulate(u)
+        # impact theory alone (the apparent mass and the crossflow lag are other tests')
+        sim = UnsteadyLoads(m, jet_transient=None, apparent_mass=False, crossflow_lag=None)
+        y = sim.simulate(u)
         steady[name] = m.loads_altitude(21336.0, 3.0, math.radians(10.0)).coefficients
         cn = steady[name]["C_Z"]
         assert y.C_Z.iloc[-1] == pytest.approx(cn, rel=1e-9)
