@@ -292,6 +292,11 @@ def _is_memory(df: pd.DataFrame) -> pd.Series:
     return df["memory"].astype(str).str.lower().eq("true")
 
 
+#: Legend of the unsteady curves of Figs. 5.17-5.19 (the moving body: its rates, the
+#: apparent mass, the crossflow lag and the fins' indicial memory).
+_UNSTEADY = "unsteady (rates, apparent mass, lags)"
+
+
 def draw_frequency(freq: pd.DataFrame, path: Path):
     """Pitch and bending histories at k = 0.01, 0.1, 1 (Figs. 5.17-5.19)."""
     plt = use_agg()
@@ -322,7 +327,7 @@ def draw_frequency(freq: pd.DataFrame, path: Path):
                         continue
                     scale = np.abs(qs[col]).max() or 1.0
                     ax.plot(qs["cycles"], qs[col] / scale, "k-", lw=0.9, label="quasi-steady")
-                    ax.plot(mem["cycles"], mem[col] / scale, "C3--", lw=0.9, label="with memory")
+                    ax.plot(mem["cycles"], mem[col] / scale, "C3--", lw=0.9, label=_UNSTEADY)
                     gaps.append(np.abs(mem[col].to_numpy() - qs[col].to_numpy()).max() / scale)
                     ax.set_title(f"{num}, k = {k:g}, {label}: {'lift' if c == 0 else 'moment'}")
                     sym = _COEFF[col].strip("$")
@@ -333,7 +338,7 @@ def draw_frequency(freq: pd.DataFrame, path: Path):
         if any(same) and len(axes[0, 0].lines) > 1:  # say so, rather than show one line for two
             where = "every panel" if all(same) else f"{sum(same)} of {len(same)} panels"
             axes[0, 0].lines[1].set_label(
-                f"with memory (coincides with quasi-steady in {where}: "
+                f"{_UNSTEADY} (coincides with quasi-steady in {where}: "
                 f"difference < 0.1 % of the peak)"
             )
         _top_legend(fig, axes[0, 0], ncols=2)

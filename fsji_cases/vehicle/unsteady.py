@@ -92,18 +92,38 @@ slender-body linear form), and their unsteady terms linearize that same incremen
   ``dCp = 2 Cp_max sin(delta_0) w/V`` over the profile ``r(x)`` (the slender-body
   option: ``-0.0421`` vs ``-0.0420`` with ``4 sin(delta_0)``); piston theory on the
   same panels gives ``-0.110``.
-* memory: none on the body panels (:meth:`UnsteadyLoads.kernel` is zero there). The
-  2-D chordwise kernel (relief by the axial arrival ``x/(U - a)``, 5 ms for this
-  body) describes a plate's chordwise wave system, not the crossflow of a body of
-  revolution, whose circumferential relief takes ``~r/a`` (0.2 ms here, two steps of
-  the studies' 1e-4 s). Impact theory has no time scale of its own: its pressure at
-  ``t = 0+`` and at ``t -> infinity`` is the same Newtonian value, so a lag between
-  the two ends is identically zero. A step in incidence therefore reaches the steady
-  state at ``t = 0+`` on a finless body; the fins keep their 2-D indicial response
-  (finned vehicle, 10 deg step at Mach 3: C_L 0.086 at 0+, peak 0.099, steady 0.075).
-  Not represented: the acoustic (piston) pressure spike of an impulsive motion,
-  which relieves within ``~r/a``, and any lag of the leeward separated flow (the
-  viscous crossflow is quasi-steady).
+* indicial memory: none on the body panels (:meth:`UnsteadyLoads.kernel` is zero
+  there). The 2-D chordwise kernel (relief by the axial arrival ``x/(U - a)``, 5 ms for
+  this body) describes a plate's chordwise wave system, not the crossflow of a body of
+  revolution, whose circumferential relief takes ``~r/a`` (0.2 ms here). Impact theory
+  has no time scale of its own: its pressure at ``t = 0+`` and at ``t -> infinity`` is
+  the same Newtonian value, so a lag between the two ends is identically zero. The fins
+  keep their 2-D indicial response (finned vehicle, 10 deg step at Mach 3: C_L 0.086 at
+  0+, peak 0.099, steady 0.075, without the two terms below).
+* apparent mass (``apparent_mass``, on by default with ``memory``): the ``d/dt`` part
+  of slender-body theory, ``dN/dx = -(d/dt + U d/dx)[rho S(x) w(x, t)]`` (Munk 1924;
+  Bryson 1954; Nielsen, *Missile Aerodynamics*, Ch. 5; Ashley & Landahl, Ch. 6), the
+  unsteady term impact theory lacks: ``f = rho S dv_c/dt`` per unit length of ring,
+  ``v_c`` the crossflow velocity of the fluid relative to the ring axis (incidence,
+  sideslip and elastic slope of the ring, the body rates about the c.g., the modal
+  velocity), with the acoustic relief of :mod:`fsji_cases.vehicle.slender` (one pole,
+  ``tau = r/a_inf``: the piston force ``pi r rho a dv_c`` at ``t = 0+`` of an impulsive
+  change, the apparent-mass impulse ``rho S dv_c`` in total), put on the ring's panels
+  with the cosine distribution of slender-body theory
+  (:meth:`UnsteadyLoads.apparent_mass_pressure`), so the forces, moments and
+  generalized forces see it. It gives ``C_N_alpha_dot``, ``C_m_alpha_dot``, the added
+  pitch inertia and the modal added mass of slender-body theory (tests: within 1-2 % of
+  the closed forms of the profile on 60 x 16 panels); the ``U d/dx`` part stays that of
+  the incidence treatment (impact theory for the rates).
+* convective lag of the separated crossflow (``crossflow_lag``, on by default with
+  ``memory``): the viscous crossflow of each ring is evaluated at its crossflow state of
+  ``(x - x_s)/U`` ago (Ericsson & Reding's convective time lag,
+  :class:`~fsji_cases.vehicle.crossflow.CrossflowLag`); the inviscid Newtonian crossflow
+  stays instantaneous.
+
+Not represented: the fluid's acoustic response of the panels beyond the one-pole relief,
+and the leeward vortex dynamics themselves (the lag only delays the quasi-steady
+crossflow).
 
 Transient jet interaction: :class:`~fsji_cases.jet_interaction.TransientJI`
 (module :mod:`fsji_cases.jet_interaction._transient` lists its constants).
@@ -263,12 +283,22 @@ class UnsteadyLoads:
         about it (module docstring). Both coincide for small steps and in both
         limits.
 
+    apparent_mass : bool, optional
+        The slender-body apparent mass of the body (module docstring). Default: on
+        with ``memory`` when the body has impact-theory rate terms (``incidence`` other
+        than ``"local-inclination"``, whose piston theory and kernel carry the acoustic
+        start already; True is an error there).
+    crossflow_lag : CrossflowLag, None or False, default CrossflowLag() with ``memory``
+        Convective lag of the viscous crossflow (module docstring); None / False:
+        quasi-steady crossflow.
+
     Notes
     -----
     The body panels of a model with ``incidence`` other than ``"local-inclination"``
     (the default ``AeroModel3D``) take their rate terms from unsteady Newtonian (or
-    slender-body) theory and carry no indicial memory (module docstring); the fins
-    keep local piston theory and the 2-D kernel.
+    slender-body) theory and carry no indicial memory (module docstring); their
+    unsteady terms are the apparent mass and the crossflow lag. The fins keep local
+    piston theory and the 2-D kernel.
 
     Examples
     --------
