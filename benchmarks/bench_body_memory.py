@@ -109,7 +109,7 @@ def main():
     )
     print(f"load average: {os.getloadavg()}")
     for k in next(iter(runs.values())):
-        cells = [f"{n}: {w:.3f} s wall / {c:.3f} s CPU" for n, (w, c) in runs.items()]
+        cells = [f"{n}: {r[k][0]:.3f} s wall / {r[k][1]:.3f} s CPU" for n, r in runs.items()]
         line = f"{k:30s} " + " | ".join(cells)
         if "before" in runs:
             (w1, c1), (w0, c0) = runs["this tree"][k], runs["before"][k]

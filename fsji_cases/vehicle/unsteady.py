@@ -811,11 +811,13 @@ class UnsteadyLoads:
             if self.crossflow_lag is not None and n > 1:
                 p = self._lagged_crossflow(cols, n, dt, b, p_pre, p, gamma)
         if self.apparent_mass and n > 1:
-            dp = self.apparent_mass_pressure(cols, n, dt, b)
-            if dp is not None:
+            am = self.apparent_mass_pressure(cols, n, dt, b)
+            if am is not None:
+                rows, dp = am
                 nb = m._n_body
                 p = p.copy()
-                p[:, :nb] = np.maximum(p[:, :nb] + dp, P_FLOOR * b.p_inf[:, None])
+                floor = P_FLOOR * b.p_inf[rows, None]
+                p[rows, :nb] = np.maximum(p[rows, :nb] + dp, floor)
         incs = self._jet_increments(cols, n, dt, b, p_u, gamma)
         if incs:
             p = combine_increments(p, incs)
@@ -904,34 +906,41 @@ class UnsteadyLoads:
         """
         m = self.model
         nr = self._ring_x.shape[0]
-        v = b.direction
-        if rates:
-            u = (b.mach * b.a_inf)[:, None] * v
-            rr = np.stack([cols.get(c, np.zeros(n)) for c in ("p", "q", "r")], axis=1)
-            om = rr * np.array([-1.0, 1.0, -1.0])  # dissertation frame -> vehicle axes
-            arm = self._ring_x - m.x_cg_  # axis point relative to the c.g. (x only)
-            vel = np.zeros((n, nr, 3))
-            vel[..., 1] = om[:, 2:3] * arm[None, :]
-            vel[..., 2] = -om[:, 1:2] * arm[None, :]
-            ed = self._modal(cols, n, "long", rate=True)
-            if ed is not None:
-                vel[..., 2] += ed @ self._ring_phi.T
-            el = self._modal(cols, n, "lat", rate=True)
-            if el is not None:
-                vel[..., 1] += el @ self._ring_phi.T
-            rel = u[:, None, :] - vel
-        else:
-            rel = np.broadcast_to(v[:, None, :], (n, nr, 3))
-        eta = self._modal(cols, n, "long")
-        eta_lat = self._modal(cols, n, "lat")
-        sl = np.zeros((n, nr)) if eta is None else eta @ self._ring_dphi.T
-        st = np.zeros((n, nr)) if eta_lat is None else eta_lat @ self._ring_dphi.T
-        c1, s1, c2, s2 = np.cos(sl), np.sin(sl), np.cos(st), np.sin(st)
-        # undo the lateral, then the longitudinal rotation of the ring (crossflow_geometry)
-        x = rel[..., 0] * c2 + rel[..., 1] * s2
-        y = rel[..., 1] * c2 - rel[..., 0] * s2
-        z = rel[..., 2]
-        return np.stack([x * c1 + z * s1, y, z * c1 - x * s1], axis=-1)
+        k = m.n_modes_
+        geo = b.geo_modal
+        sl = geo[:, :k] @ self._ring_dphi.T if k else np.zeros((geo.shape[0], nr))
+        st = geo[:, k:] @ self._ring_dphi.T if k else np.zeros((geo.shape[0], nr))
+        rot = (np.cos(sl), np.sin(sl), np.cos(st), np.sin(st))  # per geometry (G, R)
+
+        def to_ring(vec, g):
+            c1, s1, c2, s2 = (r[g] for r in rot)
+            # undo the lateral, then the longitudinal rotation (crossflow_geometry)
+            x = vec[..., 0] * c2 + vec[..., 1] * s2
+            y = vec[..., 1] * c2 - vec[..., 0] * s2
+            z = vec[..., 2]
+            return np.stack([x * c1 + z * s1, y, z * c1 - x * s1], axis=-1)
+
+        # per unique state, then per row (most rows of a step history share a state)
+        g = to_ring(np.broadcast_to(b.direction_u[:, None, :], (b.direction_u.shape[0], nr, 3)),
+                    b.geom_u)[b.inv]  # fmt: skip
+        if not rates:
+            return g
+        g = g * (b.mach * b.a_inf)[:, None, None]
+        rr = np.stack([cols.get(c, np.zeros(n)) for c in ("p", "q", "r")], axis=1)
+        ed = self._modal(cols, n, "long", rate=True)
+        el = self._modal(cols, n, "lat", rate=True)
+        if not np.any(rr[:, 1:] != 0.0) and ed is None and el is None:
+            return g  # roll about the axis moves no ring axis
+        om = rr * np.array([-1.0, 1.0, -1.0])  # dissertation frame -> vehicle axes
+        arm = self._ring_x - m.x_cg_  # axis point relative to the c.g. (x only)
+        vel = np.zeros((n, nr, 3))
+        vel[..., 1] = om[:, 2:3] * arm[None, :]
+        vel[..., 2] = -om[:, 1:2] * arm[None, :]
+        if ed is not None:
+            vel[..., 2] += ed @ self._ring_phi.T
+        if el is not None:
+            vel[..., 1] += el @ self._ring_phi.T
+        return g - to_ring(vel, b.geom_u[b.inv])
 
     def _lagged_crossflow(self, cols, n, dt, b: _Batch, p_pre, p, gamma):
         """Viscous crossflow at the lagged ring states (:class:`CrossflowLag`) where they lag.
@@ -966,14 +975,15 @@ class UnsteadyLoads:
         return p
 
     def apparent_mass_pressure(self, cols, n, dt, b: _Batch):
-        """Apparent-mass pressure increments (Pa) of the body panels (n, n_body) or None.
+        """Apparent-mass pressure increments (Pa) of the body panels: ``(rows, dp)`` or None.
 
         The ``d/dt`` part of slender-body theory, ``f = rho S dv_c/dt`` per ring
         (:mod:`fsji_cases.vehicle.slender`, with its acoustic relief ``tau = r/a_inf``),
         ``v_c`` the crossflow velocity of the fluid relative to the ring axis
         (:meth:`_ring_states`), put on the ring as ``dp_j = -F . n_j / sum A n_z^2``
         (the cosine distribution of slender-body theory, ``-rho r cos(phi) dv_c/dt`` on
-        a circle). None when ``v_c`` is constant.
+        a circle). ``dp`` (len(rows), n_body) on the rows that carry a load; None when
+        ``v_c`` is constant.
         """
         m = self.model
         vc = self._ring_states(cols, n, b, rates=True)[..., 1:]  # (n, R, 2): y, z
@@ -981,12 +991,14 @@ class UnsteadyLoads:
             return None
         tau = np.maximum(self._ring_r, 1e-9) / float(b.a_inf[0])
         rel = relieved_rate(vc, tau[:, None], dt)
-        rho = b.p_inf / (R_AIR * b.T_inf)
-        force = rel * (rho[:, None] * (self._ring_volume / tau)[None, :])[..., None]
+        # rows with a load (a relieved step leaves round-off behind: not a load)
+        rows = np.flatnonzero(np.any(np.abs(rel) > 1e-13 * np.abs(rel).max(), axis=(1, 2)))
+        rho = b.p_inf[rows] / (R_AIR * b.T_inf[rows])
+        force = rel[rows] * (rho[:, None] * (self._ring_volume / tau)[None, :])[..., None]
         n0 = m._xf_n0
         dp = -(force[..., 0:1] * n0[None, ..., 1] + force[..., 1:2] * n0[None, ..., 2])
         dp = dp / self._ring_den[None, :, None]
-        return dp.reshape(n, -1)
+        return rows, dp.reshape(rows.size, -1)
 
     def _integrate(self, b: _Batch, p, cols, gamma):
         m = self.model
