@@ -288,9 +288,11 @@ class UnsteadyLoads:
         with ``memory`` when the body has impact-theory rate terms (``incidence`` other
         than ``"local-inclination"``, whose piston theory and kernel carry the acoustic
         start already; True is an error there).
-    crossflow_lag : CrossflowLag, None or False, default CrossflowLag() with ``memory``
+    crossflow_lag : CrossflowLag, None or False, optional
         Convective lag of the viscous crossflow (module docstring); None / False:
-        quasi-steady crossflow.
+        quasi-steady crossflow. Default: ``CrossflowLag()`` with ``memory`` for the
+        body incidence treatments with impact-theory rates, None with
+        ``"local-inclination"`` (whose behaviour is kept; pass one to lag it there).
 
     Notes
     -----
@@ -363,7 +365,8 @@ class UnsteadyLoads:
             )
         self.apparent_mass = bool(apparent_mass)
         if isinstance(crossflow_lag, str) and crossflow_lag == "default":
-            crossflow_lag = CrossflowLag() if self.memory else None
+            # the local-inclination path (the 2-D model's treatment) keeps its behaviour
+            crossflow_lag = CrossflowLag() if self.memory and body_rates else None
         elif crossflow_lag is False:
             crossflow_lag = None
         if crossflow_lag is not None:

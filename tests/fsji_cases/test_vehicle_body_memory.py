@@ -275,6 +275,8 @@ def test_switches_and_errors():
     assert UnsteadyLoads(m, memory=False).crossflow_lag is None
     li = AeroModel3D(Vehicle.baseline(), n_x=30, n_phi=12, incidence="local-inclination")
     assert not UnsteadyLoads(li).apparent_mass
+    assert UnsteadyLoads(li).crossflow_lag is None  # the local-inclination path is kept
+    assert UnsteadyLoads(li, crossflow_lag=CrossflowLag()).crossflow_lag is not None
     with pytest.raises(ValueError, match="apparent_mass"):
         UnsteadyLoads(li, apparent_mass=True)
     with pytest.raises(ValueError, match="crossflow_lag"):
