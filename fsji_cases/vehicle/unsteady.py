@@ -92,18 +92,38 @@ slender-body linear form), and their unsteady terms linearize that same incremen
   ``dCp = 2 Cp_max sin(delta_0) w/V`` over the profile ``r(x)`` (the slender-body
   option: ``-0.0421`` vs ``-0.0420`` with ``4 sin(delta_0)``); piston theory on the
   same panels gives ``-0.110``.
-* memory: none on the body panels (:meth:`UnsteadyLoads.kernel` is zero there). The
-  2-D chordwise kernel (relief by the axial arrival ``x/(U - a)``, 5 ms for this
-  body) describes a plate's chordwise wave system, not the crossflow of a body of
-  revolution, whose circumferential relief takes ``~r/a`` (0.2 ms here, two steps of
-  the studies' 1e-4 s). Impact theory has no time scale of its own: its pressure at
-  ``t = 0+`` and at ``t -> infinity`` is the same Newtonian value, so a lag between
-  the two ends is identically zero. A step in incidence therefore reaches the steady
-  state at ``t = 0+`` on a finless body; the fins keep their 2-D indicial response
-  (finned vehicle, 10 deg step at Mach 3: C_L 0.086 at 0+, peak 0.099, steady 0.075).
-  Not represented: the acoustic (piston) pressure spike of an impulsive motion,
-  which relieves within ``~r/a``, and any lag of the leeward separated flow (the
-  viscous crossflow is quasi-steady).
+* indicial memory: none on the body panels (:meth:`UnsteadyLoads.kernel` is zero
+  there). The 2-D chordwise kernel (relief by the axial arrival ``x/(U - a)``, 5 ms for
+  this body) describes a plate's chordwise wave system, not the crossflow of a body of
+  revolution, whose circumferential relief takes ``~r/a`` (0.2 ms here). Impact theory
+  has no time scale of its own: its pressure at ``t = 0+`` and at ``t -> infinity`` is
+  the same Newtonian value, so a lag between the two ends is identically zero. The fins
+  keep their 2-D indicial response (finned vehicle, 10 deg step at Mach 3: C_L 0.086 at
+  0+, peak 0.099, steady 0.075, without the two terms below).
+* apparent mass (``apparent_mass``, on by default with ``memory``): the ``d/dt`` part
+  of slender-body theory, ``dN/dx = -(d/dt + U d/dx)[rho S(x) w(x, t)]`` (Munk 1924;
+  Bryson 1954; Nielsen, *Missile Aerodynamics*, Ch. 5; Ashley & Landahl, Ch. 6), the
+  unsteady term impact theory lacks: ``f = rho S dv_c/dt`` per unit length of ring,
+  ``v_c`` the crossflow velocity of the fluid relative to the ring axis (incidence,
+  sideslip and elastic slope of the ring, the body rates about the c.g., the modal
+  velocity), with the acoustic relief of :mod:`fsji_cases.vehicle.slender` (one pole,
+  ``tau = r/a_inf``: the piston force ``pi r rho a dv_c`` at ``t = 0+`` of an impulsive
+  change, the apparent-mass impulse ``rho S dv_c`` in total), put on the ring's panels
+  with the cosine distribution of slender-body theory
+  (:meth:`UnsteadyLoads.apparent_mass_pressure`), so the forces, moments and
+  generalized forces see it. It gives ``C_N_alpha_dot``, ``C_m_alpha_dot``, the added
+  pitch inertia and the modal added mass of slender-body theory (tests: within 1-2 % of
+  the closed forms of the profile on 60 x 16 panels); the ``U d/dx`` part stays that of
+  the incidence treatment (impact theory for the rates).
+* convective lag of the separated crossflow (``crossflow_lag``, on by default with
+  ``memory``): the viscous crossflow of each ring is evaluated at its crossflow state of
+  ``(x - x_s)/U`` ago (Ericsson & Reding's convective time lag,
+  :class:`~fsji_cases.vehicle.crossflow.CrossflowLag`); the inviscid Newtonian crossflow
+  stays instantaneous.
+
+Not represented: the fluid's acoustic response of the panels beyond the one-pole relief,
+and the leeward vortex dynamics themselves (the lag only delays the quasi-steady
+crossflow).
 
 Transient jet interaction: :class:`~fsji_cases.jet_interaction.TransientJI`
 (module :mod:`fsji_cases.jet_interaction._transient` lists its constants).
@@ -147,6 +167,8 @@ from fsji_cases.vehicle.aero3d import (
     flow_direction,
 )
 from fsji_cases.vehicle.atmosphere import atmosphere
+from fsji_cases.vehicle.crossflow import CrossflowLag
+from fsji_cases.vehicle.slender import relieved_rate
 
 __all__ = [
     "DEFAULT_INDICIAL_STATE",
@@ -261,12 +283,24 @@ class UnsteadyLoads:
         about it (module docstring). Both coincide for small steps and in both
         limits.
 
+    apparent_mass : bool, optional
+        The slender-body apparent mass of the body (module docstring). Default: on
+        with ``memory`` when the body has impact-theory rate terms (``incidence`` other
+        than ``"local-inclination"``, whose piston theory and kernel carry the acoustic
+        start already; True is an error there).
+    crossflow_lag : CrossflowLag, None or False, optional
+        Convective lag of the viscous crossflow (module docstring); None / False:
+        quasi-steady crossflow. Default: ``CrossflowLag()`` with ``memory`` for the
+        body incidence treatments with impact-theory rates, None with
+        ``"local-inclination"`` (whose behaviour is kept; pass one to lag it there).
+
     Notes
     -----
     The body panels of a model with ``incidence`` other than ``"local-inclination"``
     (the default ``AeroModel3D``) take their rate terms from unsteady Newtonian (or
-    slender-body) theory and carry no indicial memory (module docstring); the fins
-    keep local piston theory and the 2-D kernel.
+    slender-body) theory and carry no indicial memory (module docstring); their
+    unsteady terms are the apparent mass and the crossflow lag. The fins keep local
+    piston theory and the 2-D kernel.
 
     Examples
     --------
@@ -290,6 +324,8 @@ class UnsteadyLoads:
         jet_transient="default",
         min_local_mach=None,
         indicial_state=DEFAULT_INDICIAL_STATE,
+        apparent_mass=None,
+        crossflow_lag="default",
     ):
         if not isinstance(model, AeroModel3D):
             raise ValueError(f"`model` must be an AeroModel3D; got {type(model).__name__}.")
@@ -317,6 +353,42 @@ class UnsteadyLoads:
         self.indicial_state = indicial_state
         mesh = model.mesh_
         self._x = np.maximum(np.asarray(mesh.x, float), 1e-6)
+        body_rates = model.incidence != "local-inclination"
+        if apparent_mass is None:
+            apparent_mass = self.memory and body_rates
+        elif apparent_mass and not body_rates:
+            raise ValueError(
+                "`apparent_mass=True` needs a body incidence treatment with impact-theory "
+                "rate terms (`incidence` 'newtonian-increment' or 'slender-body'); with "
+                "'local-inclination' the body panels carry local piston theory and the "
+                "indicial kernel, whose t = 0+ response is the acoustic part already."
+            )
+        self.apparent_mass = bool(apparent_mass)
+        if isinstance(crossflow_lag, str) and crossflow_lag == "default":
+            # the local-inclination path (the 2-D model's treatment) keeps its behaviour
+            crossflow_lag = CrossflowLag() if self.memory and body_rates else None
+        elif crossflow_lag is False:
+            crossflow_lag = None
+        if crossflow_lag is not None:
+            if not isinstance(crossflow_lag, CrossflowLag):
+                raise ValueError(
+                    "`crossflow_lag` must be a CrossflowLag, None or False; "
+                    f"got {type(crossflow_lag).__name__}."
+                )
+            crossflow_lag.validate()
+        self.crossflow_lag = crossflow_lag
+        # body rings: stations, mid radii, apparent mass per ring and load distribution
+        first = model._ring_first
+        cen = mesh.centroids[first]
+        self._ring_x = np.asarray(mesh.x[first], float)
+        self._ring_r = np.hypot(cen[:, 1], cen[:, 2])
+        n0 = model._xf_n0
+        area = model._xf_area
+        planform = np.sum(area * model._xf_nr, axis=-1) / math.pi  # D dx per ring
+        self._ring_volume = 0.5 * math.pi * self._ring_r * planform  # S dx = pi r^2 dx
+        self._ring_den = np.sum(area * n0[..., 2] ** 2, axis=-1)  # sum A n_z^2 = sum A n_y^2
+        self._ring_dphi = model.dphi_panels_[first]
+        self._ring_phi = model.phi_panels_[first]
 
     # -- inputs ------------------------------------------------------------------
     def _parse(self, inputs, dt):
@@ -343,6 +415,7 @@ class UnsteadyLoads:
             if c not in cols:
                 raise ValueError(f"`inputs` must have a `{c}` column; got {sorted(cols)}.")
         known = {"time", "altitude", "mach", "alpha", "beta", "tip_long", "tip_lat", "p", "q", "r"}
+        known |= {"tip_long_dot", "tip_lat_dot"}
         known |= set(JET_NAMES)
         k = self.model.n_modes_
         for pre in ("eta_", "eta_lat_", "eta_dot_", "eta_lat_dot_"):
@@ -381,9 +454,13 @@ class UnsteadyLoads:
         keys = [f"{pre}{i}" for i in range(k)]
         present = [kk in cols for kk in keys]
         tip = "tip_long" if plane == "long" else "tip_lat"
+        if rate:
+            tip += "_dot"
         if any(present):
+            if tip in cols and np.any(cols[tip] != 0.0):
+                raise ValueError(f"Give `{tip}` or `{pre}<i>`, not both.")
             return np.stack([cols.get(kk, np.zeros(n)) for kk in keys], axis=1)
-        if not rate and tip in cols and np.any(cols[tip] != 0.0):
+        if tip in cols and np.any(cols[tip] != 0.0):
             if not k:
                 raise ValueError(f"`{tip}` given but the model has no `modes`.")
             unit = self.model.modes.eta_for_tip_deflection(1.0, self.model.vehicle.length)
@@ -732,7 +809,18 @@ class UnsteadyLoads:
                 p[rows] = self._rates(p[rows], a_l[rows], b, rows, w[rows], gamma)
         if m.crossflow_ is not None:
             need = any(j in cols and np.any(cols[j] != 0.0) for j in JET_NAMES)
+            p_pre = p
             p, p_u = self._crossflow(b, p, p_u, first, gamma, need)
+            if self.crossflow_lag is not None and n > 1:
+                p = self._lagged_crossflow(cols, n, dt, b, p_pre, p, gamma)
+        if self.apparent_mass and n > 1:
+            am = self.apparent_mass_pressure(cols, n, dt, b)
+            if am is not None:
+                rows, dp = am
+                nb = m._n_body
+                p = p.copy()
+                floor = P_FLOOR * b.p_inf[rows, None]
+                p[rows, :nb] = np.maximum(p[rows, :nb] + dp, floor)
         incs = self._jet_increments(cols, n, dt, b, p_u, gamma)
         if incs:
             p = combine_increments(p, incs)
@@ -809,6 +897,111 @@ class UnsteadyLoads:
             )
             p[rows, :nb] = m._crossflow_bounds(p[rows, :nb], dp, b.mach[rows], b.p_inf[rows], gamma)
         return p, p_u
+
+    # -- body of revolution: ring crossflow, its lag, apparent mass ------------------------
+    def _ring_states(self, cols, n, b: _Batch, rates):
+        """Relative flow at each body ring, in the ring's frame (n, R, 3).
+
+        ``rates=False``: the unit free-stream direction (``(cos sigma, sin sigma e_c)``
+        of the ring, as :meth:`AeroModel3D.crossflow_geometry`); ``rates=True``: the
+        velocity (m/s) of the fluid relative to the ring axis, ``U V - v_axis`` with the
+        axis velocity from the body rates (about the c.g.) and the modal velocities.
+        """
+        m = self.model
+        nr = self._ring_x.shape[0]
+        k = m.n_modes_
+        geo = b.geo_modal
+        sl = geo[:, :k] @ self._ring_dphi.T if k else np.zeros((geo.shape[0], nr))
+        st = geo[:, k:] @ self._ring_dphi.T if k else np.zeros((geo.shape[0], nr))
+        rot = (np.cos(sl), np.sin(sl), np.cos(st), np.sin(st))  # per geometry (G, R)
+
+        def to_ring(vec, g):
+            c1, s1, c2, s2 = (r[g] for r in rot)
+            # undo the lateral, then the longitudinal rotation (crossflow_geometry)
+            x = vec[..., 0] * c2 + vec[..., 1] * s2
+            y = vec[..., 1] * c2 - vec[..., 0] * s2
+            z = vec[..., 2]
+            return np.stack([x * c1 + z * s1, y, z * c1 - x * s1], axis=-1)
+
+        # per unique state, then per row (most rows of a step history share a state)
+        g = to_ring(np.broadcast_to(b.direction_u[:, None, :], (b.direction_u.shape[0], nr, 3)),
+                    b.geom_u)[b.inv]  # fmt: skip
+        if not rates:
+            return g
+        g = g * (b.mach * b.a_inf)[:, None, None]
+        rr = np.stack([cols.get(c, np.zeros(n)) for c in ("p", "q", "r")], axis=1)
+        ed = self._modal(cols, n, "long", rate=True)
+        el = self._modal(cols, n, "lat", rate=True)
+        if not np.any(rr[:, 1:] != 0.0) and ed is None and el is None:
+            return g  # roll about the axis moves no ring axis
+        om = rr * np.array([-1.0, 1.0, -1.0])  # dissertation frame -> vehicle axes
+        arm = self._ring_x - m.x_cg_  # axis point relative to the c.g. (x only)
+        vel = np.zeros((n, nr, 3))
+        vel[..., 1] = om[:, 2:3] * arm[None, :]
+        vel[..., 2] = -om[:, 1:2] * arm[None, :]
+        if ed is not None:
+            vel[..., 2] += ed @ self._ring_phi.T
+        if el is not None:
+            vel[..., 1] += el @ self._ring_phi.T
+        return g - to_ring(vel, b.geom_u[b.inv])
+
+    def _lagged_crossflow(self, cols, n, dt, b: _Batch, p_pre, p, gamma):
+        """Viscous crossflow at the lagged ring states (:class:`CrossflowLag`) where they lag.
+
+        ``p_pre`` are the pressures before the crossflow, ``p`` with the quasi-steady one;
+        rows whose lagged state equals their own keep ``p``.
+        """
+        m = self.model
+        g = self._ring_states(cols, n, b, rates=False)
+        if not np.any(g != g[:1]):
+            return p
+        u0 = float(b.mach[0] * b.a_inf[0])
+        gl = self.crossflow_lag.apply(g, self._ring_x, u0, dt)
+        rows = np.flatnonzero(np.any(np.abs(gl - g) > 1e-15, axis=(1, 2)))
+        if not rows.size:
+            return p
+        gr = gl[rows]
+        sn = np.hypot(gr[..., 1], gr[..., 2])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ey = np.where(sn > 1e-300, gr[..., 1] / sn, 0.0)
+            ez = np.where(sn > 1e-300, gr[..., 2] / sn, 0.0)
+        n0 = m._xf_n0
+        ndot = ey[..., None] * n0[None, ..., 1] + ez[..., None] * n0[None, ..., 2]
+        cs = gr[..., 0] / np.maximum(np.hypot(gr[..., 0], sn), 1e-300)
+        sn = sn / np.maximum(np.hypot(gr[..., 0], sn), 1e-300)
+        nb = m._n_body
+        geo = (ndot, m._xf_area, sn, m._xf_nr, cs)
+        mach, p_inf = b.mach[rows], b.p_inf[rows]
+        dp = m.crossflow_increment(geo, p_pre[rows, :nb], mach, p_inf, gamma)
+        p = p.copy()
+        p[rows, :nb] = m._crossflow_bounds(p_pre[rows, :nb], dp, mach, p_inf, gamma)
+        return p
+
+    def apparent_mass_pressure(self, cols, n, dt, b: _Batch):
+        """Apparent-mass pressure increments (Pa) of the body panels: ``(rows, dp)`` or None.
+
+        The ``d/dt`` part of slender-body theory, ``f = rho S dv_c/dt`` per ring
+        (:mod:`fsji_cases.vehicle.slender`, with its acoustic relief ``tau = r/a_inf``),
+        ``v_c`` the crossflow velocity of the fluid relative to the ring axis
+        (:meth:`_ring_states`), put on the ring as ``dp_j = -F . n_j / sum A n_z^2``
+        (the cosine distribution of slender-body theory, ``-rho r cos(phi) dv_c/dt`` on
+        a circle). ``dp`` (len(rows), n_body) on the rows that carry a load; None when
+        ``v_c`` is constant.
+        """
+        m = self.model
+        vc = self._ring_states(cols, n, b, rates=True)[..., 1:]  # (n, R, 2): y, z
+        if not np.any(vc != vc[:1]):
+            return None
+        tau = np.maximum(self._ring_r, 1e-9) / float(b.a_inf[0])
+        rel = relieved_rate(vc, tau[:, None], dt)
+        # rows with a load (a relieved step leaves round-off behind: not a load)
+        rows = np.flatnonzero(np.any(np.abs(rel) > 1e-13 * np.abs(rel).max(), axis=(1, 2)))
+        rho = b.p_inf[rows] / (R_AIR * b.T_inf[rows])
+        force = rel[rows] * (rho[:, None] * (self._ring_volume / tau)[None, :])[..., None]
+        n0 = m._xf_n0
+        dp = -(force[..., 0:1] * n0[None, ..., 1] + force[..., 1:2] * n0[None, ..., 2])
+        dp = dp / self._ring_den[None, :, None]
+        return rows, dp.reshape(rows.size, -1)
 
     def _integrate(self, b: _Batch, p, cols, gamma):
         m = self.model
