@@ -122,6 +122,29 @@ def test_exact_path_holds_one_square_array():
     assert square < peak < 1.3 * square
 
 
+def test_large_factorizations_run_with_one_blas_thread(monkeypatch):
+    # OpenBLAS's threaded dpotrf crashes the process on large matrices: above
+    # POTRF_THREADED_MAX rows the factorization runs with one thread
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    seen = []
+    potrf = S.lapack.dpotrf
+
+    def recording(R, **kw):
+        blas = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+        seen.append((R.shape[0], max(blas)))
+        return potrf(R, **kw)
+
+    monkeypatch.setattr(S.lapack, "dpotrf", recording)
+    monkeypatch.setattr(S, "POTRF_THREADED_MAX", 150)
+    X = _design(300, 3, seed=3)
+    with threadpool_limits(limits=2, user_api="blas"):
+        LocalKriging(n_fit=100, n_starts=1).fit(X, _smooth(X))
+    big = [t for n, t in seen if n > 150]
+    assert big and all(t == 1 for t in big)
+    assert [n for n, _ in seen if n > 150] == [300]
+
+
 def test_bad_inputs_raise_clear_errors():
     X = _design(30, 2)
     y = _smooth(X)
