@@ -355,6 +355,29 @@ def _matern_derivative_rows(Xn, theta, rows):
     return -(5.0 / 6.0) * (1.0 + _SQRT5 * h) * np.exp(-_SQRT5 * h)
 
 
+# Largest matrix factorized with a multi-threaded BLAS. OpenBLAS's threaded Cholesky
+# (dpotrf -> dsyrk_thread) crashes the interpreter on large matrices (OpenBLAS issues
+# 352, 2562, 2821; measured on this project's machine with OpenBLAS 0.3.31 and 2
+# threads: a segmentation fault at n = 16,000, none at 12,000), so larger ones are
+# factorized with one thread (about 65 s of CPU at n = 20,000).
+POTRF_THREADED_MAX = 8192
+
+
+def potrf_lower(R: np.ndarray):
+    """In-place lower Cholesky factor ``(L, info)`` of the Fortran-ordered ``R``.
+
+    LAPACK's ``dpotrf`` (upper triangle zeroed); above ``POTRF_THREADED_MAX``
+    rows it runs with one BLAS thread, because OpenBLAS's threaded ``dpotrf`` can
+    crash the process on large matrices.
+    """
+    if R.shape[0] <= POTRF_THREADED_MAX:
+        return lapack.dpotrf(R, lower=1, clean=1, overwrite_a=1)
+    from threadpoolctl import threadpool_limits  # a dependency of scikit-learn
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return lapack.dpotrf(R, lower=1, clean=1, overwrite_a=1)
+
+
 def cholesky(Psi: np.ndarray, nugget):
     """Lower Cholesky factor of ``Psi + diag(nugget)`` or ``None`` if not positive definite.
 
@@ -364,7 +387,7 @@ def cholesky(Psi: np.ndarray, nugget):
     """
     R = np.array(Psi.T, order="F")
     R.flat[:: R.shape[0] + 1] += nugget
-    c, info = lapack.dpotrf(R, lower=1, clean=1, overwrite_a=1)
+    c, info = potrf_lower(R)
     if info != 0 or not np.all(np.isfinite(np.diag(c))):
         return None
     return c

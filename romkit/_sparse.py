@@ -46,7 +46,6 @@ import warnings
 import numpy as np
 from scipy import linalg
 from scipy.cluster.vq import kmeans2
-from scipy.linalg import lapack
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator, RegressorMixin
@@ -68,12 +67,6 @@ EXPECTED_FAILED_CHECKS: dict[str, str] = dict(_KRIGING_FAILED_CHECKS)
 _BLOCK = 2048
 #: entries of one block of the cross-correlation matrix (bounds its memory: 128 MiB)
 _BLOCK_ENTRIES = 2**24
-# Largest matrix factorized with a multi-threaded BLAS. OpenBLAS's threaded Cholesky
-# (dpotrf -> dsyrk_thread) crashes the interpreter on large matrices (OpenBLAS issues
-# 352, 2562, 2821; measured on this project's machine with OpenBLAS 0.3.31 and 2
-# threads: a segmentation fault at n = 16,000, fine at 12,000), so larger ones are
-# factorized with one thread (about 70 s of CPU at n = 20,000).
-POTRF_THREADED_MAX = 8192
 
 
 class LocalKriging(RegressorMixin, BaseEstimator):
@@ -366,7 +359,7 @@ class LocalKriging(RegressorMixin, BaseEstimator):
             )
         R = Psi.T
         R.flat[:: R.shape[0] + 1] += nugget
-        L, info = _potrf(R)
+        L, info = _gp.potrf_lower(R)
         if info != 0 or not np.all(np.isfinite(np.diag(L))):
             return None
         return L
@@ -449,17 +442,3 @@ class LocalKriging(RegressorMixin, BaseEstimator):
             return mean[:, 0] if single else mean
         std = np.sqrt(np.maximum(mse, 0.0))[:, None] * np.sqrt(km._sigma2n) * km._y_std
         return (mean[:, 0], std[:, 0]) if single else (mean, std)
-
-
-def _potrf(R):
-    """In-place lower Cholesky factor ``(L, info)`` of the Fortran-ordered ``R``.
-
-    Above ``POTRF_THREADED_MAX`` rows the factorization runs with one BLAS thread:
-    OpenBLAS's threaded ``dpotrf`` can crash the process on large matrices.
-    """
-    if R.shape[0] <= POTRF_THREADED_MAX:
-        return lapack.dpotrf(R, lower=1, clean=1, overwrite_a=1)
-    from threadpoolctl import threadpool_limits  # a dependency of scikit-learn
-
-    with threadpool_limits(limits=1, user_api="blas"):
-        return lapack.dpotrf(R, lower=1, clean=1, overwrite_a=1)

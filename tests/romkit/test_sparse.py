@@ -128,21 +128,25 @@ def test_large_factorizations_run_with_one_blas_thread(monkeypatch):
     from threadpoolctl import threadpool_info, threadpool_limits
 
     seen = []
-    potrf = S.lapack.dpotrf
+    potrf = S._gp.lapack.dpotrf
 
     def recording(R, **kw):
         blas = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
         seen.append((R.shape[0], max(blas)))
         return potrf(R, **kw)
 
-    monkeypatch.setattr(S.lapack, "dpotrf", recording)
-    monkeypatch.setattr(S, "POTRF_THREADED_MAX", 150)
+    monkeypatch.setattr(S._gp.lapack, "dpotrf", recording)
+    monkeypatch.setattr(S._gp, "POTRF_THREADED_MAX", 150)
     X = _design(300, 3, seed=3)
     with threadpool_limits(limits=2, user_api="blas"):
         LocalKriging(n_fit=100, n_starts=1).fit(X, _smooth(X))
+        assert [n for n, _ in seen if n > 150] == [300]
+        # the exact Kriging path (romkit._gp.cholesky) goes through the same guard
+        C = np.exp(-((X[:, None] - X[None]) ** 2).sum(-1))
+        L = S._gp.cholesky(C, 1e-8)
+    np.testing.assert_allclose(L @ L.T, C + 1e-8 * np.eye(300), rtol=0, atol=1e-12)
     big = [t for n, t in seen if n > 150]
-    assert big and all(t == 1 for t in big)
-    assert [n for n, _ in seen if n > 150] == [300]
+    assert len(big) == 2 and all(t == 1 for t in big)
 
 
 def test_bad_inputs_raise_clear_errors():
