@@ -133,23 +133,11 @@ def test_cone_options_keep_the_slender_body_slope_band(incidence):
 def test_rigid_rotation_and_unsteady_path(incidence):
     """A rigid nose-up 'mode' theta equals flight at alpha + theta, and UnsteadyLoads without
     memory at a constant state equals the steady loads (the vectorized path of the option)."""
-    from fsji_cases.vehicle.structure import Modes
+    from _vehicle_modes import rigid_rotation_mode
 
     v = Vehicle.baseline()
     c, th = 0.1, 0.05
-    x = np.linspace(0.0, 3.0, 41)
-    modes = Modes(
-        freqs_hz=np.array([10.0]),
-        x_nodes=x,
-        shapes=(-c * (x - 1.5))[:, None],
-        slopes=np.full((x.size, 1), -c),
-        damping_ratio=np.array([0.0]),
-        config=1,
-        sigma=0.0,
-        stiffness_percent=100.0,
-        ei_max=1.0,
-        mass_per_length=85 / 3,
-    )
+    modes = rigid_rotation_mode(c)
     m = AeroModel3D(v, modes, n_x=40, n_phi=12, incidence=incidence)
     alpha = math.radians(6.0)
     de = m.loads(3.0, P, T, alpha, eta=[th / c])
