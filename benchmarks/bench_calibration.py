@@ -147,12 +147,36 @@ ROMKIT = {
     "cv": {"std_calibration": "cv"},
     "reml": {"likelihood": "reml"},
     "reml_cv": {"likelihood": "reml", "std_calibration": "cv"},
+    "sel": {"likelihood": "loo"},
+    "sel_cv": {"likelihood": "loo", "std_calibration": "cv"},
 }
+#: coverage levels of the table and their Gaussian quantiles
+LEVELS = {"50": 0.5, "90": 0.9, "95": 0.95}
 
 
-def run(seeds: int, use_smt: bool) -> pd.DataFrame:
+def conformal_scales(z, n):
+    """Per-level scales of the studentized (split-free) conformal rule from held-out z-scores.
+
+    For the central ``1 - a`` interval: the ``ceil((1 - a)(n + 1))``-th smallest ``|z_i|``
+    (the largest when that rank exceeds ``n``) over the Gaussian quantile ``z_{1 - a/2}``,
+    i.e. one scale per level instead of one for all (Barber et al. 2021, jackknife+ with
+    the errors studentized by the predictive std).
+    """
+    from scipy.stats import norm
+
+    a = np.sort(np.abs(np.asarray(z, dtype=float)))
+    out = {}
+    for lv, level in LEVELS.items():
+        k = min(int(np.ceil(level * (n + 1))), n)
+        out[lv] = a[k - 1] / norm.ppf(0.5 + level / 2)
+    return out
+
+
+def run(seeds: int, use_smt: bool, functions=None) -> pd.DataFrame:
     rows = []
     for name, (f, d) in FUNCTIONS.items():
+        if functions and name not in functions:
+            continue
         Xt = np.random.default_rng(123).uniform(size=(2000, d))
         yt = f(Xt)
         for per in POINTS_PER_INPUT:
@@ -179,6 +203,18 @@ def run(seeds: int, use_smt: bool) -> pd.DataFrame:
                                 row[f"cv_rms_test_{lv}"] = cov[f"coverage_{lv}"]
                             row["cv_rms_rmse"] = row["cv_rmse"]
                             row["cv_rms_fit_s"] = row["cv_fit_s"]
+                        if label in ("cv", "loo", "sel_cv"):
+                            # per-level conformal scales from the same held-out z-scores
+                            mean, std = k.predict(Xt, return_std=True)
+                            plain = std / k.std_scale_
+                            conf = conformal_scales(k.calibration_z_, n)
+                            for lv, level in LEVELS.items():
+                                cov = interval_coverage(yt, mean, plain * conf[lv], levels=(level,))
+                                row[f"{label}_conf_test_{lv}"] = cov[f"coverage_{lv}"]
+                            row[f"{label}_conf_rmse"] = row[f"{label}_rmse"]
+                            row[f"{label}_conf_fit_s"] = row[f"{label}_fit_s"]
+                        if label == "sel":
+                            row["sel_pick"] = k.likelihood_
                     for lik in ("auto", "ml"):  # the default (REML with an estimate) and ML
                         ke = Kriging(noise="estimate", likelihood=lik).fit(X, y)
                         row[f"estimate_{lik}_rmse_ratio"] = (
@@ -197,7 +233,8 @@ def run(seeds: int, use_smt: bool) -> pd.DataFrame:
                 print(
                     f"{name:13s} n={n:4d} seed {seed}: 95% coverage default "
                     f"{row['default_test_95']:.2f} cv {row['cv_test_95']:.2f} "
-                    f"reml {row['reml_test_95']:.2f} reml_cv {row['reml_cv_test_95']:.2f}"
+                    f"reml {row['reml_test_95']:.2f} reml_cv {row['reml_cv_test_95']:.2f} "
+                    f"sel_cv {row['sel_cv_test_95']:.2f} ({row['sel_pick']})"
                     + (
                         f" SMT KRG {row['smt_test_95']:.2f} GPX {row['gpx_test_95']:.2f}"
                         if use_smt
@@ -220,7 +257,11 @@ def markdown(df: pd.DataFrame, index: bool = True) -> str:
 
 
 def summarize(df: pd.DataFrame, use_smt: bool) -> None:
-    methods = list(ROMKIT) + ["cv_rms"] + (["smt", "gpx"] if use_smt else [])
+    methods = (
+        list(ROMKIT)
+        + ["cv_rms", "loo_conf", "cv_conf", "sel_cv_conf"]
+        + (["smt", "gpx"] if use_smt else [])
+    )
     cols = {f"{m}_test_95": m for m in methods}
     table = df.groupby(["function", "n"], sort=False)[list(cols)].median().rename(columns=cols)
     print("\nTest coverage of the 95 % interval (median over seeds), per function and n:")
@@ -246,6 +287,8 @@ def summarize(df: pd.DataFrame, use_smt: bool) -> None:
             for m in methods[1:]
         )
     )
+    picks = df["sel_pick"].value_counts().to_dict()
+    print(f"likelihood='loo' picked: {picks}")
     for lik in ("auto", "ml"):
         r = df[f"estimate_{lik}_rmse_ratio"]
         print(
@@ -322,6 +365,7 @@ def main():
     )
     ap.add_argument("--no-smt", action="store_true")
     ap.add_argument("--csv", help="write the per-case table here")
+    ap.add_argument("--functions", nargs="*", default=None, help="subset of the functions")
     ap.add_argument(
         "--noise-seeds",
         type=int,
@@ -334,7 +378,7 @@ def main():
             noise_seeds(args.noise_seeds)
         return
     with threadpool_limits(args.threads, user_api="blas"):
-        df = run(args.seeds, not args.no_smt)
+        df = run(args.seeds, not args.no_smt, args.functions)
     if args.csv:
         df.to_csv(args.csv, index=False)
     summarize(df, not args.no_smt)

@@ -53,7 +53,8 @@ def problems():
     import bench_mf_suite as mf
 
     for name in ("Park", "Borehole", "Hartmann-3"):
-        _, fe, bounds, _, _ = mf.PROBLEMS[name]
+        levels, bounds, _ = mf.PROBLEMS[name]
+        fe = levels[-1]
         out[name + " (f_e)"] = (fe, np.asarray(bounds, dtype=float))
     return out
 

@@ -63,7 +63,7 @@ _VARIANCE_RESOLUTION = 1.0
 #: ``std_calibration`` choices (see :class:`Kriging`)
 STD_CALIBRATIONS = ("loo", "cv")
 #: ``likelihood`` choices (see :class:`Kriging`)
-LIKELIHOODS = ("auto", "ml", "reml")
+LIKELIHOODS = ("auto", "ml", "reml", "loo")
 #: folds of ``std_calibration="cv"`` (fewer when there are fewer samples)
 CV_FOLDS = 10
 #: upper bound and start of the estimated noise-to-signal variance ratio (normalized data);
@@ -434,52 +434,33 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
 
         ladder = _gp.nugget_ladder(n, self.nugget)
         pooled = self.output_variance == "pooled"
-        runs = []
         Yv = Yn[:, varying]
         if not varying.any():  # nothing to optimize: theta0, else the middle of the bounds
             theta0 = np.sqrt(lo * hi) if theta0 is None else theta0
         noise = None
         if noise_model is not None and varying.any():
             noise = noise_model(y_std)
-        eta = None
         estimate = isinstance(self.noise, str) and self.noise == "estimate"
-        reml = self.likelihood == "reml" or (self.likelihood == "auto" and estimate)
+        if self.likelihood == "loo":
+            candidates = (False, True)
+        else:
+            candidates = (self.likelihood == "reml" or (self.likelihood == "auto" and estimate),)
+        args = (Xn, F, Yv, lo, hi, theta0, ladder, pooled, noise, varying)
+        self.loo_log_density_ = None
+        best, best_dens, dens = None, -np.inf, {}
         with _gp.blas_threads(n):
-            if self.optimize and varying.any():
-                theta, runs = _gp.maximize_likelihood(
-                    Xn,
-                    F,
-                    Yv,
-                    corr=self.corr,
-                    lo=lo,
-                    hi=hi,
-                    ladder=ladder,
-                    pooled=pooled,
-                    theta0=theta0,
-                    n_starts=self.n_starts,
-                    random_state=self.random_state,
-                    noise=noise,
-                    reml=reml,
-                )
-                if noise is not None:
-                    theta, eta = theta[:d], float(np.log(theta[d]))
-            else:
-                theta = theta0
-                if noise is not None:
-                    eta = _optimize_eta(theta, Xn, F, Yv, self.corr, ladder, pooled, noise, reml)
-            fit = _gp.fit_at(
-                theta,
-                Xn,
-                F,
-                Yv,
-                self.corr,
-                ladder,
-                pooled and varying.any(),
-                None,
-                noise,
-                eta,
-                reml,
-            )
+            for reml in candidates:
+                cand = self._optimize_fit(reml, *args)
+                if self.likelihood != "loo":
+                    best = (reml, cand)
+                    break
+                dens["reml" if reml else "ml"] = value = loo_log_density(cand[3])
+                if best is None or value > best_dens:
+                    best, best_dens = (reml, cand), value
+                del cand  # at most two candidates' factors alive at once
+        if self.likelihood == "loo":
+            self.loo_log_density_ = dens
+        reml, (theta, eta, runs, fit) = best
         if fit is not None and not varying.all():
             fit = _with_constant_columns(fit, varying)
         if fit is None:
@@ -538,11 +519,44 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
             self.noise_ = self._known_noise
         self._qii = None
         self.std_scale_ = 1.0 if single else np.ones(Y.shape[1])
+        self.calibration_z_ = None
         if self.std_calibration is not None:
             z = self._loo_standardized() if self.std_calibration == "loo" else self._cv_z(X, y)
+            self.calibration_z_ = z[:, 0].copy() if single else z
             scale = np.maximum(1.0, np.sqrt(np.mean(z**2, axis=0))) * student_t_factor(n)
             self.std_scale_ = float(scale[0]) if single else scale
         return self
+
+    def _optimize_fit(self, reml, Xn, F, Yv, lo, hi, theta0, ladder, pooled, noise, varying):
+        """Theta (optimized or given), noise parameter, runs and the GLS fit at theta."""
+        d = Xn.shape[1]
+        runs, eta = [], None
+        if self.optimize and varying.any():
+            theta, runs = _gp.maximize_likelihood(
+                Xn,
+                F,
+                Yv,
+                corr=self.corr,
+                lo=lo,
+                hi=hi,
+                ladder=ladder,
+                pooled=pooled,
+                theta0=theta0,
+                n_starts=self.n_starts,
+                random_state=self.random_state,
+                noise=noise,
+                reml=reml,
+            )
+            if noise is not None:
+                theta, eta = theta[:d], float(np.log(theta[d]))
+        else:
+            theta = theta0
+            if noise is not None:
+                eta = _optimize_eta(theta, Xn, F, Yv, self.corr, ladder, pooled, noise, reml)
+        fit = _gp.fit_at(
+            theta, Xn, F, Yv, self.corr, ladder, pooled and varying.any(), None, noise, eta, reml
+        )
+        return theta, eta, runs, fit
 
     def _cv_z(self, X, y):
         """Standardized errors of a K-fold cross-validation with theta (and noise) refitted."""
@@ -834,6 +848,32 @@ def student_t_factor(n: int) -> float:
     if n < 3:
         raise ValueError(f"the t factor needs at least 3 held-out errors; got {n}.")
     return math.sqrt(n / (n - 2.0))
+
+
+def loo_log_density(fit) -> float:
+    """Leave-one-out log predictive density of a GLS fit, its scale profiled out.
+
+    The cross-validation (pseudo-)likelihood of Sundararajan and Keerthi (2001)
+    from Dubrule's closed-form LOO (:func:`romkit._gp.loo_residuals`): with the
+    LOO errors ``e_i`` and ``Q_ii`` of one output, the predictive variance of
+    ``e_i`` is ``s / Q_ii``, and the scale ``s`` that maximizes
+    ``sum_i log N(e_i; 0, s / Q_ii)`` is ``mean_i(e_i^2 Q_ii)``, so that
+
+    ``l_LOO = 1/2 sum_i log Q_ii - n/2 log(2 pi mean_i(e_i^2 Q_ii)) - n/2``,
+
+    summed over outputs. It does not depend on the process variance, so it
+    ranks the maximum and the restricted likelihood's theta (whose ``sigma2``
+    differ by ``n / (n - p)``) on the correlation model alone. ``-inf`` for a
+    failed fit (``None``).
+    """
+    if fit is None:
+        return -np.inf
+    gamma = linalg.solve_triangular(fit.L, fit.resid, lower=True, trans="T", check_finite=False)
+    e, qii = _gp.loo_residuals(fit.L, fit.Q, gamma, return_q=True)
+    n = e.shape[0]
+    ms = np.mean(e**2 * qii[:, None], axis=0)
+    ms = np.maximum(ms, 1e-300)  # an output interpolated exactly by the trend
+    return float(np.sum(0.5 * np.sum(np.log(qii)) - 0.5 * n * np.log(2.0 * np.pi * ms) - 0.5 * n))
 
 
 def _check_calibration_size(how: str, n: int, p: int, poly: int) -> None:

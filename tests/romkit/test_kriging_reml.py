@@ -136,3 +136,96 @@ def test_reml_keeps_the_noise_estimate_with_a_quadratic_trend():
             est[lik].append(k.noise_)
     assert max(est["ml"]) < 0.05
     assert min(est["reml"]) > 0.3
+
+
+def _camel(X):
+    x, y = 6 * X[:, 0] - 3, 4 * X[:, 1] - 2
+    return (4 - 2.1 * x**2 + x**4 / 3) * x**2 + x * y + (-4 + 4 * y**2) * y**2
+
+
+def _loo_density_by_refits(X, y, theta, poly=0):
+    """LOO log predictive density, scale profiled, from n refits at a fixed theta."""
+    n = len(y)
+    e, q = np.empty(n), np.empty(n)
+    full = Kriging(poly=poly, theta0=theta, optimize=False).fit(X, y)
+    for i in range(n):
+        keep = np.arange(n) != i
+        # the refit keeps the full fit's normalization and theta: predict on normalized data
+        sub = Kriging(poly=poly, theta0=theta, optimize=False, normalize=False)
+        Xn = (X - full._x_mean) / full._x_std
+        yn = (y - full._y_mean[0]) / full._y_std[0]
+        sub.set_params(nugget=full.nugget_).fit(Xn[keep], yn[keep])
+        mean, std = sub.predict(Xn[i : i + 1], return_std=True)
+        e[i] = yn[i] - mean[0]
+        # variance of the LOO error over the process variance: 1 / Q_ii
+        q[i] = sub.sigma2_ / std[0] ** 2
+    s = np.mean(e**2 * q)
+    return 0.5 * np.sum(np.log(q)) - 0.5 * n * np.log(2 * np.pi * s) - 0.5 * n
+
+
+def test_loo_log_density_matches_refits():
+    # closed form (Dubrule's LOO inside Sundararajan-Keerthi's criterion) against n refits
+    from romkit._kriging import loo_log_density
+
+    X = qmc.LatinHypercube(d=2, seed=4).random(14)
+    y = _camel(X)
+    theta = np.array([0.8, 0.3])
+    for poly in (0, 1):
+        k = Kriging(poly=poly, theta0=theta, optimize=False).fit(X, y)
+        Xn = (X - k._x_mean) / k._x_std
+        F = _gp.trend_matrix(Xn, k._powers)
+        yn = ((y - k._y_mean[0]) / k._y_std[0])[:, None]
+        fit = _gp.fit_at(theta, Xn, F, yn, "gauss", [k.nugget_])
+        ref = _loo_density_by_refits(X, y, theta, poly)
+        assert loo_log_density(fit) == pytest.approx(ref, rel=1e-6, abs=1e-6)
+        # independent of the process variance: ML's and REML's sigma2 give the same value
+        fit_r = _gp.fit_at(theta, Xn, F, yn, "gauss", [k.nugget_], reml=True)
+        assert loo_log_density(fit_r) == pytest.approx(loo_log_density(fit), rel=1e-12)
+    assert loo_log_density(None) == -np.inf
+
+
+def test_likelihood_loo_keeps_the_optimum_with_the_higher_loo_density():
+    # six-hump camel, 40 points: the ML optimum predicts ~15x worse than REML's
+    # (benchmarks/bench_calibration.py); the LOO predictive density tells them apart
+    X = qmc.LatinHypercube(d=2, seed=0).random(40)
+    y = _camel(X)
+    Xt = np.random.default_rng(123).uniform(size=(2000, 2))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", _gp.ThetaBoundWarning)
+        fits = {lik: Kriging(likelihood=lik).fit(X, y) for lik in ("ml", "reml", "loo")}
+    rmse = {k: np.sqrt(np.mean((m.predict(Xt) - _camel(Xt)) ** 2)) for k, m in fits.items()}
+    sel = fits["loo"]
+    dens = sel.loo_log_density_
+    assert set(dens) == {"ml", "reml"} and dens["reml"] > dens["ml"]
+    assert sel.likelihood_ == "reml"
+    np.testing.assert_allclose(sel.theta_, fits["reml"].theta_, rtol=1e-12)
+    assert sel.log_likelihood_ == pytest.approx(fits["reml"].log_likelihood_, rel=1e-12)
+    assert rmse["loo"] < 0.2 * rmse["ml"]
+    # the other choices do not compute it
+    assert fits["ml"].loo_log_density_ is None
+
+
+def test_likelihood_loo_keeps_ml_when_its_loo_density_is_higher():
+    X = qmc.LatinHypercube(d=2, seed=1).random(12)
+    y = np.sin(5 * X[:, 0]) + X[:, 1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", _gp.ThetaBoundWarning)
+        sel = Kriging(likelihood="loo", poly=1).fit(X, y)
+        pick = max(sel.loo_log_density_, key=sel.loo_log_density_.get)
+        ref = Kriging(likelihood=pick, poly=1).fit(X, y)
+    assert sel.likelihood_ == pick
+    np.testing.assert_allclose(sel.predict(X + 0.01), ref.predict(X + 0.01), rtol=1e-12)
+
+
+def test_calibration_z_are_the_held_out_z_scores():
+    X = qmc.LatinHypercube(d=2, seed=2).random(16)
+    y = _camel(X)
+    plain = Kriging().fit(X, y)
+    assert plain.calibration_z_ is None
+    pred, std = plain.loo_predict(return_std=True)
+    k = Kriging(std_calibration="loo").fit(X, y)
+    np.testing.assert_allclose(k.calibration_z_, (y - pred) / std, rtol=1e-10)
+    kc = Kriging(std_calibration="cv").fit(X, np.column_stack([y, y**2]))
+    assert kc.calibration_z_.shape == (16, 2)
+    rms = np.sqrt(np.mean(kc.calibration_z_**2, axis=0))
+    np.testing.assert_allclose(kc.std_scale_, np.maximum(1.0, rms) * np.sqrt(16 / 14))
