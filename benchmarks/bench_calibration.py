@@ -4,7 +4,10 @@ Coverage of the central 50 / 90 / 95 % Gaussian intervals ``mean +- z std`` on 2
 uniform test points, for romkit ``Kriging()`` (default), ``Kriging(std_calibration="loo")``
 (closed-form leave-one-out scale), ``Kriging(std_calibration="cv")`` (10-fold refits rescale
 the std; ``cv_rms``: the same fit without its Student-t factor ``sqrt(n / (n - 2))``), the
-default and ``cv`` with ``likelihood="reml"``, SMT ``KRG()`` and SMT ``GPX()`` (their
+default and ``cv`` with ``likelihood="reml"`` and with ``likelihood="loo"`` (``sel``,
+``sel_cv``: the ML or REML optimum with the higher leave-one-out predictive density), the
+per-level conformal scales from the same held-out z-scores (``loo_conf``, ``cv_conf``,
+``sel_cv_conf``; :func:`conformal_scales`), SMT ``KRG()`` and SMT ``GPX()`` (their
 defaults: constant trend, squared-exponential correlation), side by side in one run
 on the same Latin-hypercube designs of 5, 10 and 20 points per input (scipy.stats.qmc,
 seeded), over 8 test functions (Branin, six-hump camel, Rosenbrock, Ishigami,
@@ -24,6 +27,7 @@ maximum and the restricted likelihood (``likelihood="ml"`` / ``"reml"``), and th
 RMSE and 95 % coverage of the latent mean on 1000 uniform points.
 
 Run:  python benchmarks/bench_calibration.py [--seeds 2] [--no-smt] [--csv out.csv]
+      [--functions Branin Park]
       python benchmarks/bench_calibration.py --noise-seeds 20
 """
 

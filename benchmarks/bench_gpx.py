@@ -14,7 +14,10 @@ Both at their defaults with the same trend, side by side in one process on the s
 Error: hold-out RMSE divided by the standard deviation of the function there. ``--variants``
 adds romkit with other lower theta bounds beside the default call (the measurement behind the
 default lower bound); ``--reml`` adds romkit with the restricted likelihood
-(``Kriging(likelihood="reml")``, 3 and 6 starts); ``--starts N`` adds romkit with N
+(``Kriging(likelihood="reml")``, 3 and 6 starts); ``--loo`` adds ``Kriging(likelihood="loo")``
+(the ML or the REML optimum, whichever has the higher leave-one-out predictive density);
+``--orders K`` refits the 5-D rows on K random row orders of the same
+design (the models are order-invariant in exact arithmetic); ``--starts N`` adds romkit with N
 optimizer starts (ML and REML), to tell a worse optimum from a worse likelihood.
 
 GPX needs ``egobox`` (SMT 2.15's GPX needs egobox 0.38): ``pip install "egobox==0.38.*"``.
@@ -71,8 +74,10 @@ def fit_gpx(X, y, poly):
     return lambda Z: sm.predict_values(Z)[:, 0]
 
 
-def models(variants, reml=False, starts=0):
+def models(variants, reml=False, starts=0, loo=False):
     out = {"romkit": lambda X, y, p: fit_romkit(X, y, p), "SMT GPX": fit_gpx}
+    if loo:
+        out["romkit loo"] = lambda X, y, p: fit_romkit(X, y, p, likelihood="loo")
     if starts:
         out[f"romkit {starts} starts"] = lambda X, y, p: fit_romkit(X, y, p, n_starts=starts)
         out[f"romkit reml {starts} starts"] = lambda X, y, p: fit_romkit(
@@ -105,6 +110,22 @@ def evaluate(fits, X, y, Xt, yt, poly):
             t, err = np.nan, np.nan
         res[m] = (err, t)
     return res
+
+
+def orders(fits, X, y, Xt, yt, k, label):
+    """The same design in ``k`` random row orders: how much of a row is the sample order."""
+    errs = {m: [] for m in fits}
+    for p in range(1, k + 1):
+        idx = np.random.default_rng(p).permutation(len(y))
+        for m, (e, _) in evaluate(fits, X[idx], y[idx], Xt, yt, 2).items():
+            errs[m].append(e)
+    for m, e in errs.items():
+        e = np.array(e)
+        print(
+            f"    {label}, {m} over {k} row orders: median {np.nanmedian(e):.4g}, "
+            f"min {np.nanmin(e):.4g}, max {np.nanmax(e):.4g}",
+            flush=True,
+        )
 
 
 def header(fits):
@@ -148,6 +169,18 @@ def main(argv=None):
         help="also romkit (ML and REML) with this many optimizer starts (e.g. 25): is the "
         "default's optimum the best the likelihood has?",
     )
+    ap.add_argument(
+        "--loo",
+        action="store_true",
+        help="also romkit with likelihood='loo' (the ML or REML optimum with the higher "
+        "leave-one-out predictive density)",
+    )
+    ap.add_argument(
+        "--orders",
+        type=int,
+        default=0,
+        help="also refit each 5-D row on this many random row orders of the same design",
+    )
     args = ap.parse_args(argv)
     import egobox
     import smt
@@ -156,7 +189,7 @@ def main(argv=None):
         f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}, SMT {smt.__version__}, "
         f"egobox {egobox.__version__}"
     )
-    fits = models(args.variants or [], args.reml, args.starts)
+    fits = models(args.variants or [], args.reml, args.starts, args.loo)
     ratios = []
     if not args.no_suite:
         import bench_kriging_problems as kp
@@ -184,6 +217,8 @@ def main(argv=None):
                 Xt = xlim[:, 0] + (xlim[:, 1] - xlim[:, 0]) * rng.random((1000, 5))
                 med = evaluate(fits, X, f(X), Xt, f(Xt), 2)
                 ratios.append(row(name, 5, n, 2, med))
+                if args.orders:
+                    orders(fits, X, f(X), Xt, f(Xt), args.orders, f"{name} n = {n}")
     r = np.array(ratios)
     print(
         f"\nromkit / GPX RMSE: median {np.nanmedian(r[:, 0]):.2f}, worst {np.nanmax(r[:, 0]):.2f}, "

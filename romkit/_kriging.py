@@ -172,7 +172,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         designs because theta is treated as known; ``"cv"`` costs 10 more fits
         and is the one that helps (see Notes and
         ``benchmarks/bench_calibration.py``). Needs at least 3 samples.
-    likelihood : {"auto", "ml", "reml"}, default "auto"
+    likelihood : {"auto", "ml", "reml", "loo"}, default "auto"
         Objective of theta (and of the noise ratio): the concentrated
         likelihood (DACE, ``sigma2 = |r|^2 / n``) or the restricted likelihood
         of the ``n - p`` error contrasts (Patterson and Thompson 1971),
@@ -190,7 +190,18 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         default stays DACE's (and the dissertation's) ``"ml"``: REML was at or
         below its test error on 15 of 17 rows of ``benchmarks/bench_gpx.py
         --reml`` but passed no row ML missed, and its plain 95 % coverage on
-        small designs was lower (median 80 % against 83 %).
+        small designs was lower (median 80 % against 83 %). ``"loo"`` maximizes
+        both and keeps the optimum whose closed-form leave-one-out predictive
+        density (Sundararajan and Keerthi 2001, the scale profiled out:
+        :func:`romkit._kriging.loo_log_density`) is higher, reported in
+        ``loo_log_density_``; it costs two fits. On the 48 small designs of
+        ``benchmarks/bench_calibration.py`` it kept REML on most and changed the
+        test RMSE by a geometric mean of 0.92x (six-hump camel n = 40: 15x
+        lower, the ML optimum being a poor one; at worst 1.17x higher); on the
+        GPX suite it was at or below the default's error on 11 of 13 problems
+        (1 % above on the others). It is not the default: it doubles the fit
+        time (slower than GPX on the 96-point rows), and its plain intervals
+        inherit REML's lower coverage.
 
     Attributes
     ----------
@@ -221,6 +232,15 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
     std_scale_ : float or numpy.ndarray of shape (m,)
         Factor applied to the predicted and leave-one-out standard deviations
         (1 without ``std_calibration``).
+    calibration_z_ : numpy.ndarray of shape (n_samples,) or (n_samples, m), or None
+        With ``std_calibration``: the standardized held-out errors
+        ``(y_i - mean_i) / std_i`` the scale was computed from (10-fold refits for
+        ``"cv"``, the closed-form LOO for ``"loo"``; plain standard deviations).
+        ``None`` without it.
+    loo_log_density_ : dict or None
+        With ``likelihood="loo"``: the leave-one-out log predictive density of the
+        ``"ml"`` and the ``"reml"`` optimum (normalized data, summed over
+        outputs); ``likelihood_`` is the one kept. ``None`` otherwise.
     optimization_runs_ : list of OptimizationRun
         One entry per L-BFGS-B run (empty when ``optimize=False``).
     condition_number_ : float
@@ -256,14 +276,15 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
     covered a median 83 % of the test errors (minimum 35 %; SMT KRG: 80 % and
     14 %, SMT GPX: 83 % and 17 %); ``std_calibration="cv"`` gave a median of
     97 % (minimum 65 %, 45 of the 48 cases at 80 % or more; 44 without the
-    Student-t factor) for 12x the fit time. A closed-form LOO scale
-    (``"loo"``) keeps theta fixed and inherits its overconfidence (34 of 48
-    cases). A locally adaptive scale (a kernel smoother of the held-out
-    z-scores), choosing ML or REML by cross-validation and a variance floor
-    did no better on the same designs. The default stays ``None``: ``"cv"``
-    costs 10 more fits and the three cases it misses (an unresolved 10-point
-    design, a bad maximum-likelihood optimum, errors concentrated where Park's
-    function is steepest) are not fixed by any scale.
+    Student-t factor) for 10.6x the fit time, and with ``likelihood="loo"`` 46
+    of 48 (median 97 %; 50 % and 90 % intervals 60 % and 94 %) for 21x. A
+    closed-form LOO scale (``"loo"``) keeps theta fixed and inherits its
+    overconfidence (34 of 48 cases). One scale per level from the same held-out
+    z-scores (the studentized conformal quantile), a locally adaptive scale, a
+    variance floor and theta maximizing the LOO density itself did no better on
+    the same designs. The default stays ``None``: ``"cv"`` costs 10 more fits,
+    and the cases it misses (an unresolved 10-point design, errors concentrated
+    where Park's function is steepest) are not fixed by any scale measured.
 
     Silent failures are reported: a theta on a bound and training sites that
     are all uncorrelated at the fitted theta (e.g. ``normalize=False`` with
