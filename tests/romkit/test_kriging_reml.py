@@ -229,3 +229,17 @@ def test_calibration_z_are_the_held_out_z_scores():
     assert kc.calibration_z_.shape == (16, 2)
     rms = np.sqrt(np.mean(kc.calibration_z_**2, axis=0))
     np.testing.assert_allclose(kc.std_scale_, np.maximum(1.0, rms) * np.sqrt(16 / 14))
+
+
+def test_likelihood_loo_with_estimated_noise_is_the_picked_fit():
+    X = qmc.LatinHypercube(d=2, seed=0).random(40)
+    y = np.sin(6 * X[:, 0]) + X[:, 1] ** 2 + np.random.default_rng(0).normal(0.0, 0.1, 40)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", _gp.ThetaBoundWarning)
+        sel = Kriging(likelihood="loo", noise="estimate").fit(X, y)
+        ref = Kriging(likelihood=sel.likelihood_, noise="estimate").fit(X, y)
+    assert set(sel.loo_log_density_) == {"ml", "reml"}
+    assert sel.noise_ == pytest.approx(ref.noise_, rel=1e-12)
+    np.testing.assert_allclose(sel.theta_, ref.theta_, rtol=1e-12)
+    # the estimated noise std is near the truth (0.1) whichever optimum is kept
+    assert 0.05 < np.sqrt(sel.noise_) < 0.2
