@@ -283,6 +283,8 @@ MODELS = {
     "romkit CoKriging() (default)": romkit_ck(),
     "romkit joint": romkit_ck("joint"),
     "romkit joint, no discrepancy prior": romkit_ck(discrepancy_prior=None),
+    "romkit joint, selection='likelihood'": romkit_ck(selection="likelihood"),
+    "romkit joint, selection='loo'": romkit_ck("joint", selection="loo"),
     "romkit mle (recursive)": romkit_ck("mle"),
     "romkit ls": romkit_ck("ls"),
     "romkit fast, poly_diff=1": romkit_ck("fast", poly_diff=1),

@@ -63,6 +63,8 @@ from romkit.utils import Interval, Options, check_array, check_scalar, validate_
 __all__ = ["CoKriging", "MultiLevelCoKriging"]
 
 _RHO_MODES = ("fast", "ls", "mle", "joint")
+#: how the joint fit chooses among its starts' optima (:func:`resolved_selection`)
+SELECTIONS = ("auto",) + _mf_joint.SELECTIONS
 #: theta of the extra starts of the joint fit with smooth (near-polynomial) discrepancies
 FLAT_STARTS = (1e-4, 1e-2)
 
@@ -163,6 +165,21 @@ class CoKriging(RegressorMixin, BaseEstimator):
         the median error on eight (by up to 28 %, Park 30/5), left three unchanged
         and raised it on one (Hartmann-3 40/12, 3 %)
         (``benchmarks/bench_mf_suite.py``).
+    selection : {"auto", "likelihood", "loo"}, default "auto"
+        Joint fit only: which of the optimizer starts' optima is kept. ``"likelihood"``:
+        the most likely one (a posteriori, with ``discrepancy_prior``); ``"loo"``: the one
+        of smallest closed-form leave-one-out error of the expensive level (Dubrule's
+        formula on the joint covariance, each expensive observation predicted from all
+        other observations of both levels); ``"auto"``: ``"loo"`` when the expensive
+        level has no more points than parameters of its own (trend terms, ``rho``, ``d``
+        theta and the variance ratio: ``n_exp <= p + d + 2``), where the likelihood has
+        no degree of freedom left to choose the discrepancy, ``"likelihood"`` otherwise.
+        Measured over the twelve benchmark designs (``benchmarks/bench_mf_suite.py``,
+        non-nested, 5 seeds): ``"auto"`` chooses by LOO on Park 30/5, Borehole 60/5,
+        Currin 12/5 and Forrester 11/4 and lowers the median error on Park 30/5 from
+        1.59x to 0.83x SMT MFK's; choosing by LOO everywhere would raise it on
+        Branin 30/10 from 0.84x to 1.34x the better peer's (10 points in 2 inputs,
+        where the likelihood is the better judge).
 
     Attributes
     ----------
@@ -181,6 +198,9 @@ class CoKriging(RegressorMixin, BaseEstimator):
         ``cheap_model_``).
     joint_ : JointFit or None
         The joint fit of both levels (``"joint"``), else ``None``.
+    selection_ : {"likelihood", "loo"} or None
+        How the joint fit's optimum was chosen (``selection`` resolved), ``None``
+        without a joint fit.
     estimators_ : list of CoKriging or None
         ``shared_theta=False`` with several outputs: one fitted single-output
         co-Kriging per column (``cheap_model_`` and ``diff_model_`` are then
@@ -222,6 +242,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
         noise=None,
         std_calibration=None,
         discrepancy_prior=1.0,
+        selection="auto",
     ):
         self.rho = rho
         self.poly = poly
@@ -237,6 +258,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
         self.noise = noise
         self.std_calibration = std_calibration
         self.discrepancy_prior = discrepancy_prior
+        self.selection = selection
 
     # ------------------------------------------------------------------
     #: declarative constraints of the scalar hyperparameters (checked in ``fit``)
@@ -250,6 +272,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
         "random_state": _gp.RANDOM_STATE,
         "shared_theta": ["boolean"],
         "discrepancy_prior": [None, Interval(float, 0, None, closed="neither")],
+        "selection": [Options(SELECTIONS)],
     }
 
     def _settings(self):
@@ -356,11 +379,20 @@ class CoKriging(RegressorMixin, BaseEstimator):
             self.rho_raw_ = np.array([e.rho_raw_ for e in self.estimators_])
             self.X_exp_, self.y_exp_ = Xe, ye
             self.n_features_in_, self.n_outputs_ = Xe.shape[1], Ye.shape[1]
+            self.selection_ = None
             return self
         self.estimators_ = None
         self.joint_ = None
+        self.selection_ = None
         if cheap is None and self._resolved_rho(ye, Xc, Xe) == "joint":
             return self._fit_joint(Xc, yc, Xe, ye, poly, poly_diff, bounds)
+        if self.selection == "loo":
+            raise ValueError(
+                "`selection='loo'` of CoKriging chooses among the optima of the joint fit, "
+                f"but this fit is recursive (rho={self.rho!r}: 'joint' needs one output, "
+                "no noise, calibration or fixed theta, and rho=None is recursive on a nested "
+                "design); use rho='joint' or selection='auto'."
+            )
         n_e, d = Xe.shape
         p_d = n_trend_terms(poly_diff, d)
         need = p_d + (0 if self.rho == "fast" else 1)
@@ -474,7 +506,7 @@ class CoKriging(RegressorMixin, BaseEstimator):
     def _fit_joint(self, Xc, yc, Xe, ye, poly, poly_diff, bounds):
         """``rho="joint"``: the recursive ``"mle"`` fit, then the joint likelihood of both."""
         _check_joint_options(self, "CoKriging")
-        rec = clone(self).set_params(rho="mle").fit(Xc, yc, Xe, ye)
+        rec = clone(self).set_params(rho="mle", selection="auto").fit(Xc, yc, Xe, ye)
         for name in (
             "cheap_model_ diff_model_ X_exp_ y_exp_ _yc_hat_exp _single n_features_in_ "
             "n_outputs_ _yc_mean _yc_std _ye_mean _ye_std"
@@ -710,6 +742,7 @@ def _joint_from_recursive(est, Xs, ys, models, rhos, polys, bounds):
         flat[1:] = np.clip(t, lo, hi)
         starts.append((flat, rho0, np.concatenate([var[:1], var[1:] / t])))
     Ys = [np.asarray(y, dtype=float).reshape(len(y), -1) for y in ys]
+    est.selection_ = resolved_selection(est.selection, len(Xs[-1]), d, polys[-1])
     fit = _mf_joint.fit_joint(
         Xs,
         Ys,
@@ -720,6 +753,7 @@ def _joint_from_recursive(est, Xs, ys, models, rhos, polys, bounds):
         ladder=_gp.nugget_ladder(len(Xall), est.nugget),
         starts=starts,
         smoothness=est.discrepancy_prior,
+        select=est.selection_,
     )
     if fit is None:
         raise ValueError(
@@ -728,6 +762,39 @@ def _joint_from_recursive(est, Xs, ys, models, rhos, polys, bounds):
             "rho='mle'."
         )
     return fit
+
+
+def resolved_selection(selection, n_top, d, poly_diff):
+    """``selection="auto"``: ``"loo"`` when the top level's data cannot identify its model.
+
+    The top level of the joint fit has ``p + 1 + d + 1`` parameters of its own: ``p``
+    trend terms (``poly_diff``), ``rho``, ``d`` correlation parameters and the variance
+    ratio of its discrepancy. With no more observations ``n_top`` than that, every one of
+    the discrepancy's covariance parameters is a parameter the likelihood has no residual
+    degree of freedom to estimate (5 points in 4 inputs: any affine discrepancy
+    interpolates them), and the starts end in optima a few log-likelihood units apart
+    whose predictions differ by up to 3x; the closed-form leave-one-out error of the top
+    level decides there. With more observations the likelihood does.
+
+    Parameters
+    ----------
+    selection : {"auto", "likelihood", "loo"}
+    n_top : int
+        Observations of the highest level.
+    d : int
+        Inputs.
+    poly_diff : int
+        Trend order of the difference levels.
+
+    Returns
+    -------
+    str
+        ``"likelihood"`` or ``"loo"``.
+    """
+    if selection != "auto":
+        return selection
+    n_params = n_trend_terms(poly_diff, d) + d + 2
+    return "loo" if n_top <= n_params else "likelihood"
 
 
 def _joint_output(out, est):
@@ -787,6 +854,10 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
     discrepancy_prior : float or None, default 1.0
         As :class:`CoKriging`'s (``rho="joint"``): each difference level's theta
         against the level below it.
+    selection : {"auto", "likelihood", "loo"}, default "auto"
+        As :class:`CoKriging`'s (``rho="joint"``), for the highest level: ``"auto"``
+        chooses the optimum by its leave-one-out error when that level has no more
+        sites than parameters of its own.
 
     Attributes
     ----------
@@ -798,6 +869,8 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
         Scale factors, in the units of the data (``"fast"``: the Eq. 2.35 cosines).
     joint_ : JointFit or None
         The joint fit (``rho="joint"``), else ``None``.
+    selection_ : {"likelihood", "loo"} or None
+        How the joint fit's optimum was chosen, ``None`` without a joint fit.
     n_levels_ : int
     n_features_in_ : int
     n_outputs_ : int
@@ -825,6 +898,7 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
         n_starts=3,
         random_state=0,
         discrepancy_prior=1.0,
+        selection="auto",
     ):
         self.rho = rho
         self.poly = poly
@@ -835,6 +909,7 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
         self.n_starts = n_starts
         self.random_state = random_state
         self.discrepancy_prior = discrepancy_prior
+        self.selection = selection
 
     def _step(self, rho):
         return CoKriging(
@@ -879,6 +954,16 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
         step = self._step(self.rho)
         if self.rho not in _RHO_MODES:
             step._settings()  # names the argument and the options
+        validate_params(
+            {"selection": self.selection},
+            {"selection": [Options(SELECTIONS)]},
+            owner="MultiLevelCoKriging",
+        )
+        if self.selection == "loo" and self.rho != "joint":
+            raise ValueError(
+                "`selection='loo'` of MultiLevelCoKriging chooses among the optima of the "
+                f"joint fit; it needs rho='joint', got rho={self.rho!r}."
+            )
         recursive = "mle" if self.rho == "joint" else self.rho
         Xs, ys = [], []
         for k, (X, y) in enumerate(levels):
@@ -899,6 +984,7 @@ class MultiLevelCoKriging(RegressorMixin, BaseEstimator):
         self.n_features_in_ = top.n_features_in_
         self.n_outputs_ = top.n_outputs_
         self.joint_ = None
+        self.selection_ = None
         if self.rho == "joint":
             poly, poly_diff, bounds = step._settings()
             models = [self.steps_[0].cheap_model_] + [s.diff_model_ for s in self.steps_]

@@ -247,10 +247,36 @@ def smoothness_penalty(p, n_levels, d, scale):
     return float(np.sum(u**2)) / (2.0 * scale**2), grad
 
 
+#: how :func:`fit_joint` chooses among the optima of its starts
+SELECTIONS = ("likelihood", "loo")
+
+
+def loo_score(prob, f, top):
+    """Mean squared closed-form leave-one-out residual of the rows of level ``top``.
+
+    Dubrule's formula on the joint covariance at the fit's hyperparameters (each top-level
+    observation predicted from all the other observations of every level), on the
+    normalized outputs, averaged over the rows and outputs.
+    """
+    e = _gp.loo_residuals(f["chol"], f["Q"], f["gamma"])
+    return float(np.mean(e[prob.level == top] ** 2))
+
+
 def fit_joint(
-    levels_X, levels_Y, *, powers, corr, lo, hi, ladder, starts, optimize=True, smoothness=None
+    levels_X,
+    levels_Y,
+    *,
+    powers,
+    corr,
+    lo,
+    hi,
+    ladder,
+    starts,
+    optimize=True,
+    smoothness=None,
+    select="likelihood",
 ):
-    """Maximize the joint likelihood from each start; return the best :class:`JointFit`.
+    """Maximize the joint likelihood from each start; return the selected :class:`JointFit`.
 
     Parameters
     ----------
@@ -271,12 +297,19 @@ def fit_joint(
     smoothness : float or None, default None
         Scale of :func:`smoothness_penalty` (maximum a posteriori instead of maximum
         likelihood); ``None``: none.
+    select : {"likelihood", "loo"}, default "likelihood"
+        Which of the starts' optima is returned: the one of highest likelihood (or
+        posterior, with ``smoothness``), or the one of smallest closed-form leave-one-out
+        error of the highest level (:func:`loo_score`; ties to within 1e-9 relative go to
+        the higher posterior).
 
     Returns
     -------
     JointFit or None
         ``None`` when no start gave a positive definite covariance.
     """
+    if select not in SELECTIONS:
+        raise ValueError(f"`select` must be one of {SELECTIONS}; got {select!r}.")
     L = len(levels_X)
     Xall = np.vstack(levels_X)
     level = np.concatenate([np.full(len(X), k) for k, X in enumerate(levels_X)])
@@ -309,7 +342,7 @@ def fit_joint(
         worst[0] = max(worst[0], val)
         return val, grad
 
-    best, best_val = None, np.inf
+    best, best_key = None, None
     for theta0, rho_raw0, lam0 in starts:
         rho_n = np.asarray(rho_raw0, dtype=float) * y_std[:-1, 0] / y_std[1:, 0]
         var_n = np.asarray(lam0, dtype=float) / y_std[:, 0] ** 2
@@ -324,8 +357,12 @@ def fit_joint(
             best = p0 if prob.fit(p0) is not None else None
             break
         res = minimize(objective, p0, jac=True, method="L-BFGS-B", bounds=bounds, options=OPTIONS)
-        if res.fun < best_val and prob.fit(res.x) is not None:
-            best, best_val = res.x, res.fun
+        f = prob.fit(res.x)
+        if f is None or not np.isfinite(res.fun):
+            continue
+        key = (loo_score(prob, f, L - 1), res.fun) if select == "loo" else (res.fun,)
+        if best is None or _better(key, best_key):
+            best, best_key = res.x, key
     if best is None:
         return None
     f = prob.fit(best)
@@ -335,6 +372,15 @@ def fit_joint(
         gamma=f["gamma"], nugget=float(f["nugget"]), loglik=f["loglik"], x_mean=x_mean,
         x_std=x_std, y_mean=y_mean, y_std=y_std, corr=corr,
     )  # fmt: skip
+
+
+def _better(key, ref):
+    """``key`` before ``ref``: smaller first entry (to 1e-9 relative), then smaller second."""
+    if len(key) == 1:
+        return key[0] < ref[0]
+    if abs(key[0] - ref[0]) <= 1e-9 * max(abs(key[0]), abs(ref[0])):
+        return key[1] < ref[1]
+    return key[0] < ref[0]
 
 
 def cross_covariance(fit: JointFit, Xn, top):

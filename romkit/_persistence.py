@@ -546,7 +546,7 @@ def _builtin_registry() -> dict[str, _Entry]:
                 "rho poly poly_diff corr theta_bounds theta_cheap theta_diff nugget n_starts "
                 "random_state shared_theta X_exp_ _rho _single _yc_hat_exp _yc_mean _yc_std "
                 "_ye_mean _ye_std n_outputs_ rho_ rho_raw_ theta_diff_log_likelihood_ y_exp_ "
-                "noise std_calibration discrepancy_prior",
+                "noise std_calibration discrepancy_prior selection selection_",
                 cheap_model_=Kriging | CoKriging | list[Kriging] | None,  # a list: one per output
                 diff_model_=Kriging | list[Kriging] | None,
                 estimators_=list[CoKriging] | None,
@@ -561,7 +561,7 @@ def _builtin_registry() -> dict[str, _Entry]:
             **_sk(),
             **_plain(
                 "rho poly poly_diff corr theta_bounds nugget n_starts random_state _single "
-                "n_levels_ n_outputs_ rho_ discrepancy_prior",
+                "n_levels_ n_outputs_ rho_ discrepancy_prior selection selection_",
                 steps_=list[CoKriging],
                 joint_=JointFit | None,
             ),
