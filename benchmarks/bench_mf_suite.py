@@ -41,7 +41,8 @@ design kind, model and SMT version), so a rerun refits only romkit (``--no-cache
 Forrester uses its classic fixed design (X_e = {0, 0.4, 0.6, 1}, 11 cheap points) for seed 0
 and random designs of the same sizes otherwise. Error: hold-out RMSE over 1000 uniform points
 divided by the standard deviation of f_e there. Table: median over seeds (and min-max), median
-fit time, and the ratio of the median RMSE to the better of MFK's and MFCK's.
+fit wall time and process CPU time (cached peer results: wall time only), and the ratio of the
+median RMSE to the better of MFK's and MFCK's.
 
 Run:  python benchmarks/bench_mf_suite.py [--quick] [--seeds 5] [--emukit | --suite] [--nested]
       [--peers-only | --cached-peers-only] [--no-cache]
@@ -285,6 +286,7 @@ MODELS = {
     "romkit joint, no discrepancy prior": romkit_ck(discrepancy_prior=None),
     "romkit joint, selection='likelihood'": romkit_ck(selection="likelihood"),
     "romkit joint, selection='loo'": romkit_ck("joint", selection="loo"),
+    "romkit joint, poly_diff=1": romkit_ck(poly_diff=1),
     "romkit mle (recursive)": romkit_ck("mle"),
     "romkit ls": romkit_ck("ls"),
     "romkit fast, poly_diff=1": romkit_ck("fast", poly_diff=1),
@@ -335,50 +337,55 @@ def run(seeds, problems, nested=False, models=None, cache=True, cached_only=Fals
                 key = (name, seed, nested, model, smt.__version__)
                 if model in PEERS and key in cached:
                     err, t = cached[key]
-                    rows.append((name, seed, model, err, t))
+                    rows.append((name, seed, model, err, t, np.nan))  # CPU time not cached
                     continue
                 if model in PEERS and cached_only:
                     continue
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 try:
                     with warnings.catch_warnings():
                         warnings.simplefilter("ignore")
                         pred = fit(levels)
-                    t = time.perf_counter() - t0
+                    t, cpu = time.perf_counter() - t0, time.process_time() - c0
                     err = float(np.sqrt(np.mean((pred(Xt) - yt) ** 2)) / np.std(yt))
                 except Exception as exc:  # a failing model is a result
-                    t, err = np.nan, np.nan
+                    t, cpu, err = np.nan, np.nan, np.nan
                     print(f"  {name} seed {seed} {model}: {type(exc).__name__} {str(exc)[:70]}")
-                rows.append((name, seed, model, err, t))
+                rows.append((name, seed, model, err, t, cpu))
                 if model in PEERS and cache:
                     append_cache(key[:4] + (err, t, smt.__version__))
-                print(f"    {name} seed {seed} {model}: RMSE {err:.4g}, {t:.2f} s", flush=True)
+                print(
+                    f"    {name} seed {seed} {model}: RMSE {err:.4g}, {t:.2f} s ({cpu:.2f} s CPU)",
+                    flush=True,
+                )
             print(f"  {name} seed {seed} done", flush=True)
     return rows
 
 
 def table(rows, problems):
     print(
-        "\n| problem | model | median rel. RMSE | min - max | median fit s "
+        "\n| problem | model | median rel. RMSE | min - max | median fit s | median CPU s "
         "| RMSE / best of MFK, MFCK |"
     )
-    print("|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
     for name in problems:
         res = {
-            m: np.array([(e, t) for p, _, mm, e, t in rows if p == name and mm == m])
+            m: np.array([r[3:] for r in rows if r[0] == name and r[2] == m])
             for m in MODELS
-            if any(p == name and mm == m for p, _, mm, _, _ in rows)
+            if any(r[0] == name and r[2] == m for r in rows)
         }
         refs = [np.nanmedian(res[m][:, 0]) for m in ("SMT MFK", "SMT MFCK") if m in res]
         ref = np.nanmin(refs) if refs else np.nan
         for m, a in res.items():
-            e, t = a[:, 0], a[:, 1]
+            e, t, c = a[:, 0], a[:, 1], a[:, 2]
             if np.all(np.isnan(e)):
-                print(f"| {name} | {m} | failed | - | - | - |")
+                print(f"| {name} | {m} | failed | - | - | - | - |")
                 continue
+            cpu = "-" if np.all(np.isnan(c)) else f"{np.nanmedian(c):.2f}"
             print(
                 f"| {name} | {m} | {np.nanmedian(e):.4f} | {np.nanmin(e):.4f} - "
-                f"{np.nanmax(e):.4f} | {np.nanmedian(t):.2f} | {np.nanmedian(e) / ref:.2f} |"
+                f"{np.nanmax(e):.4f} | {np.nanmedian(t):.2f} | {cpu} "
+                f"| {np.nanmedian(e) / ref:.2f} |"
             )
 
 
