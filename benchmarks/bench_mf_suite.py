@@ -45,7 +45,7 @@ fit wall time and process CPU time (cached peer results: wall time only), and th
 median RMSE to the better of MFK's and MFCK's.
 
 Run:  python benchmarks/bench_mf_suite.py [--quick] [--seeds 5] [--emukit | --suite] [--nested]
-      [--peers-only | --cached-peers-only] [--no-cache]
+      [--peers-only | --cached-peers-only] [--no-cache] [--cheap-level]
 """
 
 from __future__ import annotations
@@ -389,6 +389,40 @@ def table(rows, problems):
             )
 
 
+def cheap_level(problems, seeds):
+    """The cheap level alone: hold-out RMSE on ``f_c`` (over its std) of romkit's Kriging of
+    the cheap data, of the joint default's level-0 predictor and of SMT MFK's level 0."""
+    from smt.applications.mfk import MFK
+
+    from romkit import _mf_joint
+
+    print("\n| design | seed | romkit Kriging of f_c | joint default, level 0 | SMT MFK level 0 |")
+    print("|---|---|---|---|---|")
+    for name in problems:
+        for seed in range(seeds):
+            levels, Xt, _ = design(name, seed)
+            if len(levels) != 2:
+                continue
+            (Xc, yc), (Xe, ye) = levels
+            fc = ALL[name][0][0](Xt)
+
+            def err(p, fc=fc):
+                return float(np.sqrt(np.mean((p - fc) ** 2)) / np.std(fc))
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                own = err(Kriging().fit(Xc, yc).predict(Xt))
+                ck = CoKriging().fit(Xc, yc, Xe, ye)
+                joint = err(_mf_joint.predict(ck.joint_, Xt, top=0)[:, 0]) if ck.joint_ else np.nan
+                mfk = MFK(theta0=[1.0] * Xc.shape[1], print_global=False)
+                mfk.set_training_values(Xc, yc[:, None], name=0)
+                mfk.set_training_values(Xe, ye[:, None])
+                mfk.train()
+                # SMT's (private) per-level predictor: level 0 is the cheap Kriging
+                lvl0 = err(mfk._predict_intermediate_values(Xt, 1)[:, 0])
+            print(f"| {name} | {seed} | {own:.4f} | {joint:.4f} | {lvl0:.4f} |", flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=5, help="designs per problem (default 5)")
@@ -403,6 +437,11 @@ def main(argv=None):
     ap.add_argument(
         "--cached-peers-only", action="store_true", help="peers: only their cached results"
     )
+    ap.add_argument(
+        "--cheap-level",
+        action="store_true",
+        help="only the cheap level's accuracy (romkit vs MFK's level 0), two-level designs",
+    )
     args = ap.parse_args(argv)
     if args.peers_only:
         args.models = list(PEERS)
@@ -413,6 +452,9 @@ def main(argv=None):
 
     print(f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}, SMT {smt.__version__}")
     print("designs:", "nested" if args.nested else "non-nested")
+    if args.cheap_level:
+        cheap_level(args.problems, seeds)
+        return
     rows = run(
         seeds,
         args.problems,

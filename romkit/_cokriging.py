@@ -33,8 +33,10 @@ differences ``y_e - rho y_c_hat(X_e)`` on the expensive points (Eq. 2.36).
     the difference theta tied to the cheap one and from two smooth
     (small-theta) discrepancies, with a one-sided prior that keeps the
     discrepancy no rougher than the cheap response unless the data insist
-    (``discrepancy_prior``); the predictor and the leave-one-out formulas use
-    the joint covariance. The expensive level's correlation is then informed
+    (``discrepancy_prior``); the optimum kept is the most probable one, or, where
+    the expensive level has no more points than parameters of its own, the one
+    of smallest closed-form leave-one-out error (``selection``); the predictor
+    and the leave-one-out formulas use the joint covariance. The expensive level's correlation is then informed
     by the cheap data, not by the few expensive points alone. Multi-output
     data share one ``rho`` on normalized data.
 
