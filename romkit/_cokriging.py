@@ -36,8 +36,9 @@ differences ``y_e - rho y_c_hat(X_e)`` on the expensive points (Eq. 2.36).
     (``discrepancy_prior``); the optimum kept is the most probable one, or, where
     the expensive level has no more points than parameters of its own, the one
     of smallest closed-form leave-one-out error (``selection``); the predictor
-    and the leave-one-out formulas use the joint covariance. The expensive level's correlation is then informed
-    by the cheap data, not by the few expensive points alone. Multi-output
+    and the leave-one-out formulas use the joint covariance. The expensive
+    level's correlation is then informed by the cheap data, not by the few
+    expensive points alone. Multi-output
     data share one ``rho`` on normalized data.
 
 Multi-output data get one ``rho`` per output column (``"joint"``: one on
