@@ -38,8 +38,8 @@ differences ``y_e - rho y_c_hat(X_e)`` on the expensive points (Eq. 2.36).
     of smallest closed-form leave-one-out error (``selection``); the predictor
     and the leave-one-out formulas use the joint covariance. The expensive
     level's correlation is then informed by the cheap data, not by the few
-    expensive points alone. Multi-output
-    data share one ``rho`` on normalized data.
+    expensive points alone. Multi-output data share one ``rho`` on normalized
+    data.
 
 Multi-output data get one ``rho`` per output column (``"joint"``: one on
 normalized data) and one shared correlation model per level (as
@@ -772,12 +772,14 @@ def resolved_selection(selection, n_top, d, poly_diff):
 
     The top level of the joint fit has ``p + 1 + d + 1`` parameters of its own: ``p``
     trend terms (``poly_diff``), ``rho``, ``d`` correlation parameters and the variance
-    ratio of its discrepancy. With no more observations ``n_top`` than that, every one of
-    the discrepancy's covariance parameters is a parameter the likelihood has no residual
-    degree of freedom to estimate (5 points in 4 inputs: any affine discrepancy
-    interpolates them), and the starts end in optima a few log-likelihood units apart
-    whose predictions differ by up to 3x; the closed-form leave-one-out error of the top
-    level decides there. With more observations the likelihood does.
+    ratio of its discrepancy. With no more observations ``n_top`` than that, the
+    likelihood has no residual degree of freedom left to estimate the discrepancy's
+    correlation (5 points in 4 inputs: an affine discrepancy interpolates them), and the
+    starts end in optima 0.1-3 log-likelihood units apart whose hold-out errors differ by
+    up to 2x (Park 30/5 in ``benchmarks/bench_mf_suite.py``); the closed-form
+    leave-one-out error of the top level decides there. With more observations the
+    likelihood does (choosing by LOO on 10 points in 2 inputs raised Branin's error
+    1.6x).
 
     Parameters
     ----------
