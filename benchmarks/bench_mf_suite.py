@@ -41,10 +41,11 @@ design kind, model and SMT version), so a rerun refits only romkit (``--no-cache
 Forrester uses its classic fixed design (X_e = {0, 0.4, 0.6, 1}, 11 cheap points) for seed 0
 and random designs of the same sizes otherwise. Error: hold-out RMSE over 1000 uniform points
 divided by the standard deviation of f_e there. Table: median over seeds (and min-max), median
-fit time, and the ratio of the median RMSE to the better of MFK's and MFCK's.
+fit wall time and process CPU time (cached peer results: wall time only), and the ratio of the
+median RMSE to the better of MFK's and MFCK's.
 
 Run:  python benchmarks/bench_mf_suite.py [--quick] [--seeds 5] [--emukit | --suite] [--nested]
-      [--peers-only | --cached-peers-only] [--no-cache]
+      [--peers-only | --cached-peers-only] [--no-cache] [--cheap-level]
 """
 
 from __future__ import annotations
@@ -283,6 +284,9 @@ MODELS = {
     "romkit CoKriging() (default)": romkit_ck(),
     "romkit joint": romkit_ck("joint"),
     "romkit joint, no discrepancy prior": romkit_ck(discrepancy_prior=None),
+    "romkit joint, selection='likelihood'": romkit_ck(selection="likelihood"),
+    "romkit joint, selection='loo'": romkit_ck("joint", selection="loo"),
+    "romkit joint, poly_diff=1": romkit_ck(poly_diff=1),
     "romkit mle (recursive)": romkit_ck("mle"),
     "romkit ls": romkit_ck("ls"),
     "romkit fast, poly_diff=1": romkit_ck("fast", poly_diff=1),
@@ -333,51 +337,90 @@ def run(seeds, problems, nested=False, models=None, cache=True, cached_only=Fals
                 key = (name, seed, nested, model, smt.__version__)
                 if model in PEERS and key in cached:
                     err, t = cached[key]
-                    rows.append((name, seed, model, err, t))
+                    rows.append((name, seed, model, err, t, np.nan))  # CPU time not cached
                     continue
                 if model in PEERS and cached_only:
                     continue
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 try:
                     with warnings.catch_warnings():
                         warnings.simplefilter("ignore")
                         pred = fit(levels)
-                    t = time.perf_counter() - t0
+                    t, cpu = time.perf_counter() - t0, time.process_time() - c0
                     err = float(np.sqrt(np.mean((pred(Xt) - yt) ** 2)) / np.std(yt))
                 except Exception as exc:  # a failing model is a result
-                    t, err = np.nan, np.nan
+                    t, cpu, err = np.nan, np.nan, np.nan
                     print(f"  {name} seed {seed} {model}: {type(exc).__name__} {str(exc)[:70]}")
-                rows.append((name, seed, model, err, t))
+                rows.append((name, seed, model, err, t, cpu))
                 if model in PEERS and cache:
                     append_cache(key[:4] + (err, t, smt.__version__))
-                print(f"    {name} seed {seed} {model}: RMSE {err:.4g}, {t:.2f} s", flush=True)
+                print(
+                    f"    {name} seed {seed} {model}: RMSE {err:.4g}, {t:.2f} s ({cpu:.2f} s CPU)",
+                    flush=True,
+                )
             print(f"  {name} seed {seed} done", flush=True)
     return rows
 
 
 def table(rows, problems):
     print(
-        "\n| problem | model | median rel. RMSE | min - max | median fit s "
+        "\n| problem | model | median rel. RMSE | min - max | median fit s | median CPU s "
         "| RMSE / best of MFK, MFCK |"
     )
-    print("|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
     for name in problems:
         res = {
-            m: np.array([(e, t) for p, _, mm, e, t in rows if p == name and mm == m])
+            m: np.array([r[3:] for r in rows if r[0] == name and r[2] == m])
             for m in MODELS
-            if any(p == name and mm == m for p, _, mm, _, _ in rows)
+            if any(r[0] == name and r[2] == m for r in rows)
         }
         refs = [np.nanmedian(res[m][:, 0]) for m in ("SMT MFK", "SMT MFCK") if m in res]
         ref = np.nanmin(refs) if refs else np.nan
         for m, a in res.items():
-            e, t = a[:, 0], a[:, 1]
+            e, t, c = a[:, 0], a[:, 1], a[:, 2]
             if np.all(np.isnan(e)):
-                print(f"| {name} | {m} | failed | - | - | - |")
+                print(f"| {name} | {m} | failed | - | - | - | - |")
                 continue
+            cpu = "-" if np.all(np.isnan(c)) else f"{np.nanmedian(c):.2f}"
             print(
                 f"| {name} | {m} | {np.nanmedian(e):.4f} | {np.nanmin(e):.4f} - "
-                f"{np.nanmax(e):.4f} | {np.nanmedian(t):.2f} | {np.nanmedian(e) / ref:.2f} |"
+                f"{np.nanmax(e):.4f} | {np.nanmedian(t):.2f} | {cpu} "
+                f"| {np.nanmedian(e) / ref:.2f} |"
             )
+
+
+def cheap_level(problems, seeds):
+    """The cheap level alone: hold-out RMSE on ``f_c`` (over its std) of romkit's Kriging of
+    the cheap data, of the joint default's level-0 predictor and of SMT MFK's level 0."""
+    from smt.applications.mfk import MFK
+
+    from romkit import _mf_joint
+
+    print("\n| design | seed | romkit Kriging of f_c | joint default, level 0 | SMT MFK level 0 |")
+    print("|---|---|---|---|---|")
+    for name in problems:
+        for seed in range(seeds):
+            levels, Xt, _ = design(name, seed)
+            if len(levels) != 2:
+                continue
+            (Xc, yc), (Xe, ye) = levels
+            fc = ALL[name][0][0](Xt)
+
+            def err(p, fc=fc):
+                return float(np.sqrt(np.mean((p - fc) ** 2)) / np.std(fc))
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                own = err(Kriging().fit(Xc, yc).predict(Xt))
+                ck = CoKriging().fit(Xc, yc, Xe, ye)
+                joint = err(_mf_joint.predict(ck.joint_, Xt, top=0)[:, 0]) if ck.joint_ else np.nan
+                mfk = MFK(theta0=[1.0] * Xc.shape[1], print_global=False)
+                mfk.set_training_values(Xc, yc[:, None], name=0)
+                mfk.set_training_values(Xe, ye[:, None])
+                mfk.train()
+                # SMT's (private) per-level predictor: level 0 is the cheap Kriging
+                lvl0 = err(mfk._predict_intermediate_values(Xt, 1)[:, 0])
+            print(f"| {name} | {seed} | {own:.4f} | {joint:.4f} | {lvl0:.4f} |", flush=True)
 
 
 def main(argv=None):
@@ -394,6 +437,11 @@ def main(argv=None):
     ap.add_argument(
         "--cached-peers-only", action="store_true", help="peers: only their cached results"
     )
+    ap.add_argument(
+        "--cheap-level",
+        action="store_true",
+        help="only the cheap level's accuracy (romkit vs MFK's level 0), two-level designs",
+    )
     args = ap.parse_args(argv)
     if args.peers_only:
         args.models = list(PEERS)
@@ -404,6 +452,9 @@ def main(argv=None):
 
     print(f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}, SMT {smt.__version__}")
     print("designs:", "nested" if args.nested else "non-nested")
+    if args.cheap_level:
+        cheap_level(args.problems, seeds)
+        return
     rows = run(
         seeds,
         args.problems,
