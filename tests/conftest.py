@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import sys
 
 import numpy  # noqa: F401 - load the BLAS libraries before the limit below
 import pytest
@@ -65,3 +66,27 @@ def copy_study_tables(report, dest) -> None:
     dest.mkdir(parents=True, exist_ok=True)
     for csv in report.out_dir.glob("*.csv"):
         shutil.copy2(csv, dest / csv.name)
+
+
+# The Python code run by ``python -c`` in `as_from_a_terminal`: SIGINT back to its default
+# disposition (and not blocked), then the real command replaces this process (exec keeps a
+# default disposition; the new interpreter installs its KeyboardInterrupt handler).
+_DEFAULT_SIGINT_EXEC = (
+    "import os, signal, sys; "
+    "signal.signal(signal.SIGINT, signal.SIG_DFL); "
+    "signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT}); "
+    "os.execv(sys.argv[1], sys.argv[1:])"
+)
+
+
+def as_from_a_terminal(cmd: list[str]) -> list[str]:
+    """``cmd`` (an argv list) wrapped so that it starts with SIGINT at its default.
+
+    A process started in the background of a non-interactive shell (``cmd &`` in a script,
+    a CI runner, some pytest-xdist set-ups) has SIGINT ignored, and every process it starts
+    inherits that; Python keeps SIGINT ignored if it is ignored at start-up (as ``nohup``
+    users want). A test that sends SIGINT to a child to check the Ctrl-C path starts the
+    child through this wrapper, so it sees SIGINT as a process started from a terminal
+    does, whatever the disposition of the test run itself.
+    """
+    return [sys.executable, "-c", _DEFAULT_SIGINT_EXEC, *cmd]

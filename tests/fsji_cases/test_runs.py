@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import as_from_a_terminal
 
 from fsji_cases.studies import available_studies
 from fsji_cases.studies._resume import (
@@ -355,7 +356,9 @@ def test_cli_sigint_prints_one_line_no_traceback(tmp_path, workers):
     marks.mkdir()
     env["SLEEPY_MARKS"] = str(marks)
     proc = subprocess.Popen(
-        [sys.executable, str(tmp_path / "launch.py"), str(tmp_path / "out"), *workers],
+        as_from_a_terminal(
+            [sys.executable, str(tmp_path / "launch.py"), str(tmp_path / "out"), *workers]
+        ),
         env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

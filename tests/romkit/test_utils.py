@@ -170,10 +170,12 @@ def test_ctrl_c_while_the_workers_fork_is_not_lost():
     import sys
     from pathlib import Path
 
+    from conftest import as_from_a_terminal
+
     root = Path(__file__).resolve().parents[2]
     env = dict(os.environ, PYTHONPATH=str(root))
     done = subprocess.run(
-        [sys.executable, "-c", _CTRL_C_AT_FORK],
+        as_from_a_terminal([sys.executable, "-c", _CTRL_C_AT_FORK]),
         env=env,
         capture_output=True,
         text=True,
