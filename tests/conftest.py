@@ -6,7 +6,6 @@ They are shared objects: a test must not modify them (copy first).
 from __future__ import annotations
 
 import os
-import shutil
 import sys
 
 import numpy  # noqa: F401 - load the BLAS libraries before the limit below
@@ -30,6 +29,48 @@ def pytest_collection_finish(session):
     threadpool_limits(limits=1)
 
 
+# ------------------------------------------------------------------ pytest-xdist groups
+#: session fixtures whose work is shared: the tests that use one run in one xdist group
+_SHARED_SESSION_WORK = ("cfd_study",)
+#: the groups of most CPU time first (measured; the rest follow in collection order), so
+#: that with two workers none of them starts last and leaves the other worker idle
+_HEAVY_FIRST = (
+    "cfd_study",
+    "tests/test_figures.py",
+    "tests/fsji_cases/test_msd_study.py",
+    "tests/fsji_cases/test_sensitivity_figures.py",
+    "tests/romkit/test_stability.py",
+    "tests/romkit/test_bad_inputs.py",
+    "tests/fsji_cases/test_flight_study.py",
+    "tests/romkit/test_persistence_security.py",
+    "tests/romkit/test_sparse.py",
+    "tests/fsji_cases/test_sensitivity_study.py",
+    "tests/test_readme.py",
+)
+
+
+def _xdist_group(item) -> str:
+    shared = [name for name in _SHARED_SESSION_WORK if name in item.fixturenames]
+    return shared[0] if shared else item.nodeid.split("::")[0]
+
+
+def pytest_collection_modifyitems(config, items):
+    """Group the tests for ``pytest -n 2`` (``--dist loadgroup`` in ``pyproject.toml``).
+
+    A session or module fixture runs once per worker process, so each group runs on one
+    worker: a test file is a group (its module fixtures are computed once), and the tests
+    of all files that read a shared session run (`_SHARED_SESSION_WORK`) are one group.
+    In a worker, the heaviest groups come first (`_HEAVY_FIRST`).
+    """
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(_xdist_group(item)))
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        rank = {name: i for i, name in enumerate(_HEAVY_FIRST)}
+        groups = {id(it): it.get_closest_marker("xdist_group").args[0] for it in items}
+        items.sort(key=lambda it: rank.get(groups[id(it)], len(rank)))  # stable
+
+
 @pytest.fixture(scope="session")
 def veh():
     """The finless baseline vehicle (Table 3.1, Fig. 3.1)."""
@@ -50,22 +91,41 @@ def shipped():
 def cfd_study(tmp_path_factory):
     """One run of the cfd study from the shipped data (tables and figures) for the test run.
 
-    Skipped in a checkout without the shipped CFD data.
+    Its figures are drawn watched (`_figure_checks.FigureWatch`): `cfd_study_figures` has
+    the records. Skipped in a checkout without the shipped CFD data.
     """
+    from _figure_checks import FigureWatch
+
     from fsji_cases.studies import reproduce
+    from paper_figures import cfd as cfd_figs
 
     out = tmp_path_factory.mktemp("cfd_study")
-    try:
-        return reproduce("cfd", out)
-    except FileNotFoundError:
-        pytest.skip("no shipped CFD data in this checkout")
+    watch = FigureWatch()
+    draw = cfd_figs.draw
+
+    def watched_draw(out_dir):
+        with pytest.MonkeyPatch.context() as mp:
+            watch.install(mp, [cfd_figs])
+            return draw(out_dir)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(cfd_figs, "draw", watched_draw)
+        try:
+            report = reproduce("cfd", out)
+        except FileNotFoundError:
+            pytest.skip("no shipped CFD data in this checkout")
+    _CFD_FIGURES[report.out_dir] = watch.saved
+    return report
 
 
-def copy_study_tables(report, dest) -> None:
-    """Copy the CSV tables of a finished study run into ``dest`` (for figure tests)."""
-    dest.mkdir(parents=True, exist_ok=True)
-    for csv in report.out_dir.glob("*.csv"):
-        shutil.copy2(csv, dest / csv.name)
+#: per cfd study run of `cfd_study`: the records of the figures its draw saved
+_CFD_FIGURES: dict = {}
+
+
+@pytest.fixture(scope="session")
+def cfd_study_figures(cfd_study):
+    """``(out_dir, records)`` of the figures the `cfd_study` run drew (`FigureWatch.saved`)."""
+    return cfd_study.out_dir, _CFD_FIGURES[cfd_study.out_dir]
 
 
 # The Python code run by ``python -c`` in `as_from_a_terminal`: SIGINT back to its default

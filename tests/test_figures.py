@@ -4,18 +4,16 @@ Small but real runs of the cheap studies (the Kriging demonstration, a tiny
 mass-spring-damper run, the stability pipeline on an analytic label, the flat
 plate of Table 4.1, the amplification maps, the shipped CFD tables) write their
 tables; the figures are then drawn from those tables while ``pandas.read_csv``
-and ``savefig`` are watched.
+and ``savefig`` are watched (each drawer once per module, `drawn`; the cfd figures once per
+test run, in the `cfd_study_figures` fixture of ``conftest.py``).
 """
 
-import re
 import warnings
 
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import copy_study_tables
-from matplotlib.collections import PolyCollection
-from matplotlib.text import Text
+from _figure_checks import FigureWatch, figure_defects
 
 from fsji_cases.msd import MSDStudyConfig
 from fsji_cases.studies import ji, kriging_demo, stability
@@ -30,121 +28,6 @@ from paper_figures import rom as rom_figs
 from paper_figures import sensitivity as sensitivity_figs
 from paper_figures import stability as stability_figs
 
-# ------------------------------------------------------------ what a reader sees
-
-_MATH = re.compile(r"(?<!\\)\$.*?(?<!\\)\$")
-_MICRO = re.compile(r"\bus\b(?=\)|/|$| per)")
-
-
-def _raw_text_defects(fig) -> list[str]:
-    bad = []
-    for t in fig.findobj(Text):
-        s = t.get_text()
-        if not s or not t.get_visible():
-            continue
-        plain = _MATH.sub("", s)
-        if "_" in plain:
-            bad.append(f"raw underscore in {s!r}")
-        if _MICRO.search(plain):
-            bad.append(f"'us' for microseconds in {s!r}")
-    return list(dict.fromkeys(bad))
-
-
-def _has_content(ax) -> bool:
-    if ax.lines or ax.collections or ax.images or ax.patches or ax.texts or ax.tables:
-        return True
-    return any(a.get_visible() for a in ax.artists)
-
-
-def _data_points(ax) -> np.ndarray:
-    """Display coordinates of the plotted data points (line vertices, scatter offsets)."""
-    pts = []
-    for line in ax.lines:
-        if not line.get_visible():
-            continue
-        xy = np.asarray(line.get_xydata(), float)
-        if len(xy) == 0:
-            continue
-        xy = xy[np.isfinite(xy).all(axis=1)]
-        if len(xy):
-            d = line.get_transform().transform(xy)
-            if len(d) > 1 and line.get_linestyle() not in ("None", "", " "):
-                # the segments between the vertices are data too: 8 points per segment
-                f = np.linspace(0.0, 1.0, 8, endpoint=False)[None, :, None]
-                seg = d[:-1, None, :] + f * (d[1:, None, :] - d[:-1, None, :])
-                d = np.concatenate([seg.reshape(-1, 2), d[-1:]])
-            pts.append(d)
-    for coll in ax.collections:
-        if isinstance(coll, PolyCollection) or type(coll).__name__.endswith("ContourSet"):
-            continue
-        off = np.asarray(coll.get_offsets(), float)
-        if off.size:
-            off = off[np.isfinite(off).all(axis=1)]
-            pts.append(coll.get_offset_transform().transform(off))
-    return np.concatenate(pts) if pts else np.empty((0, 2))
-
-
-def _bands(ax):
-    """Filled bands (fill_between): their paths in display coordinates."""
-    out = []
-    for coll in ax.collections:
-        if isinstance(coll, PolyCollection) and not type(coll).__name__.endswith("ContourSet"):
-            tr = coll.get_transform()
-            out += [tr.transform_path(p) for p in coll.get_paths()]
-    return out
-
-
-def legend_defects(fig, dpi=130) -> list[str]:
-    fig.set_dpi(dpi)  # the dpi of the saved file: 'best' legend places depend on it
-    fig.canvas.draw()
-    renderer = fig.canvas.get_renderer()
-    bad = []
-    for ax in fig.axes:
-        legend = ax.get_legend()
-        if legend is None or not legend.get_visible():
-            continue
-        box = legend.get_window_extent(renderer)
-        axbox = ax.get_window_extent(renderer)
-        if not box.overlaps(axbox):
-            continue  # outside the axes
-        pts = _data_points(ax)
-        inside = np.asarray([box.contains(x, y) for x, y in pts], bool)
-        n = int(inside.sum())
-        if n > max(2, 0.01 * len(pts)):
-            bad.append(f"legend of {ax.get_title()!r} covers {n} of {len(pts)} data points")
-        probe = np.array(
-            [
-                [box.x0 + fx * box.width, box.y0 + fy * box.height]
-                for fx in np.linspace(0.05, 0.95, 5)
-                for fy in np.linspace(0.05, 0.95, 5)
-            ]
-        )
-        covered = np.zeros(len(probe), bool)
-        for path in _bands(ax):
-            covered |= path.contains_points(probe)
-        if covered.sum() >= 2:
-            bad.append(f"legend of {ax.get_title()!r} sits on a filled band")
-        bars = [p for c in ax.containers if hasattr(c, "patches") for p in c.patches]
-        for bar in bars:
-            ext = bar.get_window_extent(renderer)
-            w = min(box.x1, ext.x1) - max(box.x0, ext.x0)
-            h = min(box.y1, ext.y1) - max(box.y0, ext.y0)
-            if w > 0 and h > 0 and w * h > 0.02 * box.width * box.height:
-                bad.append(f"legend of {ax.get_title()!r} covers a bar")
-                break
-    return bad
-
-
-def figure_defects(fig) -> list[str]:
-    """Empty axes, raw underscores / 'us' outside math text, legends on the data."""
-    bad = []
-    for i, ax in enumerate(fig.axes):
-        if ax.get_visible() and not _has_content(ax):
-            bad.append(f"axes {i} ({ax.get_title()!r}) is empty")
-    bad += _raw_text_defects(fig)
-    bad += legend_defects(fig)
-    return bad
-
 
 class AnalyticLabel(stability.VehicleStabilityLabel):
     """Unstable only below ~8 % stiffness: the Table 7.4 box (10-100 %) has no unstable sample."""
@@ -158,7 +41,7 @@ class AnalyticLabel(stability.VehicleStabilityLabel):
 
 
 @pytest.fixture(scope="module")
-def outputs(tmp_path_factory, request):
+def outputs(tmp_path_factory):
     """Tables of four studies, each in its own folder (the layout of `fsji reproduce`)."""
     root = tmp_path_factory.mktemp("reproduce")
     with warnings.catch_warnings():  # expected in the quick design (see its test)
@@ -175,54 +58,48 @@ def outputs(tmp_path_factory, request):
     )
     ji.flat_plate_tables(root / "ji", quick=True)
     ji.amplification_tables(root / "ji", quick=True)
-    try:  # the cfd study of this test run (shipped rhoCentralFoam tables, no OpenFOAM)
-        copy_study_tables(request.getfixturevalue("cfd_study"), root / "cfd")
-    except pytest.skip.Exception:
-        pass  # a checkout without the shipped CFD data: that case is skipped below
     for png in root.rglob("*.png"):  # the figures below are drawn afresh
         png.unlink()
     return root
 
 
+FIGURE_MODULES = (
+    cfd_figs,
+    flight_figs,
+    ji_figs,
+    kriging_figs,
+    msd_figs,
+    rom_figs,
+    sensitivity_figs,
+    stability_figs,
+)
+
+
 @pytest.fixture()
 def watched(monkeypatch):
     """Record the tables each draw reads and the texts of each figure it saves."""
-    reads, saved = [], {}
-    real_read = pd.read_csv
+    return FigureWatch().install(monkeypatch, FIGURE_MODULES)
 
-    def read_csv(path, *a, **kw):
-        reads.append(path)
-        return real_read(path, *a, **kw)
 
-    def savefig(fig, path, **kw):
-        texts = [t.get_text() for t in fig.findobj(Text)]
-        axes = []
-        for ax in fig.axes:
-            legend = ax.get_legend()
-            labels = [t.get_text() for t in legend.get_texts()] if legend else []
-            contours = [c for c in ax.collections if type(c).__name__.endswith("ContourSet")]
-            axes.append({"legend": labels, "n_contours": len(contours)})
-        saved[path] = {"texts": texts, "tables": list(reads), "axes": axes}
-        saved[path]["defects"] = figure_defects(fig)
-        return _style.savefig(fig, path, **kw)
+@pytest.fixture(scope="module")
+def drawn(outputs):
+    """``drawn(drawer, study)``: the records of ``drawer(outputs / study)``, drawn once.
 
-    monkeypatch.setattr(pd, "read_csv", read_csv)
-    for module in (
-        cfd_figs,
-        flight_figs,
-        ji_figs,
-        kriging_figs,
-        msd_figs,
-        rom_figs,
-        sensitivity_figs,
-        stability_figs,
-    ):
-        monkeypatch.setattr(module, "savefig", savefig)
-    return saved
+    A figure is drawn and checked once for the tests of this module that read it.
+    """
+    records = {}
+
+    def draw(drawer, study):
+        if drawer not in records:
+            with pytest.MonkeyPatch.context() as mp:
+                records[drawer] = FigureWatch().install(mp, FIGURE_MODULES)
+                drawer(outputs / study)
+        return records[drawer]
+
+    return draw
 
 
 DRAWERS = {  # each module's draw() (the paper_figures protocol); ji: its flat-plate part
-    "cfd": [cfd_figs.draw],
     "kriging": [kriging_figs.draw],
     "msd": [msd_figs.draw],
     "stability": [stability_figs.draw],
@@ -236,14 +113,9 @@ MORE_DRAWERS = {
 }
 
 
-@pytest.mark.parametrize("study", sorted(DRAWERS))
-def test_each_figure_exists_reads_its_tables_and_shows_no_defect(outputs, watched, study):
-    out = outputs / study
-    if not any(out.glob("*.csv")):
-        pytest.skip(f"no tables of {study!r} in this checkout (shipped data missing)")
-    for draw in DRAWERS[study]:
-        draw(out)
-    assert watched, f"{study}: no figure drawn"
+def _check_drawn(out, watched):
+    """Each figure exists, read tables beside it, and shows no defect."""
+    assert watched, f"{out.name}: no figure drawn"
     for path, info in watched.items():
         path = out / path.name if not path.is_absolute() else path
         assert path.exists() and path.stat().st_size > 5_000, path
@@ -259,9 +131,24 @@ def test_each_figure_exists_reads_its_tables_and_shows_no_defect(outputs, watche
     assert not defects, defects
 
 
-def test_empty_box_says_so_on_the_canvas(outputs, watched):
+@pytest.mark.parametrize("study", sorted(DRAWERS))
+def test_each_figure_exists_reads_its_tables_and_shows_no_defect(outputs, drawn, study):
+    out = outputs / study
+    watched = {}
+    for draw in DRAWERS[study]:
+        watched.update(drawn(draw, study))
+    _check_drawn(out, watched)
+
+
+def test_cfd_figures_exist_read_their_tables_and_show_no_defect(cfd_study_figures):
+    """The figures of the cfd study (shipped rhoCentralFoam tables), as its run drew them."""
+    out, watched = cfd_study_figures
+    _check_drawn(out, watched)
+
+
+def test_empty_box_says_so_on_the_canvas(outputs, drawn):
     """The Table 7.4 box has no unstable sample here: a sentence, no legend of absent dots."""
-    stability_figs.draw(outputs / "stability")
+    watched = drawn(stability_figs.draw, "stability")
     runs = pd.read_csv(outputs / "stability" / "edsd_runs.csv")
     assert (runs[runs.box == "table74"].n_unstable == 0).all()
     assert (runs[runs.box == "extended"].n_unstable > 0).all()
@@ -282,10 +169,12 @@ def test_empty_box_says_so_on_the_canvas(outputs, watched):
     assert "No unstable sample" not in extended
 
 
-def test_msd_axes_carry_units(outputs, watched):
-    msd_figs.unit_response_figure(outputs / "msd")
-    msd_figs.kernel_figure(outputs / "msd")
-    texts = " ".join(t for info in watched.values() for t in info["texts"])
+def test_msd_axes_carry_units(drawn):
+    # the unit responses and the Volterra kernel (unit_response_figure, kernel_figure)
+    watched = drawn(msd_figs.draw, "msd")
+    names = {"fig_6_11_unit_responses.png", "fig_6_12_volterra_kernel.png"}
+    assert names <= {p.name for p in watched}
+    texts = " ".join(t for p, info in watched.items() if p.name in names for t in info["texts"])
     assert "(mm/N)" in texts and "t (s)" in texts and "m/N$^2$" in texts
     assert "[s]" not in texts
 
@@ -308,9 +197,9 @@ def test_units_are_written_in_parentheses_everywhere():
     assert not offenders, offenders
 
 
-def test_svm_legend_entries_only_where_a_boundary_is_drawn(outputs, watched):
+def test_svm_legend_entries_only_where_a_boundary_is_drawn(drawn):
     """Fig. 5.1: 'linear SVM boundary' in a legend exactly where its zero contour is drawn."""
-    ji_figs.amplification_figures(outputs / "ji")
+    watched = drawn(ji_figs.amplification_figures, "ji")
     assert len(watched) == 2
     n_lines = n_notes = 0
     for info in watched.values():

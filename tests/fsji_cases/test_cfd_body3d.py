@@ -258,13 +258,10 @@ def test_tiny_3d_case_runs_zone_by_zone_and_is_not_rerun(tmp_path, monkeypatch):
     assert again.meta["key"] == m["key"]
 
 
-def test_study_block_writes_the_body3d_tables_and_figure(tmp_path):
-    from fsji_cases.studies.cfd import body3d_tables as study_block
-    from paper_figures.cfd import draw_body3d
-
-    tables = study_block(tmp_path)
-    assert {"cfd_body3d_loads", "cfd_body3d_stations", "cfd_body3d_grid"} <= set(tables)
-    for name, df in tables.items():
-        df.to_csv(tmp_path / f"{name}.csv", index=False)
-    (png,) = draw_body3d(tmp_path)
-    assert png.stat().st_size > 10_000
+def test_study_block_writes_the_body3d_tables_and_figure(cfd_study, cfd_study_figures):
+    # the cfd study run of this test run (conftest.py): its body3d block and figure
+    out, drawn = cfd_study_figures
+    for name in ("cfd_body3d_loads", "cfd_body3d_stations", "cfd_body3d_grid"):
+        assert name in cfd_study.tables and (out / f"{name}.csv").exists()
+    assert "fig_cfd_body3d.png" in {p.name for p in drawn}
+    assert (out / "fig_cfd_body3d.png").stat().st_size > 10_000

@@ -312,16 +312,13 @@ def test_shipped_grid_check_agrees(shipped):
         assert g[col].iloc[1] == pytest.approx(g[col].iloc[0], rel=GRID_TOL), col
 
 
-def test_indicial_figures_are_drawn(shipped, tmp_path):
-    from paper_figures import cfd as figs
-
-    p1 = figs._indicial_lift(
-        tmp_path, shipped["cfd_indicial_lift"], shipped["cfd_indicial_summary"]
-    )
-    p2 = figs._indicial_stations(
-        tmp_path, shipped["cfd_indicial_history"], shipped["cfd_indicial_cases"]
-    )
-    assert p1.stat().st_size > 10_000 and p2.stat().st_size > 10_000
+def test_indicial_figures_are_drawn(cfd_study_figures):
+    # drawn by the cfd study run of this test run (conftest.py) from its indicial tables
+    out, drawn = cfd_study_figures
+    names = {"fig_cfd_indicial_lift.png", "fig_cfd_indicial_stations.png"}
+    assert names <= {p.name for p in drawn}
+    assert all((out / name).stat().st_size > 10_000 for name in names)
+    assert (out / "cfd_indicial_lift.csv").exists() and (out / "cfd_indicial_history.csv").exists()
 
 
 # ------------------------------------------------------------------ one tiny solver run

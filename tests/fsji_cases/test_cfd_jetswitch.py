@@ -136,8 +136,12 @@ def test_tiny_sonic_jet_mass_flow_is_the_isentropic_value(tmp_path):
 
 # ------------------------------------------------------------------ shipped data
 @pytest.fixture(scope="module")
-def study(shipped):
-    return jst.jetswitch_study_tables(shipped)
+def study(cfd_study):
+    """The ``cfd_jetswitch_*`` tables (`jetswitch_study_tables` of the shipped data).
+
+    Those of the cfd study run of this test run (``conftest.py``), which also drew them.
+    """
+    return {k: v for k, v in cfd_study.tables.items() if k.startswith("cfd_jetswitch_")}
 
 
 def test_shipped_switch_cases_are_the_defined_set(shipped):
@@ -201,21 +205,16 @@ def test_shipped_total_pressure_jet_bc(shipped):
     assert np.isfinite(t["p_sonic"]).all()
 
 
-def test_study_tables_and_figures_from_the_shipped_data(study, tmp_path):
-    from paper_figures.cfd import draw_jetswitch
-
+def test_study_tables_and_figures_from_the_shipped_data(study, cfd_study_figures):
     assert {"cfd_jetswitch_metrics", "cfd_jetswitch_forces", "cfd_jetswitch_xt"} <= set(study)
     f = study["cfd_jetswitch_forces"]
     assert set(f["source"]) == {"cfd", "a", "b"}
-    for name, df in study.items():
-        df.to_csv(tmp_path / f"{name}.csv", index=False)
-    paths = draw_jetswitch(tmp_path)
-    assert {p.name for p in paths} == {
-        "fig_cfd_jetswitch_xt.png",
-        "fig_cfd_jetswitch_forces.png",
-        "fig_cfd_jet_total.png",
-    }
-    assert all(p.stat().st_size > 10_000 for p in paths)
+    # the cfd study wrote these tables and drew the jet-switch figures from them
+    out, drawn = cfd_study_figures
+    assert all((out / f"{name}.csv").exists() for name in study)
+    names = {"fig_cfd_jetswitch_xt.png", "fig_cfd_jetswitch_forces.png", "fig_cfd_jet_total.png"}
+    assert names <= {p.name for p in drawn}
+    assert all((out / name).stat().st_size > 10_000 for name in names)
 
 
 def test_without_switch_results_the_tables_are_empty_and_the_study_skips():
