@@ -5,6 +5,7 @@ They are shared objects: a test must not modify them (copy first).
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import os
 import sys
 
@@ -31,13 +32,13 @@ def pytest_collection_finish(session):
 
 # ------------------------------------------------------------------ pytest-xdist groups
 #: session fixtures whose work is shared: the tests that use one run in one xdist group
-_SHARED_SESSION_WORK = ("cfd_study",)
+_SHARED_SESSION_WORK = ("cfd_study", "msd_tiny_run")
 #: the groups of most CPU time first (measured; the rest follow in collection order), so
 #: that with two workers none of them starts last and leaves the other worker idle
 _HEAVY_FIRST = (
     "cfd_study",
     "tests/test_figures.py",
-    "tests/fsji_cases/test_msd_study.py",
+    "msd_tiny_run",
     "tests/fsji_cases/test_sensitivity_figures.py",
     "tests/romkit/test_stability.py",
     "tests/romkit/test_bad_inputs.py",
@@ -126,6 +127,52 @@ _CFD_FIGURES: dict = {}
 def cfd_study_figures(cfd_study):
     """``(out_dir, records)`` of the figures the `cfd_study` run drew (`FigureWatch.saved`)."""
     return cfd_study.out_dir, _CFD_FIGURES[cfd_study.out_dir]
+
+
+class CountingExecutor(cf.Executor):
+    """Serial executor that records what it was asked to run."""
+
+    def __init__(self):
+        self.submitted = []
+
+    def submit(self, fn, /, *args, **kwargs):
+        self.submitted.append(args[0])
+        fut = cf.Future()
+        fut.set_result(fn(*args, **kwargs))
+        return fut
+
+
+#: the settings of the tiny msd study run of `msd_tiny_run` (``MSDStudyConfig``)
+MSD_TINY = dict(n_train=60, n_test=3, n_samples=40, step_kernel_steps=400, ridge=1e-10)
+
+
+@pytest.fixture(scope="session")
+def msd_tiny_run(tmp_path_factory):
+    """A tiny run of the msd study (`MSD_TINY`): ``(out_dir, tables, CountingExecutor)``.
+
+    Shared by the msd study and figure tests; a test that changes its folder copies it.
+    """
+    from fsji_cases.msd import MSDStudyConfig
+    from fsji_cases.studies import msd as study
+
+    out = tmp_path_factory.mktemp("msd")
+    ex = CountingExecutor()
+    tables = study.run(out, executor=ex, config=MSDStudyConfig(**MSD_TINY))
+    return out, tables, ex
+
+
+@pytest.fixture(scope="session")
+def msd_tiny_figures(msd_tiny_run):
+    """The msd figures drawn once from `msd_tiny_run`, watched: ``(paths, FigureWatch.saved)``."""
+    from _figure_checks import FigureWatch
+
+    from paper_figures import msd as figures
+
+    with pytest.MonkeyPatch.context() as mp:
+        watch = FigureWatch()
+        watch.install(mp, [figures])
+        paths = figures.draw(msd_tiny_run[0])
+    return paths, watch.saved
 
 
 # The Python code run by ``python -c`` in `as_from_a_terminal`: SIGINT back to its default

@@ -4,8 +4,9 @@ Small but real runs of the cheap studies (the Kriging demonstration, a tiny
 mass-spring-damper run, the stability pipeline on an analytic label, the flat
 plate of Table 4.1, the amplification maps, the shipped CFD tables) write their
 tables; the figures are then drawn from those tables while ``pandas.read_csv``
-and ``savefig`` are watched (each drawer once per module, `drawn`; the cfd figures once per
-test run, in the `cfd_study_figures` fixture of ``conftest.py``).
+and ``savefig`` are watched (each drawer once per module, `drawn`; the msd and cfd figures
+once per test run, in the `msd_tiny_figures` and `cfd_study_figures` fixtures of
+``conftest.py``).
 """
 
 import warnings
@@ -15,9 +16,7 @@ import pandas as pd
 import pytest
 from _figure_checks import FigureWatch, figure_defects
 
-from fsji_cases.msd import MSDStudyConfig
 from fsji_cases.studies import ji, kriging_demo, stability
-from fsji_cases.studies import msd as msd_study
 from paper_figures import _style
 from paper_figures import cfd as cfd_figs
 from paper_figures import flight as flight_figs
@@ -42,13 +41,11 @@ class AnalyticLabel(stability.VehicleStabilityLabel):
 
 @pytest.fixture(scope="module")
 def outputs(tmp_path_factory):
-    """Tables of four studies, each in its own folder (the layout of `fsji reproduce`)."""
+    """Tables of three studies, each in its own folder (the layout of `fsji reproduce`)."""
     root = tmp_path_factory.mktemp("reproduce")
     with warnings.catch_warnings():  # expected in the quick design (see its test)
         warnings.filterwarnings("ignore", "Kriging. at theta=.*no two training sites")
         kriging_demo.run(root / "kriging", quick=True)
-    tiny = MSDStudyConfig(n_train=60, n_test=3, n_samples=40, step_kernel_steps=400, ridge=1e-10)
-    msd_study.run(root / "msd", config=tiny)
     stability.run_study(
         root / "stability",
         quick=True,
@@ -101,7 +98,6 @@ def drawn(outputs):
 
 DRAWERS = {  # each module's draw() (the paper_figures protocol); ji: its flat-plate part
     "kriging": [kriging_figs.draw],
-    "msd": [msd_figs.draw],
     "stability": [stability_figs.draw],
     "ji": [ji_figs.flat_plate_figures, ji_figs.amplification_figures],
 }
@@ -140,6 +136,11 @@ def test_each_figure_exists_reads_its_tables_and_shows_no_defect(outputs, drawn,
     _check_drawn(out, watched)
 
 
+def test_msd_figures_exist_read_their_tables_and_show_no_defect(msd_tiny_run, msd_tiny_figures):
+    """The figures of the tiny msd study run of this test run (``conftest.py``)."""
+    _check_drawn(msd_tiny_run[0], msd_tiny_figures[1])
+
+
 def test_cfd_figures_exist_read_their_tables_and_show_no_defect(cfd_study_figures):
     """The figures of the cfd study (shipped rhoCentralFoam tables), as its run drew them."""
     out, watched = cfd_study_figures
@@ -169,9 +170,9 @@ def test_empty_box_says_so_on_the_canvas(outputs, drawn):
     assert "No unstable sample" not in extended
 
 
-def test_msd_axes_carry_units(drawn):
+def test_msd_axes_carry_units(msd_tiny_figures):
     # the unit responses and the Volterra kernel (unit_response_figure, kernel_figure)
-    watched = drawn(msd_figs.draw, "msd")
+    _, watched = msd_tiny_figures
     names = {"fig_6_11_unit_responses.png", "fig_6_12_volterra_kernel.png"}
     assert names <= {p.name for p in watched}
     texts = " ".join(t for p, info in watched.items() if p.name in names for t in info["texts"])

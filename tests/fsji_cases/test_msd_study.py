@@ -1,36 +1,22 @@
 """A tiny end-to-end run of `fsji reproduce msd` (same code path, few short signals)."""
 
-import concurrent.futures as cf
+import shutil
 
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import MSD_TINY, CountingExecutor
 
 from fsji_cases.msd import MSDStudyConfig
 from fsji_cases.studies import msd as study
 
-TINY = MSDStudyConfig(n_train=60, n_test=3, n_samples=40, step_kernel_steps=400, ridge=1e-10)
-
-
-class CountingExecutor(cf.Executor):
-    """Serial executor that records what it was asked to run."""
-
-    def __init__(self):
-        self.submitted = []
-
-    def submit(self, fn, /, *args, **kwargs):
-        self.submitted.append(args[0])
-        fut = cf.Future()
-        fut.set_result(fn(*args, **kwargs))
-        return fut
+TINY = MSDStudyConfig(**MSD_TINY)
 
 
 @pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("msd")
-    ex = CountingExecutor()
-    tables = study.run(out, executor=ex, config=TINY)
-    return out, tables, ex
+def tiny_run(msd_tiny_run):
+    """The session's tiny msd run (``conftest.py``; its figures are checked in test_figures)."""
+    return msd_tiny_run
 
 
 def test_tables_written_and_consistent(tiny_run):
@@ -98,11 +84,9 @@ def test_reference_in_time_histories_matches_simulation(tiny_run):
     assert len(ref) == TINY.n_samples
 
 
-def test_figures_drawn(tiny_run):
-    from paper_figures import msd as figures
-
+def test_figures_drawn(tiny_run, msd_tiny_figures):
     out, _, _ = tiny_run
-    paths = figures.draw(out)
+    paths, _ = msd_tiny_figures  # figures.draw(out), once for the test run
     pngs = {p.name for p in out.glob("*.png")}
     assert pngs == {p.name for p in paths}
     for stem in (
@@ -118,7 +102,9 @@ def test_figures_drawn(tiny_run):
 def test_rerun_resumes_from_cache(tiny_run, tmp_path):
     from fsji_cases.studies._resume import PieceWarning
 
-    out, tables, _ = tiny_run
+    shared, tables, _ = tiny_run
+    out = tmp_path / "msd"
+    shutil.copytree(shared, out)  # the session's run is shared: resume a copy of it
     (cache,) = (out / "cache").glob("pieces-*")
     (cache / "case0_CV.npz").unlink()  # an interrupted run: one piece missing
     # a corrupted piece (bytes changed after it was written) is not reused
