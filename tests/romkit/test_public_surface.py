@@ -3,6 +3,7 @@
 import ast
 import importlib
 import inspect
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -114,30 +115,16 @@ def test_public_objects_are_defined_in_romkit(package):
         assert home.startswith("romkit"), (package, name, home)
 
 
-def test_import_is_light_and_lazy_names_resolve():
-    code = (
+#: checks that need a new interpreter, run in this order in one (`fresh_interpreter`)
+FRESH_STAGES = {
+    "import_is_light": (
         "import sys, romkit\n"
         "heavy = ('sklearn', 'pandas', 'statsmodels', 'pydmd', 'matplotlib', 'fsji_cases')\n"
         "loaded = sorted(m for m in heavy if m in sys.modules)\n"
         "assert not loaded, loaded\n"
-        "assert romkit.Kriging.__name__ == 'Kriging'\n"
-        "assert romkit.dynamics.__name__ == 'romkit.dynamics'\n"
-        "assert 'Kriging' in vars(romkit)\n"  # cached after the first access
-    )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
-
-
-def test_unknown_name_is_an_attribute_error():
-    with pytest.raises(AttributeError, match="has no attribute 'annotations'"):
-        romkit.annotations  # noqa: B018
-
-
-def test_warning_classes_are_public_and_lazy():
-    """Users filter these by class; they must not need the private ``romkit._gp``."""
-    code = (
-        "import sys, warnings, romkit\n"
-        "assert 'sklearn' not in sys.modules\n"
+    ),
+    "warning_classes": (
+        "import warnings\n"
         "from romkit import IllConditionedWarning, ThetaBoundWarning\n"
         "import romkit._gp as gp, romkit._kriging as k\n"
         "assert ThetaBoundWarning is gp.ThetaBoundWarning is k.ThetaBoundWarning\n"
@@ -145,9 +132,54 @@ def test_warning_classes_are_public_and_lazy():
         "assert issubclass(ThetaBoundWarning, UserWarning)\n"
         "assert issubclass(IllConditionedWarning, RuntimeWarning)\n"
         "warnings.simplefilter('ignore', romkit.ThetaBoundWarning)\n"
+    ),
+    "lazy_names_resolve": (
+        "assert 'Kriging' not in vars(romkit)\n"
+        "assert romkit.Kriging.__name__ == 'Kriging'\n"
+        "assert romkit.dynamics.__name__ == 'romkit.dynamics'\n"
+        "assert 'Kriging' in vars(romkit)\n"  # cached after the first access
+    ),
+    "never_imports_fsji_cases": None,  # set below ROMKIT_MODULES
+}
+_FRESH_RUNNER = (
+    "import json, sys, traceback\n"
+    "namespace, failed = {}, {}\n"
+    "for stage, code in json.loads(sys.argv[1]).items():\n"
+    "    try:\n"
+    "        exec(code, namespace)\n"
+    "    except Exception:\n"
+    "        failed[stage] = traceback.format_exc()\n"
+    "print(json.dumps(failed))\n"
+)
+
+
+@pytest.fixture(scope="module")
+def fresh_interpreter():
+    """``FRESH_STAGES`` run in order in one new interpreter: failed stage -> traceback."""
+    proc = subprocess.run(
+        [sys.executable, "-c", _FRESH_RUNNER, json.dumps(FRESH_STAGES)],
+        capture_output=True,
+        text=True,
     )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout.splitlines()[-1])
+
+
+def test_import_is_light_and_lazy_names_resolve(fresh_interpreter):
+    for stage in ("import_is_light", "lazy_names_resolve"):
+        assert stage not in fresh_interpreter, fresh_interpreter[stage]
+
+
+def test_unknown_name_is_an_attribute_error():
+    with pytest.raises(AttributeError, match="has no attribute 'annotations'"):
+        romkit.annotations  # noqa: B018
+
+
+def test_warning_classes_are_public_and_lazy(fresh_interpreter):
+    """Users filter these by class; they must not need the private ``romkit._gp``."""
+    # import_is_light: sklearn is not loaded by ``import romkit``
+    for stage in ("import_is_light", "warning_classes"):
+        assert stage not in fresh_interpreter, fresh_interpreter[stage]
 
 
 def test_filtering_the_public_warning_silences_the_fit():
@@ -175,20 +207,23 @@ ROMKIT_MODULES = [
 ]
 
 
-def test_romkit_never_imports_fsji_cases():
-    code = (
-        "import importlib, sys\n"
-        f"for m in {ROMKIT_MODULES!r}:\n"
-        "    importlib.import_module(m)\n"
-        "import romkit\n"
-        "for name in romkit.__all__:\n"
-        "    getattr(romkit, name)\n"
-        "heavy = ('fsji_cases', 'paper_figures', 'matplotlib')\n"
-        "bad = sorted(m for m in sys.modules if m.split('.')[0] in heavy)\n"
-        "assert not bad, bad\n"
-    )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
+FRESH_STAGES["never_imports_fsji_cases"] = (
+    "import importlib, sys\n"
+    f"for m in {ROMKIT_MODULES!r}:\n"
+    "    importlib.import_module(m)\n"
+    "import romkit\n"
+    "for name in romkit.__all__:\n"
+    "    getattr(romkit, name)\n"
+    "heavy = ('fsji_cases', 'paper_figures', 'matplotlib')\n"
+    "bad = sorted(m for m in sys.modules if m.split('.')[0] in heavy)\n"
+    "assert not bad, bad\n"
+)
+
+
+def test_romkit_never_imports_fsji_cases(fresh_interpreter):
+    assert "never_imports_fsji_cases" not in fresh_interpreter, fresh_interpreter[
+        "never_imports_fsji_cases"
+    ]
 
 
 def test_public_names_resolve_to_what_they_name():
