@@ -36,17 +36,26 @@ _SHARED_SESSION_WORK = ("cfd_study", "msd_tiny_run")
 #: the groups of most CPU time first (measured; the rest follow in collection order), so
 #: that with two workers none of them starts last and leaves the other worker idle
 _HEAVY_FIRST = (
-    "cfd_study",
+    "cfd_study",  # ~40 s CPU; the others here 4 to 16 s each (measured in a default run)
     "tests/test_figures.py",
-    "msd_tiny_run",
     "tests/fsji_cases/test_sensitivity_figures.py",
+    "tests/fsji_cases/test_cfd_jetswitch.py",
+    "msd_tiny_run",
+    "tests/fsji_cases/test_flight_study.py",
     "tests/romkit/test_stability.py",
     "tests/romkit/test_bad_inputs.py",
-    "tests/fsji_cases/test_flight_study.py",
-    "tests/romkit/test_persistence_security.py",
-    "tests/romkit/test_sparse.py",
     "tests/fsji_cases/test_sensitivity_study.py",
+    "tests/romkit/test_sparse.py",
+    "tests/romkit/test_persistence_security.py",
+    "tests/fsji_cases/test_stability_study.py",
     "tests/test_readme.py",
+    "tests/romkit/test_cokriging_multilevel.py",
+    "tests/fsji_cases/test_runs.py",
+    "tests/fsji_cases/test_cfd.py",
+    "tests/romkit/test_kriging.py",
+    "tests/fsji_cases/test_rom_study.py",
+    "tests/romkit/test_dynamics_api.py",
+    "tests/fsji_cases/test_jet_interaction_limits.py",
 )
 
 
