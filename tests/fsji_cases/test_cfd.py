@@ -186,7 +186,8 @@ def test_tiny_wedge_case_runs_and_is_not_rerun(tmp_path):
 
     case = planar_profile_case("wedge", 0.0, "windward", 3.0, n_x=24, n_y=12, flow_throughs=2.0)
     assert case.n_cells == 288
-    res = run_case(case, tmp_path)
+    # nice=0: a tiny run, not starved on a loaded machine (19: for database runs)
+    res = run_case(case, tmp_path, nice=0)
     core = res.wall[res.wall["x"] > 0.3]
     exact = float(gd.oblique_shock_pressure_ratio(3.0, math.radians(10.0)))
     assert core["p_ratio"].mean() == pytest.approx(exact, rel=0.03)
@@ -250,7 +251,8 @@ def test_tiny_incidence_step_records_a_wall_history(tmp_path):
         flow_throughs=2.0,
         sample_interval=1e-5,
     )
-    res = run_case(case, tmp_path)
+    # nice=0: a tiny run, not starved on a loaded machine (19: for database runs)
+    res = run_case(case, tmp_path, nice=0)
     h = res.history
     times = np.sort(h["time"].unique())
     assert len(times) >= 15 and set(h.columns) >= {"time", "x", "p", "T", "p_ratio"}

@@ -239,7 +239,8 @@ def test_model_comparison_skips_unconverged_cases(shipped):
 @NEED_FOAM
 def test_tiny_3d_case_runs_zone_by_zone_and_is_not_rerun(tmp_path, monkeypatch):
     case = Body3DCase("tiny3d", 3.0, 10.0, n_x=12, n_r=5, n_phi=6, flow_throughs=2.0)
-    res = run_body3d(case, tmp_path)
+    # nice=0: a tiny run, not starved on a loaded machine (19: for database runs)
+    res = run_body3d(case, tmp_path, nice=0)
     m = res.meta
     assert m["n_cells"] == case.n_cells and len(m["zones"]) == 2
     assert m["zone_outlets_supersonic"] and m["zones"][0]["min_axial_mach_outlet"] > 1.0

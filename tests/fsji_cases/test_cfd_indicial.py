@@ -328,7 +328,8 @@ def test_tiny_indicial_case_runs(tmp_path):
 
     case = ind.indicial_case(3.0, 5.0, n_x=24, n_y=12, n_samples=20)
     assert case.n_cells == 288
-    res = run_case(case, tmp_path, keep_fields=True)
+    # nice=0: a tiny run, not starved on a loaded machine (19: for database runs)
+    res = run_case(case, tmp_path, keep_fields=True, nice=0)
     tab = ind.case_tables(case, res.history, res.meta)
     h = tab["history"]
     assert h["time"].nunique() == pytest.approx(20, abs=1)

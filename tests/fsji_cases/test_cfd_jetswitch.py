@@ -106,7 +106,8 @@ def test_separation_onset_and_force():
 def test_tiny_switch_on_runs_flips_the_jet_and_is_not_rerun(tmp_path):
     case = js.JetSwitchCase(_base(), "on", transient_flow_throughs=1.0, sample_interval=0.1)
     assert case.base.n_cells == 360
-    res = js.run_jetswitch(case, tmp_path)
+    # nice=0: a tiny run, not starved on a loaded machine (19: for database runs)
+    res = js.run_jetswitch(case, tmp_path, nice=0)
     h = res.history
     times = np.sort(h["time"].unique())
     assert times[0] == 0.0 and times.size >= 10
@@ -129,7 +130,8 @@ def test_tiny_switch_on_runs_flips_the_jet_and_is_not_rerun(tmp_path):
 @NEED_FOAM
 def test_tiny_sonic_jet_mass_flow_is_the_isentropic_value(tmp_path):
     case = _base(name="tiny_sonic")
-    _, flow = js.run_jet_flow_case(case, tmp_path)
+    # nice=0: a tiny run, not starved on a loaded machine (19: for database runs)
+    _, flow = js.run_jet_flow_case(case, tmp_path, nice=0)
     assert flow["mdot_per_depth"] == pytest.approx(js.sonic_mass_flow(case), rel=1e-6)
     assert flow["exit_mach_mean"] == pytest.approx(1.0, abs=1e-6)
 
