@@ -1,7 +1,7 @@
 """Checks of what a reader sees in a saved figure, and a recorder of the figures a draw saves.
 
-Shared by the figure tests (``tests/test_figures.py``) and the session fixture that runs the
-cfd study (``tests/conftest.py``), so that the cfd figures are drawn and checked once.
+Shared by the figure tests (``tests/test_figures.py``) and the session fixtures of
+``tests/conftest.py`` that draw the cfd and msd figures once for the test run.
 """
 
 import re

@@ -77,7 +77,8 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.xdist_group(_xdist_group(item)))
     if os.environ.get("PYTEST_XDIST_WORKER"):
         rank = {name: i for i, name in enumerate(_HEAVY_FIRST)}
-        groups = {id(it): it.get_closest_marker("xdist_group").args[0] for it in items}
+        marks = {id(it): it.get_closest_marker("xdist_group") for it in items}
+        groups = {k: m.args[0] if m.args else m.kwargs.get("name") for k, m in marks.items()}
         items.sort(key=lambda it: rank.get(groups[id(it)], len(rank)))  # stable
 
 
