@@ -106,7 +106,8 @@ def test_separation_onset_and_force():
 def test_tiny_switch_on_runs_flips_the_jet_and_is_not_rerun(tmp_path):
     case = js.JetSwitchCase(_base(), "on", transient_flow_throughs=1.0, sample_interval=0.1)
     assert case.base.n_cells == 360
-    res = js.run_jetswitch(case, tmp_path)
+    # nice=0: a tiny run, not starved on a loaded machine (19: for database runs)
+    res = js.run_jetswitch(case, tmp_path, nice=0)
     h = res.history
     times = np.sort(h["time"].unique())
     assert times[0] == 0.0 and times.size >= 10
@@ -129,15 +130,20 @@ def test_tiny_switch_on_runs_flips_the_jet_and_is_not_rerun(tmp_path):
 @NEED_FOAM
 def test_tiny_sonic_jet_mass_flow_is_the_isentropic_value(tmp_path):
     case = _base(name="tiny_sonic")
-    _, flow = js.run_jet_flow_case(case, tmp_path)
+    # nice=0: a tiny run, not starved on a loaded machine (19: for database runs)
+    _, flow = js.run_jet_flow_case(case, tmp_path, nice=0)
     assert flow["mdot_per_depth"] == pytest.approx(js.sonic_mass_flow(case), rel=1e-6)
     assert flow["exit_mach_mean"] == pytest.approx(1.0, abs=1e-6)
 
 
 # ------------------------------------------------------------------ shipped data
 @pytest.fixture(scope="module")
-def study(shipped):
-    return jst.jetswitch_study_tables(shipped)
+def study(cfd_study):
+    """The ``cfd_jetswitch_*`` tables (`jetswitch_study_tables` of the shipped data).
+
+    Those of the cfd study run of this test run (``conftest.py``), which also drew them.
+    """
+    return {k: v for k, v in cfd_study.tables.items() if k.startswith("cfd_jetswitch_")}
 
 
 def test_shipped_switch_cases_are_the_defined_set(shipped):
@@ -201,21 +207,16 @@ def test_shipped_total_pressure_jet_bc(shipped):
     assert np.isfinite(t["p_sonic"]).all()
 
 
-def test_study_tables_and_figures_from_the_shipped_data(study, tmp_path):
-    from paper_figures.cfd import draw_jetswitch
-
+def test_study_tables_and_figures_from_the_shipped_data(study, cfd_study_figures):
     assert {"cfd_jetswitch_metrics", "cfd_jetswitch_forces", "cfd_jetswitch_xt"} <= set(study)
     f = study["cfd_jetswitch_forces"]
     assert set(f["source"]) == {"cfd", "a", "b"}
-    for name, df in study.items():
-        df.to_csv(tmp_path / f"{name}.csv", index=False)
-    paths = draw_jetswitch(tmp_path)
-    assert {p.name for p in paths} == {
-        "fig_cfd_jetswitch_xt.png",
-        "fig_cfd_jetswitch_forces.png",
-        "fig_cfd_jet_total.png",
-    }
-    assert all(p.stat().st_size > 10_000 for p in paths)
+    # the cfd study wrote these tables and drew the jet-switch figures from them
+    out, drawn = cfd_study_figures
+    assert all((out / f"{name}.csv").exists() for name in study)
+    names = {"fig_cfd_jetswitch_xt.png", "fig_cfd_jetswitch_forces.png", "fig_cfd_jet_total.png"}
+    assert names <= {p.name for p in drawn}
+    assert all((out / name).stat().st_size > 10_000 for name in names)
 
 
 def test_without_switch_results_the_tables_are_empty_and_the_study_skips():
