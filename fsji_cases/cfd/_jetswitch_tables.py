@@ -282,7 +282,7 @@ def model_fields(
     tji.validate()
     xi = np.asarray(x_rel, dtype=float)
     d = np.asarray(p_after, dtype=float) - np.asarray(p_before, dtype=float)
-    return np.array([p_before + d * tji.mask(xi, float(t), x_s, u_j) for t in times])
+    return np.asarray(p_before, dtype=float) + d * tji.mask_history(xi, times, x_s, u_j)
 
 
 def _crossing(t, f, level) -> float:

@@ -141,9 +141,26 @@ class TransientJI:
         xi = np.asarray(xi, dtype=float)
         if tau >= self.settle_time(xi, x_s, u_j):
             return np.ones_like(xi)
+        return self.mask_history(xi, [tau], x_s, u_j).reshape(xi.shape)
+
+    def mask_history(self, xi, taus, x_s, u_j) -> np.ndarray:
+        """Return :meth:`mask` at every time of ``taus`` at once, shape ``(len(taus), xi.size)``.
+
+        Parameters
+        ----------
+        xi : ndarray
+            Stream-wise distance from the jet centre (m, > 0 downstream).
+        taus : array_like of shape (n_t,)
+            Times since the increment (s), >= 0.
+        x_s, u_j : float
+            Separation distance (m) and convection speed (m/s) of the field.
+        """
+        xi = np.asarray(xi, dtype=float).ravel()[None, :]
+        tau = np.asarray(taus, dtype=float).reshape(-1, 1)
         w = self.front_width
-        u = min(tau / self.upstream_time(x_s, u_j), 1.0)
+        u = np.minimum(tau / self.upstream_time(x_s, u_j), 1.0)
         reach = (self.rise_start * x_s + w) * (1.0 - (1.0 - u) ** 2)
-        up = np.clip((reach + xi) / w + 0.5, 0.0, 1.0) if u < 1.0 else np.ones_like(xi)
+        up = np.where(u < 1.0, np.clip((reach + xi) / w + 0.5, 0.0, 1.0), 1.0)
         down = np.clip((u_j * tau - xi) / w + 0.5, 0.0, 1.0)
-        return np.where(xi <= 0.0, up, down)
+        m = np.where(xi <= 0.0, up, down)
+        return np.where(tau >= self.settle_time(xi, x_s, u_j), 1.0, m)

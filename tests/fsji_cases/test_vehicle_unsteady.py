@@ -395,3 +395,24 @@ def test_memoryless_simulate_is_a_batch_of_steady_loads(model, modes, veh):
         for c in ("C_X", "C_Y", "C_Z", "C_MX", "C_MY", "C_MZ"):
             assert y[c].iloc[i] == pytest.approx(ld.coefficients[c], rel=1e-9, abs=1e-12)
         assert y["Q_lat_0"].iloc[i] == pytest.approx(ld.generalized_forces[1], rel=1e-9)
+
+
+def test_mask_history_is_the_mask_at_every_time():
+    """The vectorized history is the mask per time: zero at switch-on away from the jet,
+    the downstream front at U_j tau, monotone in time, one once settled."""
+    w, x_s, u_j = 0.01, 0.05, 800.0
+    tji = TransientJI(front_width=w)
+    xi = np.linspace(-0.2, 0.4, 61)
+    t_settle = tji.settle_time(xi, x_s, u_j)
+    taus = np.concatenate([[0.0], np.linspace(1e-6, 1.2 * t_settle, 40), [t_settle]])
+    hist = tji.mask_history(xi, taus, x_s, u_j)
+    assert hist.shape == (taus.size, xi.size)
+    for k in (0, 5, 20, taus.size - 1):  # one row of the history = the per-time mask
+        np.testing.assert_array_equal(hist[k], tji.mask(xi, float(taus[k]), x_s, u_j))
+    far = np.abs(xi) > tji.rise_start * x_s + w
+    assert np.all(hist[0, far] == 0.0)  # nothing established at switch-on
+    tau = taus[5]  # the downstream front convects at U_j: half-established at U_j tau
+    front = tji.mask_history([u_j * tau - w / 4, u_j * tau, u_j * tau + w / 4], [tau], x_s, u_j)
+    np.testing.assert_allclose(front[0], [0.75, 0.5, 0.25], atol=1e-12)
+    assert np.all(np.diff(hist, axis=0) >= 0.0)  # established fraction never falls
+    assert np.all((hist >= 0.0) & (hist <= 1.0)) and np.all(hist[-1] == 1.0)
