@@ -355,27 +355,168 @@ def _matern_derivative_rows(Xn, theta, rows):
     return -(5.0 / 6.0) * (1.0 + _SQRT5 * h) * np.exp(-_SQRT5 * h)
 
 
-# Largest matrix factorized with a multi-threaded BLAS. OpenBLAS's threaded Cholesky
-# (dpotrf -> dsyrk_thread) crashes the interpreter on large matrices (OpenBLAS issues
-# 352, 2562, 2821; measured on this project's machine with OpenBLAS 0.3.31 and 2
-# threads: a segmentation fault at n = 16,000, none at 12,000), so larger ones are
-# factorized with one thread (about 65 s of CPU at n = 20,000).
+# Largest order of a multi-threaded LAPACK ``dpotrf`` or BLAS ``dsyrk`` call. OpenBLAS's
+# threaded ``dsyrk`` (level3_syrk_threaded.c, also the trailing update inside its threaded
+# ``dpotrf``) crashes the interpreter on large matrices (OpenBLAS issues 352, 2562, 2821).
+# Measured on this project's machine with scipy's OpenBLAS 0.3.30, 2 threads, SkylakeX:
+# ``dpotrf`` segfaults at n = 16,000 (not at 12,000), in either triangle; ``dsyrk`` of
+# order 15,904 segfaults with k >= 384 and runs with k <= 320, and runs at order 14,000
+# with k = 4096. That fits one thread's share of the rows times the k-blocking
+# overrunning a fixed packing buffer; ``dgemm`` and ``dtrsm`` (other drivers) ran at
+# every size tried. Larger matrices are factorized by :func:`potrf_lower`'s recursive
+# Cholesky, whose threaded ``dpotrf``/``dsyrk`` calls stay at or below this order.
 POTRF_THREADED_MAX = 8192
+
+_RAW = {}
+
+
+def _raw_lapack():
+    """``ctypes`` callables of scipy's BLAS/LAPACK ``dpotrf``, ``dtrsm``, ``dsyrk``, ``dgemm``.
+
+    Taken from the function pointers scipy exports in :mod:`scipy.linalg.cython_blas`
+    and :mod:`scipy.linalg.cython_lapack` (the library scipy.linalg itself calls), so
+    that they run on sub-blocks of one array in place, with its leading dimension
+    (scipy's Python wrappers copy a non-contiguous block). ``None`` when they are not
+    available with the expected signature (32-bit ``int`` arguments).
+    """
+    if "fns" in _RAW:
+        return _RAW["fns"]
+    fns = None
+    try:
+        import ctypes
+
+        from scipy.linalg import cython_blas, cython_lapack
+
+        get = ctypes.pythonapi.PyCapsule_GetPointer
+        get.restype, get.argtypes = ctypes.c_void_p, [ctypes.py_object, ctypes.c_char_p]
+        cname = ctypes.pythonapi.PyCapsule_GetName
+        cname.restype, cname.argtypes = ctypes.c_char_p, [ctypes.py_object]
+        c, p = ctypes.c_char_p, ctypes.c_void_p  # characters; int/double/array pointers
+        # argument kinds: c char*, i int*, d double* (scalar or array)
+        spec = {
+            "dpotrf": (cython_lapack, "cidii"),
+            "dtrsm": (cython_blas, "cccciiddidi"),
+            "dsyrk": (cython_blas, "cciiddiddi"),
+            "dgemm": (cython_blas, "cciiiddididdi"),
+        }
+        fns = {}
+        for name, (module, kinds) in spec.items():
+            cap = module.__pyx_capi__[name]
+            sig = cname(cap).decode()
+            args = [a.strip() for a in sig[sig.index("(") + 1 : sig.rindex(")")].split(",")]
+            kind = {"char *": "c", "int *": "i"}
+            found = "".join(kind.get(a, "d" if a.endswith("_d *") else "?") for a in args)
+            if not sig.startswith("void (") or found != kinds:
+                raise TypeError(f"{name}: unexpected signature {sig}")
+            proto = ctypes.CFUNCTYPE(None, *[c if k == "c" else p for k in kinds])
+            fns[name] = proto(get(cap, cname(cap)))
+    except (ImportError, AttributeError, KeyError, TypeError, ValueError):
+        fns = None
+    _RAW["fns"] = fns
+    return fns
+
+
+def _potrf_recursive(A: np.ndarray, fns, threaded_max: int) -> int:
+    """Lower Cholesky factor of the F-ordered ``A`` in place, by recursive halving; ``info``.
+
+    ``A = [[A11, .], [A21, A22]]`` with ``A11`` of half the order: factor ``A11``
+    (recursively), ``A21 <- A21 L11^-T`` (``dtrsm``), ``A22 <- A22 - A21 A21^T``
+    (``dsyrk`` on diagonal blocks of order <= ``threaded_max``, ``dgemm`` below them),
+    then factor ``A22``; blocks of order <= ``threaded_max`` are factorized by
+    ``dpotrf``. Every call is a multi-threaded BLAS-3 call on a sub-block of ``A``
+    (pointer and leading dimension, no copy). ``info`` as LAPACK's: 0, or the order of
+    the first leading minor that is not positive definite. The strict upper triangle
+    is left as it was.
+    """
+    import ctypes
+
+    n = A.shape[0]
+    base, item = A.ctypes.data, A.itemsize
+    ld = ctypes.c_int(n)
+    ref = ctypes.byref
+
+    def at(i, j):  # address of A[i, j] (Fortran order)
+        return ctypes.c_void_p(base + item * (i + j * n))
+
+    def num(v):
+        return ref(ctypes.c_int(v))
+
+    one, minus = ref(ctypes.c_double(1.0)), ref(ctypes.c_double(-1.0))
+    potrf, trsm, syrk, gemm = (fns[k] for k in ("dpotrf", "dtrsm", "dsyrk", "dgemm"))
+    info = ctypes.c_int(0)
+
+    def update(o, m, c, k):  # A[o:o+m, o:o+m] -= A[o:o+m, c:c+k] A[o:o+m, c:c+k]^T (lower)
+        if m <= threaded_max:
+            syrk(b"L", b"N", num(m), num(k), minus, at(o, c), ref(ld), one, at(o, o), ref(ld))
+            return
+        h = m // 2
+        update(o, h, c, k)
+        gemm(b"N", b"T", num(m - h), num(h), num(k), minus, at(o + h, c), ref(ld),
+             at(o, c), ref(ld), one, at(o + h, o), ref(ld))  # fmt: skip
+        update(o + h, m - h, c, k)
+
+    def factor(o, k):
+        if k <= threaded_max:
+            potrf(b"L", num(k), at(o, o), ref(ld), ref(info))
+            return o + info.value if info.value else 0
+        h = k // 2
+        bad = factor(o, h)
+        if bad:
+            return bad
+        m = k - h
+        trsm(b"R", b"L", b"T", b"N", num(m), num(h), one, at(o, o), ref(ld),
+             at(o + h, o), ref(ld))  # fmt: skip
+        update(o + h, m, o, h)
+        return factor(o + h, m)
+
+    return factor(0, n)
 
 
 def potrf_lower(R: np.ndarray):
     """In-place lower Cholesky factor ``(L, info)`` of the Fortran-ordered ``R``.
 
-    LAPACK's ``dpotrf`` (upper triangle zeroed); above ``POTRF_THREADED_MAX``
-    rows it runs with one BLAS thread, because OpenBLAS's threaded ``dpotrf`` can
-    crash the process on large matrices.
-    """
-    if R.shape[0] <= POTRF_THREADED_MAX:
-        return lapack.dpotrf(R, lower=1, clean=1, overwrite_a=1)
-    from threadpoolctl import threadpool_limits  # a dependency of scikit-learn
+    LAPACK's ``dpotrf`` (upper triangle zeroed) up to ``POTRF_THREADED_MAX`` rows.
+    Above, a recursive Cholesky (:func:`_potrf_recursive`) built from
+    multi-threaded ``dtrsm``/``dsyrk``/``dgemm`` calls and ``dpotrf`` on blocks of at
+    most ``POTRF_THREADED_MAX`` rows, in place on ``R``: it uses every BLAS thread
+    without OpenBLAS's threaded ``dpotrf`` and ``dsyrk`` on large matrices, which can
+    crash the process. If scipy's BLAS function pointers are not available, the
+    factorization runs as one ``dpotrf`` call with one BLAS thread.
 
-    with threadpool_limits(limits=1, user_api="blas"):
+    Parameters
+    ----------
+    R : numpy.ndarray of shape (n, n)
+        Symmetric positive definite matrix, float64; its lower triangle is read. A
+        Fortran-ordered array is overwritten (a C-ordered one is copied first).
+
+    Returns
+    -------
+    L : numpy.ndarray of shape (n, n)
+        Lower Cholesky factor (strict upper triangle zero), ``R`` itself when it was
+        Fortran-ordered float64.
+    info : int
+        0 on success; ``k > 0`` if the leading minor of order ``k`` is not positive
+        definite (``L`` is then incomplete).
+    """
+    if R.ndim != 2 or R.shape[0] != R.shape[1]:
+        raise ValueError(f"potrf_lower: `R` must be a square matrix, got shape {R.shape}")
+    limit = int(POTRF_THREADED_MAX)
+    if R.shape[0] <= limit:
         return lapack.dpotrf(R, lower=1, clean=1, overwrite_a=1)
+    fns = _raw_lapack()
+    if fns is None:
+        from threadpoolctl import threadpool_limits  # a dependency of scikit-learn
+
+        with threadpool_limits(limits=1, user_api="blas"):
+            return lapack.dpotrf(R, lower=1, clean=1, overwrite_a=1)
+    A = R if R.dtype == np.float64 and R.flags.f_contiguous else np.asfortranarray(R, float)
+    info = _potrf_recursive(A, fns, limit)
+    n, step = A.shape[0], 512
+    for a in range(0, n, step):  # zero the strict upper triangle, by column blocks
+        b = min(n, a + step)
+        A[:a, a:b] = 0.0
+        A[a:b, a:b] = np.tril(A[a:b, a:b])
+    return A, info
 
 
 def cholesky(Psi: np.ndarray, nugget):

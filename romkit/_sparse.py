@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 import warnings
+import weakref
 
 import numpy as np
 from scipy import linalg
@@ -67,6 +68,12 @@ EXPECTED_FAILED_CHECKS: dict[str, str] = dict(_KRIGING_FAILED_CHECKS)
 _BLOCK = 2048
 #: entries of one block of the cross-correlation matrix (bounds its memory: 128 MiB)
 _BLOCK_ENTRIES = 2**24
+#: The Cholesky factor of the exact predictor of each fitted model, kept in memory so
+#: that ``predict(return_std=True)`` does not refactorize; outside the model's
+#: ``__dict__``, so neither a model file nor a pickle nor a copy holds it (a loaded or
+#: copied model refactorizes once, on its first standard deviation), and dropped with
+#: the model.
+_FACTORS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 class LocalKriging(RegressorMixin, BaseEstimator):
@@ -154,9 +161,13 @@ class LocalKriging(RegressorMixin, BaseEstimator):
     neighbourhood, ``sigma2 (1 - r^T R^-1 r + u^T (F^T R^-1 F)^-1 u)`` with
     ``u = F^T R^-1 r - f``; it ignores the sites outside the neighbourhood, so it is
     slightly larger than the exact one (equal to it up to ``exact_max_n`` samples).
-    ``predict(return_std=True)`` refactorizes the neighbourhoods it needs (their
-    factors are not kept, to hold memory at one square matrix of their size): with
-    the exact predictor of n samples it costs one more n x n factorization.
+    With the exact predictor (``n <= exact_max_n``) the fitted model keeps its
+    Cholesky factor in memory (one n x n array, the one the fit built), so
+    ``predict(return_std=True)`` costs triangular solves only; the factor is not an
+    attribute: a model file, a pickle or a copy does not hold it, and such a model
+    refactorizes once, on its first standard deviation. Neighbourhood factors are
+    not kept (memory stays at one square matrix of their size):
+    ``predict(return_std=True)`` refactorizes the neighbourhoods it needs.
     """
 
     def __init__(
@@ -285,6 +296,7 @@ class LocalKriging(RegressorMixin, BaseEstimator):
         self._ladder = self._nugget_ladder(k)
         self._hoods = []
         nuggets = []
+        _FACTORS.pop(self, None)
         for J in members:
             hood = self._factor(J)
             if hood is None:
@@ -296,6 +308,9 @@ class LocalKriging(RegressorMixin, BaseEstimator):
             L, Q, G, beta, gamma, nug = hood
             self._hoods.append((J, beta, gamma))
             nuggets.append(nug)
+            if len(members) == 1:  # the exact predictor: its factor serves every std
+                _FACTORS[self] = (gamma, (L, Q, G))
+            del hood, L, Q, G
         self.neighbourhood_nuggets_ = np.array(nuggets)
         raised = int(np.count_nonzero(self.neighbourhood_nuggets_ > self._ladder[0]))
         if raised and self.nugget is None:
@@ -385,6 +400,19 @@ class LocalKriging(RegressorMixin, BaseEstimator):
             return L, Q, G, beta, gamma, nug
         return None
 
+    def _neighbourhood_factor(self, c):
+        """``(L, Q, G)`` of neighbourhood ``c``: kept from the fit (exact path) or recomputed."""
+        J, _, gamma = self._hoods[c]
+        kept = _FACTORS.get(self)
+        if kept is not None and kept[0] is gamma:
+            return kept[1]
+        fac = self._factor(J)
+        if fac is None:  # cannot happen for a fitted model: the fit factorized it
+            raise RuntimeError("LocalKriging: a neighbourhood could not be refactorized.")
+        if len(self._hoods) == 1:
+            _FACTORS[self] = (gamma, fac[:3])
+        return fac[:3]
+
     # ------------------------------------------------------------------
     def predict(self, X, return_std=False):
         """Predictor of the nearest neighbourhood and optionally its standard deviation.
@@ -419,7 +447,7 @@ class LocalKriging(RegressorMixin, BaseEstimator):
         for c in np.unique(cell):
             rows = np.flatnonzero(cell == c)
             J, beta, gamma = self._hoods[c]
-            fac = self._factor(J) if return_std else None
+            fac = self._neighbourhood_factor(c) if return_std else None
             block = max(1, min(_BLOCK, _BLOCK_ENTRIES // J.size))
             for a in range(0, rows.size, block):
                 sel = rows[a : a + block]

@@ -122,31 +122,44 @@ def test_exact_path_holds_one_square_array():
     assert square < peak < 1.3 * square
 
 
-def test_large_factorizations_run_with_one_blas_thread(monkeypatch):
-    # OpenBLAS's threaded dpotrf crashes the process on large matrices: above
-    # POTRF_THREADED_MAX rows the factorization runs with one thread
-    from threadpoolctl import threadpool_info, threadpool_limits
+def test_exact_path_keeps_its_factor_for_the_std(monkeypatch, tmp_path):
+    # the exact predictor's factor stays in memory (not in the model's attributes): the
+    # standard deviation does not refactorize; a copy or a loaded model refactorizes once
+    import copy
 
-    seen = []
-    potrf = S._gp.lapack.dpotrf
-
-    def recording(R, **kw):
-        blas = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
-        seen.append((R.shape[0], max(blas)))
-        return potrf(R, **kw)
-
-    monkeypatch.setattr(S._gp.lapack, "dpotrf", recording)
-    monkeypatch.setattr(S._gp, "POTRF_THREADED_MAX", 150)
     X = _design(300, 3, seed=3)
-    with threadpool_limits(limits=2, user_api="blas"):
-        LocalKriging(n_fit=100, n_starts=1).fit(X, _smooth(X))
-        assert [n for n, _ in seen if n > 150] == [300]
-        # the exact Kriging path (romkit._gp.cholesky) goes through the same guard
-        C = np.exp(-((X[:, None] - X[None]) ** 2).sum(-1))
-        L = S._gp.cholesky(C, 1e-8)
-    np.testing.assert_allclose(L @ L.T, C + 1e-8 * np.eye(300), rtol=0, atol=1e-12)
-    big = [t for n, t in seen if n > 150]
-    assert len(big) == 2 and all(t == 1 for t in big)
+    y = _smooth(X)
+    Xt = _design(50, 3, seed=4)
+    calls = []
+    factor = LocalKriging._factor
+
+    def counting(self, J):
+        calls.append(J.size)
+        return factor(self, J)
+
+    monkeypatch.setattr(LocalKriging, "_factor", counting)
+    model = LocalKriging(n_fit=100, n_starts=1).fit(X, y)
+    assert calls == [300] and model in S._FACTORS
+    assert all(v.size < 300 * 300 for v in vars(model).values() if isinstance(v, np.ndarray))
+    mean, std = model.predict(Xt, return_std=True)
+    assert calls == [300]
+    for other in (copy.deepcopy(model), romkit.load(romkit.save(model, tmp_path / "m.npz"))):
+        assert other not in S._FACTORS
+        m2, s2 = other.predict(Xt, return_std=True)
+        assert calls[-1] == 300 and other in S._FACTORS
+        np.testing.assert_array_equal(m2, mean)
+        np.testing.assert_allclose(s2, std, rtol=1e-10, atol=0)
+        other.predict(Xt[:5], return_std=True)
+    assert calls == [300] * 3
+    assert (tmp_path / "m.npz").stat().st_size < 8 * 300 * 300 / 4  # no factor in the file
+    # a refit replaces it; neighbourhood factors are not kept
+    model.fit(X[:200], y[:200])
+    assert S._FACTORS[model][1][0].shape == (200, 200)
+    hoods = LocalKriging(n_fit=100, n_neighbors=100, exact_max_n=0, n_starts=1).fit(X, y)
+    assert hoods not in S._FACTORS
+    n_calls = len(calls)
+    hoods.predict(Xt, return_std=True)
+    assert len(calls) > n_calls
 
 
 def test_bad_inputs_raise_clear_errors():
