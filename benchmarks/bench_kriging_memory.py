@@ -37,14 +37,20 @@ def data(n, d, seed=0):
     return X, y, Xn, ((y - y.mean()) / y.std(ddof=1))[:, None]
 
 
-def peak(fn):
-    """Peak traced bytes above the start while ``fn()`` runs, and its result."""
+def peak(fn, held=None):
+    """Peak traced bytes above the start while ``fn()`` runs, and its result.
+
+    With a list ``held``, the bytes still allocated when ``fn()`` returns (above the
+    start, its result and everything it keeps alive) are appended to it.
+    """
     tracemalloc.start()
     tracemalloc.reset_peak()
     base = tracemalloc.get_traced_memory()[0]
     out = fn()
-    top = tracemalloc.get_traced_memory()[1]
+    now, top = tracemalloc.get_traced_memory()
     tracemalloc.stop()
+    if held is not None:
+        held.append(now - base)
     return top - base, out
 
 
@@ -66,12 +72,13 @@ def local(n):
     """Peak of ``LocalKriging().fit`` and of its ``predict(return_std=True)`` at ``n``."""
     d = 5
     X, y, _, _ = data(n, d)
-    rows = []
-    b, lk = peak(lambda: LocalKriging().fit(X, y))
+    rows, held = [], []
+    b, lk = peak(lambda: LocalKriging().fit(X, y), held)
     rows.append((f"romkit LocalKriging().fit ({lk.fit_indices_.size}-sample subset)", b))
+    rows.append(("romkit LocalKriging: held by the fitted model (its factor kept)", held[0]))
     Xt = np.random.default_rng(1).uniform(-2, 2, (2000, d))
     b, _ = peak(lambda: lk.predict(Xt, return_std=True))
-    rows.append(("romkit LocalKriging predict(return_std=True), 2000 points", b))
+    rows.append(("romkit LocalKriging predict(return_std=True), 2000 points (above that)", b))
     print_rows(n, d, rows)
 
 

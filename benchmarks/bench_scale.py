@@ -30,7 +30,22 @@ threading) and the load average at the end of the fit. "RMSE / exact" is against
 exact maximum-likelihood fit where it ran, else the exact predictor at LocalKriging's
 hyperparameters.
 
+With ``--std`` each LocalKriging row also times ``predict(return_std=True)`` of 200
+points after the fit (the exact predictor keeps its factor in memory).
+
+``--factorizations`` instead compares ways of computing the Cholesky factor of the
+n x n correlation matrix ``LocalKriging`` factorizes (the subset fit's theta and
+nugget on the same data, sizes from ``--sizes``), each in a forked child so that a
+crash (OpenBLAS's threaded ``dpotrf`` segfaults on large matrices) is a result:
+scipy's ``dpotrf`` with one BLAS thread (the reference) and with the library's
+threads on either triangle, ``numpy.linalg.cholesky`` (numpy's own OpenBLAS; it
+copies), a blocked right-looking Cholesky (``--blocks``) and romkit's
+``_gp.potrf_lower`` (recursive). Columns: wall and CPU seconds (all threads), peak
+RSS, the largest difference of 200 sampled rows of the factor from the reference's,
+the backward error ``max |(L L^T - R)|`` on those rows, and the load average.
+
 Run:  python benchmarks/bench_scale.py [--sizes 2000 5000 20000] [--exact-max-n 2000]
+      python benchmarks/bench_scale.py --factorizations --sizes 12000 16000 20000
 """
 
 from __future__ import annotations
@@ -42,6 +57,7 @@ import resource
 import time
 import traceback
 import warnings
+from queue import Empty
 
 import numpy as np
 from scipy.stats import qmc
@@ -106,6 +122,10 @@ def _child(fit, X, y, Xt, yt, queue):
             t = time.perf_counter()
             p = pred(Xt)
             t_pred = time.perf_counter() - t
+            if "std" in info:
+                t, c = time.perf_counter(), time.process_time()
+                info["std"](Xt[:200])
+                info["std"] = (time.perf_counter() - t, time.process_time() - c)
         err = float(np.sqrt(np.mean((p - yt) ** 2)) / np.std(yt))
         rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
         res = dict(err=err, t_fit=t_fit, c_fit=c_fit, t_pred=t_pred, load=load, rss=rss)
@@ -134,7 +154,15 @@ def main(argv=None):
     ap.add_argument("--sgp-max-evals", type=int, default=None)
     ap.add_argument("--local-variants", action="store_true")
     ap.add_argument("--skip-local", action="store_true", help="SGP rows only (needs no theta)")
+    ap.add_argument("--std", action="store_true", help="time LocalKriging's predict(return_std)")
+    ap.add_argument("--factorizations", action="store_true", help="compare Cholesky variants")
+    ap.add_argument("--blocks", type=int, nargs="*", default=[2048, 4096])
+    ap.add_argument(
+        "--variants", nargs="*", default=None, help=f"factorizations to run (of {list(VARIANTS)})"
+    )
     args = ap.parse_args(argv)
+    if args.factorizations:
+        return bench_factorizations(args)
     import smt
 
     print(f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}, SMT {smt.__version__}")
@@ -180,6 +208,8 @@ def bench_one(n, args, header):
             info["x_std"] = model.kriging_._x_std
             info["hoods"] = len(model.centers_)
             info["nugget"] = float(model.neighbourhood_nuggets_.max())
+            if args.std:
+                info["std"] = lambda Z: model.predict(Z, return_std=True)
             return model.predict
 
         res = add("romkit LocalKriging", fit_local)
@@ -226,6 +256,197 @@ def bench_one(n, args, header):
             f"| {r['t_pred']:.2f} | {r['rss']:.0f} | {ratio} | {r['load']:.1f} |",
             flush=True,
         )
+        if isinstance(r.get("std"), tuple):
+            print(f"  {label}: predict(return_std=True) of 200 points: "
+                  f"{r['std'][0]:.2f} s wall, {r['std'][1]:.2f} s CPU")  # fmt: skip
+
+
+# --------------------------------------------------------------------------
+# Cholesky factorizations of LocalKriging's n x n correlation matrix
+# --------------------------------------------------------------------------
+def _correlation_problem(n):
+    """Sites, theta, nugget and sampled rows of LocalKriging's matrix at n samples."""
+    from romkit import Kriging, _gp
+
+    X, y, _, _ = data(n)
+    sub = np.sort(np.random.default_rng(0).choice(n, 1000, replace=False))
+    km = Kriging(random_state=0).fit(X[sub], y[sub])
+    Xn = (X - km._x_mean) / km._x_std
+    nugget = max(km.nugget_, _gp.nugget_ladder(n, None)[0])
+    rows = np.sort(np.random.default_rng(5).choice(n, 200, replace=False))
+    return Xn, km.theta_, nugget, rows
+
+
+def _matrix(Xn, theta, nugget):
+    """The correlation matrix, Fortran order, lower triangle (as LocalKriging builds it)."""
+    from romkit import _gp
+
+    n = Xn.shape[0]
+    Psi = np.empty((n, n))
+    for a in range(0, n, 512):
+        Psi[a : a + 512, a:], _ = _gp.correlation(
+            Xn[a : a + 512], Xn[a:], theta, "gauss", derivative=False
+        )
+    R = Psi.T
+    R.flat[:: n + 1] += nugget
+    return R
+
+
+def _blocked(R, nb):
+    """Right-looking blocked Cholesky in place: dpotrf on diagonal blocks of ``nb``,
+    threaded dtrsm on the panel and the trailing update by romkit's split dsyrk/dgemm."""
+    import ctypes
+
+    from romkit import _gp
+
+    fns = _gp._raw_lapack()
+    n = R.shape[0]
+    base, ld, ref = R.ctypes.data, ctypes.c_int(n), ctypes.byref
+    at = lambda i, j: ctypes.c_void_p(base + 8 * (i + j * n))  # noqa: E731
+    num = lambda v: ref(ctypes.c_int(v))  # noqa: E731
+    one, minus = ref(ctypes.c_double(1.0)), ref(ctypes.c_double(-1.0))
+    limit = _gp.POTRF_THREADED_MAX
+    info = ctypes.c_int(0)
+
+    def update(o, m, c, k):
+        if m <= limit:
+            fns["dsyrk"](
+                b"L", b"N", num(m), num(k), minus, at(o, c), ref(ld), one, at(o, o), ref(ld)
+            )
+            return
+        h = m // 2
+        update(o, h, c, k)
+        fns["dgemm"](b"N", b"T", num(m - h), num(h), num(k), minus, at(o + h, c), ref(ld),
+                     at(o, c), ref(ld), one, at(o + h, o), ref(ld))  # fmt: skip
+        update(o + h, m - h, c, k)
+
+    for j in range(0, n, nb):
+        jb = min(nb, n - j)
+        fns["dpotrf"](b"L", num(jb), at(j, j), ref(ld), ref(info))
+        if info.value:
+            return R, j + info.value
+        m = n - j - jb
+        if m:
+            fns["dtrsm"](b"R", b"L", b"T", b"N", num(m), num(jb), one, at(j, j), ref(ld),
+                         at(j + jb, j), ref(ld))  # fmt: skip
+            update(j + jb, m, j, jb)
+    return R, 0
+
+
+def _factorize(variant, R):
+    from scipy.linalg import lapack
+    from threadpoolctl import threadpool_limits
+
+    from romkit import _gp
+
+    if variant == "scipy dpotrf, 1 thread":
+        with threadpool_limits(1, user_api="blas"):
+            return lapack.dpotrf(R, lower=1, clean=0, overwrite_a=1)
+    if variant == "scipy dpotrf lower, threaded":
+        return lapack.dpotrf(R, lower=1, clean=0, overwrite_a=1)
+    if variant == "scipy dpotrf upper (transposed), threaded":
+        # R's lower triangle (Fortran order) is the upper triangle of its C-ordered
+        # transpose: copy it into the upper triangle, then factorize that one in place
+        n = R.shape[0]
+        for a in range(0, n, 1024):
+            R[a : a + 1024, a:] = R[a:, a : a + 1024].T
+        U, info = lapack.dpotrf(R, lower=0, clean=0, overwrite_a=1)
+        return U.T, info
+    if variant == "numpy.linalg.cholesky, threaded":
+        return np.linalg.cholesky(R), 0
+    if variant.startswith("blocked right-looking"):
+        return _blocked(R, int(variant.rsplit(" ", 1)[1]))
+    if variant == "romkit potrf_lower (recursive), threaded":
+        return _gp.potrf_lower(R)
+    raise ValueError(variant)
+
+
+VARIANTS = (
+    "scipy dpotrf, 1 thread",
+    "scipy dpotrf lower, threaded",
+    "scipy dpotrf upper (transposed), threaded",
+    "numpy.linalg.cholesky, threaded",
+    "blocked right-looking, nb",
+    "romkit potrf_lower (recursive), threaded",
+)
+
+
+def _factor_child(variant, problem, reference, queue):
+    from romkit import _gp
+
+    Xn, theta, nugget, rows = problem
+    R = _matrix(Xn, theta, nugget)
+    t, c = time.perf_counter(), time.process_time()
+    L, info = _factorize(variant, R)
+    t, c = time.perf_counter() - t, time.process_time() - c
+    load = os.getloadavg()[0]
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    n = R.shape[0]
+    Lr = np.array(L[rows])
+    for i, r in enumerate(rows):  # the rows of the lower factor (upper part not cleaned)
+        Lr[i, r + 1 :] = 0.0
+    P = np.empty((rows.size, n))
+    for a in range(0, n, 2048):
+        P[:, a : a + 2048] = Lr @ np.tril(L[a : a + 2048], a).T
+    A, _ = _gp.correlation(Xn[rows], Xn, theta, "gauss", derivative=False)
+    A[np.arange(rows.size), rows] += nugget
+    res = dict(wall=t, cpu=c, info=int(info), rss=rss, load=load, backward=np.abs(P - A).max())
+    if reference is not None:
+        res["diff"] = float(np.abs(Lr - reference).max())
+    else:
+        res["rows"] = Lr
+    queue.put(res)
+
+
+def bench_factorizations(args):
+    """Time the Cholesky variants on LocalKriging's correlation matrix, in forked children."""
+    from threadpoolctl import threadpool_info
+
+    threads = max(i.get("num_threads", 1) for i in threadpool_info() if i["user_api"] == "blas")
+    print(f"cpus: {os.cpu_count()}, BLAS threads: {threads}, load average: {os.getloadavg()}")
+    for i in threadpool_info():
+        print(f"  {i['filepath'].rsplit('/', 1)[-1]}: OpenBLAS {i.get('version')}, "
+              f"{i.get('num_threads')} threads, {i.get('architecture')}")  # fmt: skip
+    header = (
+        "\n| n | factorization | wall s | CPU s | peak RSS MiB | max diff from 1 thread "
+        "| backward error | load |\n|---|---|---|---|---|---|---|---|"
+    )
+    names = []
+    for v in args.variants or VARIANTS:
+        names += (
+            [f"blocked right-looking, nb {b}" for b in args.blocks] if v.endswith("nb") else [v]
+        )
+    ctx = mp.get_context("fork")
+    for n in args.sizes:
+        problem = _correlation_problem(n)
+        reference, lines = None, []
+        for name in names:
+            queue = ctx.Queue()
+            proc = ctx.Process(target=_factor_child, args=(name, problem, reference, queue))
+            proc.start()
+            r = None
+            while r is None and (proc.is_alive() or not queue.empty()):
+                try:
+                    r = queue.get(timeout=1.0)  # before join: the child may send 30 MB
+                except Empty:
+                    pass
+            proc.join()
+            if r is None:
+                load = os.getloadavg()[0]
+                line = f"| {n} | {name} | crashed (exit code {proc.exitcode}) |||||{load:.1f} |"
+            else:
+                if reference is None:
+                    reference = r.pop("rows")
+                diff = f"{r['diff']:.2g}" if "diff" in r else "(reference)"
+                status = "" if r["info"] == 0 else f" (info {r['info']})"
+                line = (
+                    f"| {n} | {name}{status} | {r['wall']:.1f} | {r['cpu']:.1f} | {r['rss']:.0f} "
+                    f"| {diff} | {r['backward']:.2g} | {r['load']:.1f} |"
+                )
+            print("  " + line, flush=True)
+            lines.append(line)
+        print(header)
+        print("\n".join(lines), flush=True)
 
 
 if __name__ == "__main__":
