@@ -357,13 +357,15 @@ def _matern_derivative_rows(Xn, theta, rows):
 
 # Largest order of a multi-threaded LAPACK ``dpotrf`` or BLAS ``dsyrk`` call. OpenBLAS's
 # threaded ``dsyrk`` (level3_syrk_threaded.c, also the trailing update inside its threaded
-# ``dpotrf``) crashes the interpreter on large matrices (OpenBLAS issues 352, 2562, 2821).
-# Measured on this project's machine with scipy's OpenBLAS 0.3.30, 2 threads, SkylakeX:
-# ``dpotrf`` segfaults at n = 16,000 (not at 12,000), in either triangle; ``dsyrk`` of
-# order 15,904 segfaults with k >= 384 and runs with k <= 320, and runs at order 14,000
-# with k = 4096. That fits one thread's share of the rows times the k-blocking
-# overrunning a fixed packing buffer; ``dgemm`` and ``dtrsm`` (other drivers) ran at
-# every size tried. Larger matrices are factorized by :func:`potrf_lower`'s recursive
+# ``dpotrf``) fails on large matrices (OpenBLAS issues 352, 2562, 2821). Measured on this
+# project's machine, 2 threads, SkylakeX: scipy's ``dpotrf`` (OpenBLAS 0.3.30) segfaults
+# at n = 16,000 (not at 12,000) on the lower triangle; on the upper one it segfaulted in
+# one run and in another returned a wrong factor (info > 0 on a positive definite
+# matrix); ``numpy.linalg.cholesky`` (numpy's OpenBLAS 0.3.31) segfaulted there too.
+# ``dsyrk`` of order 15,904 segfaults with k >= 384 and runs with k <= 320, and runs at
+# order 14,000 with k = 4096: one thread's share of the rows times the k-blocking
+# overruns a fixed packing buffer. ``dgemm`` and ``dtrsm`` (other drivers) ran at every
+# size tried. Larger matrices are factorized by :func:`potrf_lower`'s recursive
 # Cholesky, whose threaded ``dpotrf``/``dsyrk`` calls stay at or below this order.
 POTRF_THREADED_MAX = 8192
 
@@ -387,10 +389,12 @@ def _raw_lapack():
 
         from scipy.linalg import cython_blas, cython_lapack
 
-        get = ctypes.pythonapi.PyCapsule_GetPointer
-        get.restype, get.argtypes = ctypes.c_void_p, [ctypes.py_object, ctypes.c_char_p]
-        cname = ctypes.pythonapi.PyCapsule_GetName
-        cname.restype, cname.argtypes = ctypes.c_char_p, [ctypes.py_object]
+        # private prototypes (the shared ctypes.pythonapi attributes are left as they are)
+        api = ctypes.pythonapi
+        get = ctypes.PYFUNCTYPE(ctypes.c_void_p, ctypes.py_object, ctypes.c_char_p)(
+            ("PyCapsule_GetPointer", api)
+        )
+        cname = ctypes.PYFUNCTYPE(ctypes.c_char_p, ctypes.py_object)(("PyCapsule_GetName", api))
         c, p = ctypes.c_char_p, ctypes.c_void_p  # characters; int/double/array pointers
         # argument kinds: c char*, i int*, d double* (scalar or array)
         spec = {
