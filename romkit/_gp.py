@@ -361,11 +361,12 @@ def _matern_derivative_rows(Xn, theta, rows):
 # project's machine, 2 threads, SkylakeX: scipy's ``dpotrf`` (OpenBLAS 0.3.30) segfaults
 # at n = 16,000 (not at 12,000) on the lower triangle; on the upper one it segfaulted in
 # one run and in another returned a wrong factor (info > 0 on a positive definite
-# matrix); ``numpy.linalg.cholesky`` (numpy's OpenBLAS 0.3.31) segfaulted there too.
+# matrix); ``numpy.linalg.cholesky`` (numpy's OpenBLAS 0.3.31) ran in one run and
+# segfaulted in another.
 # ``dsyrk`` of order 15,904 segfaults with k >= 384 and runs with k <= 320, and runs at
-# order 14,000 with k = 4096: one thread's share of the rows times the k-blocking
-# overruns a fixed packing buffer. ``dgemm`` and ``dtrsm`` (other drivers) ran at every
-# size tried. Larger matrices are factorized by :func:`potrf_lower`'s recursive
+# order 14,000 with k = 4096, consistent with one thread's share of the rows times the
+# k-blocking overrunning a fixed packing buffer. ``dgemm`` and ``dtrsm`` (other drivers) ran
+# at every size tried. Larger matrices are factorized by :func:`potrf_lower`'s recursive
 # Cholesky, whose threaded ``dpotrf``/``dsyrk`` calls stay at or below this order.
 POTRF_THREADED_MAX = 8192
 
