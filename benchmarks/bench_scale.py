@@ -39,10 +39,12 @@ nugget on the same data, sizes from ``--sizes``), each in a forked child so that
 crash (OpenBLAS's threaded ``dpotrf`` segfaults on large matrices) is a result:
 scipy's ``dpotrf`` with one BLAS thread (the reference) and with the library's
 threads on either triangle, ``numpy.linalg.cholesky`` (numpy's own OpenBLAS; it
-copies), a blocked right-looking Cholesky (``--blocks``) and romkit's
-``_gp.potrf_lower`` (recursive). Columns: wall and CPU seconds (all threads), peak
-RSS, the largest difference of 200 sampled rows of the factor from the reference's,
-the backward error ``max |(L L^T - R)|`` on those rows, and the load average.
+copies), a blocked right-looking Cholesky with diagonal blocks of ``--blocks`` rows
+(romkit's ``_gp._potrf_blocked``), a recursive one (halving) and romkit's
+``_gp.potrf_lower`` (the blocked one with ``POTRF_BLOCK`` rows). Columns: wall and
+CPU seconds (all threads), peak RSS, the largest difference of 200 sampled rows of
+the factor from the reference's, the backward error ``max |(L L^T - R)|`` on those
+rows, and the load average.
 
 Run:  python benchmarks/bench_scale.py [--sizes 2000 5000 20000] [--exact-max-n 2000]
       python benchmarks/bench_scale.py --factorizations --sizes 12000 16000 20000
@@ -292,45 +294,54 @@ def _matrix(Xn, theta, nugget):
     return R
 
 
-def _blocked(R, nb):
-    """Right-looking blocked Cholesky in place: dpotrf on diagonal blocks of ``nb``,
-    threaded dtrsm on the panel and the trailing update by romkit's split dsyrk/dgemm."""
+def _recursive(R):
+    """Recursive Cholesky in place (the variant not kept): factor the leading half,
+    ``dtrsm`` the block below it, update the trailing half (romkit's split
+    ``dsyrk``/``dgemm``, as in its blocked one), factor it; ``dpotrf`` at or below
+    ``POTRF_THREADED_MAX`` rows."""
     import ctypes
 
     from romkit import _gp
 
     fns = _gp._raw_lapack()
-    n = R.shape[0]
+    n, limit = R.shape[0], _gp.POTRF_THREADED_MAX
     base, ld, ref = R.ctypes.data, ctypes.c_int(n), ctypes.byref
     at = lambda i, j: ctypes.c_void_p(base + 8 * (i + j * n))  # noqa: E731
     num = lambda v: ref(ctypes.c_int(v))  # noqa: E731
-    one, minus = ref(ctypes.c_double(1.0)), ref(ctypes.c_double(-1.0))
-    limit = _gp.POTRF_THREADED_MAX
+    one = ref(ctypes.c_double(1.0))
     info = ctypes.c_int(0)
 
-    def update(o, m, c, k):
-        if m <= limit:
-            fns["dsyrk"](
-                b"L", b"N", num(m), num(k), minus, at(o, c), ref(ld), one, at(o, o), ref(ld)
-            )
-            return
-        h = m // 2
-        update(o, h, c, k)
-        fns["dgemm"](b"N", b"T", num(m - h), num(h), num(k), minus, at(o + h, c), ref(ld),
-                     at(o, c), ref(ld), one, at(o + h, o), ref(ld))  # fmt: skip
-        update(o + h, m - h, c, k)
+    def factor(o, k):
+        if k <= limit:
+            fns["dpotrf"](b"L", num(k), at(o, o), ref(ld), ref(info))
+            return o + info.value if info.value else 0
+        h = k // 2
+        bad = factor(o, h)
+        if bad:
+            return bad
+        fns["dtrsm"](b"R", b"L", b"T", b"N", num(k - h), num(h), one, at(o, o), ref(ld),
+                     at(o + h, o), ref(ld))  # fmt: skip
+        _update(fns, at, ld, o + h, k - h, o, h, limit)
+        return factor(o + h, k - h)
 
-    for j in range(0, n, nb):
-        jb = min(nb, n - j)
-        fns["dpotrf"](b"L", num(jb), at(j, j), ref(ld), ref(info))
-        if info.value:
-            return R, j + info.value
-        m = n - j - jb
-        if m:
-            fns["dtrsm"](b"R", b"L", b"T", b"N", num(m), num(jb), one, at(j, j), ref(ld),
-                         at(j + jb, j), ref(ld))  # fmt: skip
-            update(j + jb, m, j, jb)
-    return R, 0
+    return R, factor(0, n)
+
+
+def _update(fns, at, ld, o, m, c, k, limit):
+    """A[o:o+m, o:o+m] -= A[o:o+m, c:c+k] A[o:o+m, c:c+k]^T, lower (romkit's split)."""
+    import ctypes
+
+    ref = ctypes.byref
+    num = lambda v: ref(ctypes.c_int(v))  # noqa: E731
+    one, minus = ref(ctypes.c_double(1.0)), ref(ctypes.c_double(-1.0))
+    if m <= limit:
+        fns["dsyrk"](b"L", b"N", num(m), num(k), minus, at(o, c), ref(ld), one, at(o, o), ref(ld))
+        return
+    h = m // 2
+    _update(fns, at, ld, o, h, c, k, limit)
+    fns["dgemm"](b"N", b"T", num(m - h), num(h), num(k), minus, at(o + h, c), ref(ld),
+                 at(o, c), ref(ld), one, at(o + h, o), ref(ld))  # fmt: skip
+    _update(fns, at, ld, o + h, m - h, c, k, limit)
 
 
 def _factorize(variant, R):
@@ -355,8 +366,11 @@ def _factorize(variant, R):
     if variant == "numpy.linalg.cholesky, threaded":
         return np.linalg.cholesky(R), 0
     if variant.startswith("blocked right-looking"):
-        return _blocked(R, int(variant.rsplit(" ", 1)[1]))
-    if variant == "romkit potrf_lower (recursive), threaded":
+        nb = int(variant.rsplit(" ", 1)[1])
+        return R, _gp._potrf_blocked(R, _gp._raw_lapack(), _gp.POTRF_THREADED_MAX, nb)
+    if variant == "recursive halving, threaded":
+        return _recursive(R)
+    if variant == "romkit potrf_lower (default), threaded":
         return _gp.potrf_lower(R)
     raise ValueError(variant)
 
@@ -367,7 +381,8 @@ VARIANTS = (
     "scipy dpotrf upper (transposed), threaded",
     "numpy.linalg.cholesky, threaded",
     "blocked right-looking, nb",
-    "romkit potrf_lower (recursive), threaded",
+    "recursive halving, threaded",
+    "romkit potrf_lower (default), threaded",
 )
 
 
@@ -411,11 +426,12 @@ def bench_factorizations(args):
         "\n| n | factorization | wall s | CPU s | peak RSS MiB | max diff from 1 thread "
         "| backward error | load |\n|---|---|---|---|---|---|---|---|"
     )
-    names = []
+    names = ["scipy dpotrf, 1 thread"]  # the reference, first
     for v in args.variants or VARIANTS:
-        names += (
-            [f"blocked right-looking, nb {b}" for b in args.blocks] if v.endswith("nb") else [v]
-        )
+        if v.endswith("nb"):
+            names += [f"blocked right-looking, nb {b}" for b in args.blocks]
+        elif v not in names:
+            names.append(v)
     ctx = mp.get_context("fork")
     for n in args.sizes:
         problem = _correlation_problem(n)

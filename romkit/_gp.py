@@ -366,7 +366,7 @@ def _matern_derivative_rows(Xn, theta, rows):
 # ``dsyrk`` of order 15,904 segfaults with k >= 384 and runs with k <= 320, and runs at
 # order 14,000 with k = 4096, consistent with one thread's share of the rows times the
 # k-blocking overrunning a fixed packing buffer. ``dgemm`` and ``dtrsm`` (other drivers) ran
-# at every size tried. Larger matrices are factorized by :func:`potrf_lower`'s recursive
+# at every size tried. Larger matrices are factorized by :func:`potrf_lower`'s blocked
 # Cholesky, whose threaded ``dpotrf``/``dsyrk`` calls stay at or below this order.
 POTRF_THREADED_MAX = 8192
 
@@ -421,17 +421,23 @@ def _raw_lapack():
     return fns
 
 
-def _potrf_recursive(A: np.ndarray, fns, threaded_max: int) -> int:
-    """Lower Cholesky factor of the F-ordered ``A`` in place, by recursive halving; ``info``.
+#: Order of the diagonal blocks of :func:`potrf_lower`'s blocked Cholesky (at most
+#: ``POTRF_THREADED_MAX``). Measured at n = 20,000 on 2 cores (``benchmarks/bench_scale.py
+#: --factorizations``): 2048 30 s, 4096 35 s, a recursive halving 34 s; one thread 59 s.
+POTRF_BLOCK = 2048
 
-    ``A = [[A11, .], [A21, A22]]`` with ``A11`` of half the order: factor ``A11``
-    (recursively), ``A21 <- A21 L11^-T`` (``dtrsm``), ``A22 <- A22 - A21 A21^T``
-    (``dsyrk`` on diagonal blocks of order <= ``threaded_max``, ``dgemm`` below them),
-    then factor ``A22``; blocks of order <= ``threaded_max`` are factorized by
-    ``dpotrf``. Every call is a multi-threaded BLAS-3 call on a sub-block of ``A``
-    (pointer and leading dimension, no copy). ``info`` as LAPACK's: 0, or the order of
-    the first leading minor that is not positive definite. The strict upper triangle
-    is left as it was.
+
+def _potrf_blocked(A: np.ndarray, fns, threaded_max: int, block: int) -> int:
+    """Lower Cholesky factor of the F-ordered ``A`` in place, right-looking by blocks; ``info``.
+
+    For each diagonal block ``A11`` of order ``block``, with the panel ``A21`` below it
+    and the trailing matrix ``A22``: ``A11 = L11 L11^T`` (``dpotrf``),
+    ``A21 <- A21 L11^-T`` (``dtrsm``) and ``A22 <- A22 - A21 A21^T`` (lower triangle:
+    ``dsyrk`` on diagonal blocks of order <= ``threaded_max``, ``dgemm`` below them, by
+    recursive halving of ``A22``). Every call is a multi-threaded LAPACK/BLAS-3 call on
+    a sub-block of ``A`` (its address and leading dimension, no copy). ``info`` as
+    LAPACK's: 0, or the order of the first leading minor that is not positive definite.
+    The strict upper triangle is left as it was.
     """
     import ctypes
 
@@ -448,7 +454,6 @@ def _potrf_recursive(A: np.ndarray, fns, threaded_max: int) -> int:
 
     one, minus = ref(ctypes.c_double(1.0)), ref(ctypes.c_double(-1.0))
     potrf, trsm, syrk, gemm = (fns[k] for k in ("dpotrf", "dtrsm", "dsyrk", "dgemm"))
-    info = ctypes.c_int(0)
 
     def update(o, m, c, k):  # A[o:o+m, o:o+m] -= A[o:o+m, c:c+k] A[o:o+m, c:c+k]^T (lower)
         if m <= threaded_max:
@@ -460,30 +465,28 @@ def _potrf_recursive(A: np.ndarray, fns, threaded_max: int) -> int:
              at(o, c), ref(ld), one, at(o + h, o), ref(ld))  # fmt: skip
         update(o + h, m - h, c, k)
 
-    def factor(o, k):
-        if k <= threaded_max:
-            potrf(b"L", num(k), at(o, o), ref(ld), ref(info))
-            return o + info.value if info.value else 0
-        h = k // 2
-        bad = factor(o, h)
-        if bad:
-            return bad
-        m = k - h
-        trsm(b"R", b"L", b"T", b"N", num(m), num(h), one, at(o, o), ref(ld),
-             at(o + h, o), ref(ld))  # fmt: skip
-        update(o + h, m, o, h)
-        return factor(o + h, m)
-
-    return factor(0, n)
+    info = ctypes.c_int(0)
+    block = max(1, min(int(block), threaded_max))
+    for j in range(0, n, block):
+        jb = min(block, n - j)
+        potrf(b"L", num(jb), at(j, j), ref(ld), ref(info))
+        if info.value:
+            return j + info.value
+        m = n - j - jb
+        if m:
+            trsm(b"R", b"L", b"T", b"N", num(m), num(jb), one, at(j, j), ref(ld),
+                 at(j + jb, j), ref(ld))  # fmt: skip
+            update(j + jb, m, j, jb)
+    return 0
 
 
 def potrf_lower(R: np.ndarray):
     """In-place lower Cholesky factor ``(L, info)`` of the Fortran-ordered ``R``.
 
     LAPACK's ``dpotrf`` (upper triangle zeroed) up to ``POTRF_THREADED_MAX`` rows.
-    Above, a recursive Cholesky (:func:`_potrf_recursive`) built from
-    multi-threaded ``dtrsm``/``dsyrk``/``dgemm`` calls and ``dpotrf`` on blocks of at
-    most ``POTRF_THREADED_MAX`` rows, in place on ``R``: it uses every BLAS thread
+    Above, a blocked right-looking Cholesky (:func:`_potrf_blocked`) built from
+    multi-threaded ``dtrsm``/``dsyrk``/``dgemm`` calls and ``dpotrf`` on diagonal
+    blocks of ``POTRF_BLOCK`` rows, in place on ``R``: it uses every BLAS thread
     without OpenBLAS's threaded ``dpotrf`` and ``dsyrk`` on large matrices, which can
     crash the process. If scipy's BLAS function pointers are not available, the
     factorization runs as one ``dpotrf`` call with one BLAS thread.
@@ -515,7 +518,7 @@ def potrf_lower(R: np.ndarray):
         with threadpool_limits(limits=1, user_api="blas"):
             return lapack.dpotrf(R, lower=1, clean=1, overwrite_a=1)
     A = R if R.dtype == np.float64 and R.flags.f_contiguous else np.asfortranarray(R, float)
-    info = _potrf_recursive(A, fns, limit)
+    info = _potrf_blocked(A, fns, limit, POTRF_BLOCK)
     n, step = A.shape[0], 512
     for a in range(0, n, step):  # zero the strict upper triangle, by column blocks
         b = min(n, a + step)
