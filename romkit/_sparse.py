@@ -32,10 +32,10 @@ of a whole 5-D design stay correlated, and neighbourhoods of 1500-3000 sites wer
 1.3-1.9x the error of the exact predictor at the same hyperparameters at n = 5000;
 a conjugate-gradient solve of the full system preconditioned by the neighbourhood
 factorizations (additive Schwarz) needed more than 160 iterations for that accuracy.
-The exact factorization costs n^3 / 3 flops: about 65 s of CPU at n = 20,000, shared
-by the BLAS threads (above 8192 samples a recursive Cholesky of multi-threaded BLAS-3
+The exact factorization costs n^3 / 3 flops: about 60 s of CPU at n = 20,000, shared
+by the BLAS threads (above 8192 samples a blocked Cholesky of multi-threaded BLAS-3
 calls, :func:`romkit._gp.potrf_lower`: OpenBLAS's threaded Cholesky crashes on large
-matrices).
+matrices); 30 s on 2 free cores, a fit of 40-45 s.
 A low-rank (inducing-point, FITC/VFE) model smooths the interpolant and loses most of
 what many samples buy; the benchmark runs SMT's SGP
 (the inducing-point method) beside it.
@@ -103,8 +103,8 @@ class LocalKriging(RegressorMixin, BaseEstimator):
         Largest number of samples for which the predictor is the exact one of all
         samples (one neighbourhood). Its factorization holds one n x n float64 array
         (8 n^2 bytes: 0.8 GB at 10,000, 3.2 GB at 20,000), kept after the fit for
-        ``predict(return_std=True)``, and costs n^3 / 3 flops (about 65 s of CPU at
-        20,000, shared by the BLAS threads); lower it to bound memory or time,
+        ``predict(return_std=True)``, and costs n^3 / 3 flops (about 60 s of CPU at
+        20,000, shared by the BLAS threads: 30 s on 2 free cores); lower it to bound memory or time,
         ``0`` for neighbourhoods at every size.
     n_fit : int, default 1000
         Size of the random subset on which the hyperparameters are fitted by
