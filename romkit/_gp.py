@@ -423,7 +423,7 @@ def _raw_lapack():
 
 #: Order of the diagonal blocks of :func:`potrf_lower`'s blocked Cholesky (at most
 #: ``POTRF_THREADED_MAX``). Measured at n = 20,000 on 2 cores (``benchmarks/bench_scale.py
-#: --factorizations``): 2048 30 s, 4096 35 s, a recursive halving 34 s; one thread 59 s.
+#: --factorizations``): 2048 30-33 s, 4096 35 s, a recursive halving 34 s; one thread 59 s.
 POTRF_BLOCK = 2048
 
 

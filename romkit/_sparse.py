@@ -35,7 +35,7 @@ factorizations (additive Schwarz) needed more than 160 iterations for that accur
 The exact factorization costs n^3 / 3 flops: about 60 s of CPU at n = 20,000, shared
 by the BLAS threads (above 8192 samples a blocked Cholesky of multi-threaded BLAS-3
 calls, :func:`romkit._gp.potrf_lower`: OpenBLAS's threaded Cholesky crashes on large
-matrices); 30 s on 2 free cores, a fit of 40-45 s.
+matrices): 30-33 s on 2 free cores, a whole fit of 42 s.
 A low-rank (inducing-point, FITC/VFE) model smooths the interpolant and loses most of
 what many samples buy; the benchmark runs SMT's SGP
 (the inducing-point method) beside it.
@@ -104,8 +104,8 @@ class LocalKriging(RegressorMixin, BaseEstimator):
         samples (one neighbourhood). Its factorization holds one n x n float64 array
         (8 n^2 bytes: 0.8 GB at 10,000, 3.2 GB at 20,000), kept after the fit for
         ``predict(return_std=True)``, and costs n^3 / 3 flops (about 60 s of CPU at
-        20,000, shared by the BLAS threads: 30 s on 2 free cores); lower it to bound memory or time,
-        ``0`` for neighbourhoods at every size.
+        20,000, shared by the BLAS threads: 30-33 s on 2 free cores); lower it to
+        bound memory or time, ``0`` for neighbourhoods at every size.
     n_fit : int, default 1000
         Size of the random subset on which the hyperparameters are fitted by
         maximum likelihood (an exact Kriging fit, O(n_fit^3) per evaluation).
