@@ -30,7 +30,24 @@ threading) and the load average at the end of the fit. "RMSE / exact" is against
 exact maximum-likelihood fit where it ran, else the exact predictor at LocalKriging's
 hyperparameters.
 
+With ``--std`` each LocalKriging row also times ``predict(return_std=True)`` of 200
+points after the fit (the exact predictor keeps its factor in memory).
+
+``--factorizations`` instead compares ways of computing the Cholesky factor of the
+n x n correlation matrix ``LocalKriging`` factorizes (the subset fit's theta and
+nugget on the same data, sizes from ``--sizes``), each in a forked child so that a
+crash (OpenBLAS's threaded ``dpotrf`` segfaults on large matrices) is a result:
+scipy's ``dpotrf`` with one BLAS thread (the reference) and with the library's
+threads on either triangle, ``numpy.linalg.cholesky`` (numpy's own OpenBLAS; it
+copies), a blocked right-looking Cholesky with diagonal blocks of ``--blocks`` rows
+(romkit's ``_gp._potrf_blocked``), a recursive one (halving) and romkit's
+``_gp.potrf_lower`` (the blocked one with ``POTRF_BLOCK`` rows). Columns: wall and
+CPU seconds (all threads), peak RSS, the largest difference of 200 sampled rows of
+the factor from the reference's, the backward error ``max |(L L^T - R)|`` on those
+rows, and the load average.
+
 Run:  python benchmarks/bench_scale.py [--sizes 2000 5000 20000] [--exact-max-n 2000]
+      python benchmarks/bench_scale.py --factorizations --sizes 12000 16000 20000
 """
 
 from __future__ import annotations
@@ -42,6 +59,7 @@ import resource
 import time
 import traceback
 import warnings
+from queue import Empty
 
 import numpy as np
 from scipy.stats import qmc
@@ -106,6 +124,10 @@ def _child(fit, X, y, Xt, yt, queue):
             t = time.perf_counter()
             p = pred(Xt)
             t_pred = time.perf_counter() - t
+            if "std" in info:
+                t, c = time.perf_counter(), time.process_time()
+                info["std"](Xt[:200])
+                info["std"] = (time.perf_counter() - t, time.process_time() - c)
         err = float(np.sqrt(np.mean((p - yt) ** 2)) / np.std(yt))
         rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
         res = dict(err=err, t_fit=t_fit, c_fit=c_fit, t_pred=t_pred, load=load, rss=rss)
@@ -134,7 +156,15 @@ def main(argv=None):
     ap.add_argument("--sgp-max-evals", type=int, default=None)
     ap.add_argument("--local-variants", action="store_true")
     ap.add_argument("--skip-local", action="store_true", help="SGP rows only (needs no theta)")
+    ap.add_argument("--std", action="store_true", help="time LocalKriging's predict(return_std)")
+    ap.add_argument("--factorizations", action="store_true", help="compare Cholesky variants")
+    ap.add_argument("--blocks", type=int, nargs="*", default=[2048, 4096])
+    ap.add_argument(
+        "--variants", nargs="*", default=None, help=f"factorizations to run (of {list(VARIANTS)})"
+    )
     args = ap.parse_args(argv)
+    if args.factorizations:
+        return bench_factorizations(args)
     import smt
 
     print(f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}, SMT {smt.__version__}")
@@ -180,6 +210,8 @@ def bench_one(n, args, header):
             info["x_std"] = model.kriging_._x_std
             info["hoods"] = len(model.centers_)
             info["nugget"] = float(model.neighbourhood_nuggets_.max())
+            if args.std:
+                info["std"] = lambda Z: model.predict(Z, return_std=True)
             return model.predict
 
         res = add("romkit LocalKriging", fit_local)
@@ -226,6 +258,211 @@ def bench_one(n, args, header):
             f"| {r['t_pred']:.2f} | {r['rss']:.0f} | {ratio} | {r['load']:.1f} |",
             flush=True,
         )
+        if isinstance(r.get("std"), tuple):
+            print(f"  {label}: predict(return_std=True) of 200 points: "
+                  f"{r['std'][0]:.2f} s wall, {r['std'][1]:.2f} s CPU")  # fmt: skip
+
+
+# --------------------------------------------------------------------------
+# Cholesky factorizations of LocalKriging's n x n correlation matrix
+# --------------------------------------------------------------------------
+def _correlation_problem(n):
+    """Sites, theta, nugget and sampled rows of LocalKriging's matrix at n samples."""
+    from romkit import Kriging, _gp
+
+    X, y, _, _ = data(n)
+    sub = np.sort(np.random.default_rng(0).choice(n, 1000, replace=False))
+    km = Kriging(random_state=0).fit(X[sub], y[sub])
+    Xn = (X - km._x_mean) / km._x_std
+    nugget = max(km.nugget_, _gp.nugget_ladder(n, None)[0])
+    rows = np.sort(np.random.default_rng(5).choice(n, 200, replace=False))
+    return Xn, km.theta_, nugget, rows
+
+
+def _matrix(Xn, theta, nugget):
+    """The correlation matrix, Fortran order, lower triangle (as LocalKriging builds it)."""
+    from romkit import _gp
+
+    n = Xn.shape[0]
+    Psi = np.empty((n, n))
+    for a in range(0, n, 512):
+        Psi[a : a + 512, a:], _ = _gp.correlation(
+            Xn[a : a + 512], Xn[a:], theta, "gauss", derivative=False
+        )
+    R = Psi.T
+    R.flat[:: n + 1] += nugget
+    return R
+
+
+def _recursive(R):
+    """Recursive Cholesky in place (the variant not kept): factor the leading half,
+    ``dtrsm`` the block below it, update the trailing half (romkit's split
+    ``dsyrk``/``dgemm``, as in its blocked one), factor it; ``dpotrf`` at or below
+    ``POTRF_THREADED_MAX`` rows."""
+    import ctypes
+
+    from romkit import _gp
+
+    fns = _gp._raw_lapack()
+    n, limit = R.shape[0], _gp.POTRF_THREADED_MAX
+    base, ld, ref = R.ctypes.data, ctypes.c_int(n), ctypes.byref
+    at = lambda i, j: ctypes.c_void_p(base + 8 * (i + j * n))  # noqa: E731
+    num = lambda v: ref(ctypes.c_int(v))  # noqa: E731
+    one = ref(ctypes.c_double(1.0))
+    info = ctypes.c_int(0)
+
+    def factor(o, k):
+        if k <= limit:
+            fns["dpotrf"](b"L", num(k), at(o, o), ref(ld), ref(info))
+            return o + info.value if info.value else 0
+        h = k // 2
+        bad = factor(o, h)
+        if bad:
+            return bad
+        fns["dtrsm"](b"R", b"L", b"T", b"N", num(k - h), num(h), one, at(o, o), ref(ld),
+                     at(o + h, o), ref(ld))  # fmt: skip
+        _update(fns, at, ld, o + h, k - h, o, h, limit)
+        return factor(o + h, k - h)
+
+    return R, factor(0, n)
+
+
+def _update(fns, at, ld, o, m, c, k, limit):
+    """A[o:o+m, o:o+m] -= A[o:o+m, c:c+k] A[o:o+m, c:c+k]^T, lower (romkit's split)."""
+    import ctypes
+
+    ref = ctypes.byref
+    num = lambda v: ref(ctypes.c_int(v))  # noqa: E731
+    one, minus = ref(ctypes.c_double(1.0)), ref(ctypes.c_double(-1.0))
+    if m <= limit:
+        fns["dsyrk"](b"L", b"N", num(m), num(k), minus, at(o, c), ref(ld), one, at(o, o), ref(ld))
+        return
+    h = m // 2
+    _update(fns, at, ld, o, h, c, k, limit)
+    fns["dgemm"](b"N", b"T", num(m - h), num(h), num(k), minus, at(o + h, c), ref(ld),
+                 at(o, c), ref(ld), one, at(o + h, o), ref(ld))  # fmt: skip
+    _update(fns, at, ld, o + h, m - h, c, k, limit)
+
+
+def _factorize(variant, R):
+    from scipy.linalg import lapack
+    from threadpoolctl import threadpool_limits
+
+    from romkit import _gp
+
+    if variant == "scipy dpotrf, 1 thread":
+        with threadpool_limits(1, user_api="blas"):
+            return lapack.dpotrf(R, lower=1, clean=0, overwrite_a=1)
+    if variant == "scipy dpotrf lower, threaded":
+        return lapack.dpotrf(R, lower=1, clean=0, overwrite_a=1)
+    if variant == "scipy dpotrf upper (transposed), threaded":
+        # R's lower triangle (Fortran order) is the upper triangle of its C-ordered
+        # transpose: copy it into the upper triangle, then factorize that one in place
+        n = R.shape[0]
+        for a in range(0, n, 1024):
+            R[a : a + 1024, a:] = R[a:, a : a + 1024].T
+        U, info = lapack.dpotrf(R, lower=0, clean=0, overwrite_a=1)
+        return U.T, info
+    if variant == "numpy.linalg.cholesky, threaded":
+        return np.linalg.cholesky(R), 0
+    if variant.startswith("blocked right-looking"):
+        nb = int(variant.rsplit(" ", 1)[1])
+        return R, _gp._potrf_blocked(R, _gp._raw_lapack(), _gp.POTRF_THREADED_MAX, nb)
+    if variant == "recursive halving, threaded":
+        return _recursive(R)
+    if variant == "romkit potrf_lower (default), threaded":
+        return _gp.potrf_lower(R)
+    raise ValueError(variant)
+
+
+VARIANTS = (
+    "scipy dpotrf, 1 thread",
+    "scipy dpotrf lower, threaded",
+    "scipy dpotrf upper (transposed), threaded",
+    "numpy.linalg.cholesky, threaded",
+    "blocked right-looking, nb",
+    "recursive halving, threaded",
+    "romkit potrf_lower (default), threaded",
+)
+
+
+def _factor_child(variant, problem, reference, queue):
+    from romkit import _gp
+
+    Xn, theta, nugget, rows = problem
+    R = _matrix(Xn, theta, nugget)
+    t, c = time.perf_counter(), time.process_time()
+    L, info = _factorize(variant, R)
+    t, c = time.perf_counter() - t, time.process_time() - c
+    load = os.getloadavg()[0]
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    n = R.shape[0]
+    Lr = np.array(L[rows])
+    for i, r in enumerate(rows):  # the rows of the lower factor (upper part not cleaned)
+        Lr[i, r + 1 :] = 0.0
+    P = np.empty((rows.size, n))
+    for a in range(0, n, 2048):
+        P[:, a : a + 2048] = Lr @ np.tril(L[a : a + 2048], a).T
+    A, _ = _gp.correlation(Xn[rows], Xn, theta, "gauss", derivative=False)
+    A[np.arange(rows.size), rows] += nugget
+    res = dict(wall=t, cpu=c, info=int(info), rss=rss, load=load, backward=np.abs(P - A).max())
+    if reference is not None:
+        res["diff"] = float(np.abs(Lr - reference).max())
+    else:
+        res["rows"] = Lr
+    queue.put(res)
+
+
+def bench_factorizations(args):
+    """Time the Cholesky variants on LocalKriging's correlation matrix, in forked children."""
+    from threadpoolctl import threadpool_info
+
+    threads = max(i.get("num_threads", 1) for i in threadpool_info() if i["user_api"] == "blas")
+    print(f"cpus: {os.cpu_count()}, BLAS threads: {threads}, load average: {os.getloadavg()}")
+    for i in threadpool_info():
+        print(f"  {i['filepath'].rsplit('/', 1)[-1]}: OpenBLAS {i.get('version')}, "
+              f"{i.get('num_threads')} threads, {i.get('architecture')}")  # fmt: skip
+    header = (
+        "\n| n | factorization | wall s | CPU s | peak RSS MiB | max diff from 1 thread "
+        "| backward error | load |\n|---|---|---|---|---|---|---|---|"
+    )
+    names = ["scipy dpotrf, 1 thread"]  # the reference, first
+    for v in args.variants or VARIANTS:
+        if v.endswith("nb"):
+            names += [f"blocked right-looking, nb {b}" for b in args.blocks]
+        elif v not in names:
+            names.append(v)
+    ctx = mp.get_context("fork")
+    for n in args.sizes:
+        problem = _correlation_problem(n)
+        reference, lines = None, []
+        for name in names:
+            queue = ctx.Queue()
+            proc = ctx.Process(target=_factor_child, args=(name, problem, reference, queue))
+            proc.start()
+            r = None
+            while r is None and (proc.is_alive() or not queue.empty()):
+                try:
+                    r = queue.get(timeout=1.0)  # before join: the child may send 30 MB
+                except Empty:
+                    pass
+            proc.join()
+            if r is None:
+                load = os.getloadavg()[0]
+                line = f"| {n} | {name} | crashed (exit code {proc.exitcode}) |||||{load:.1f} |"
+            else:
+                if reference is None:
+                    reference = r.pop("rows")
+                diff = f"{r['diff']:.2g}" if "diff" in r else "(reference)"
+                status = "" if r["info"] == 0 else f" (info {r['info']})"
+                line = (
+                    f"| {n} | {name}{status} | {r['wall']:.1f} | {r['cpu']:.1f} | {r['rss']:.0f} "
+                    f"| {diff} | {r['backward']:.2g} | {r['load']:.1f} |"
+                )
+            print("  " + line, flush=True)
+            lines.append(line)
+        print(header)
+        print("\n".join(lines), flush=True)
 
 
 if __name__ == "__main__":

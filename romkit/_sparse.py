@@ -23,7 +23,8 @@ ends its use at a few thousand samples. :class:`LocalKriging` keeps the same mod
 
 With ``n_fit >= n`` the predictor and its standard deviation are those of the exact
 :class:`romkit.Kriging` fit. Memory stays at one square matrix of the size of a
-factorization (n, or ``n_neighbors`` beyond ``exact_max_n``).
+factorization (n, or ``n_neighbors`` beyond ``exact_max_n``); with the exact
+predictor the fitted model keeps that one (its Cholesky factor), in memory only.
 
 Why the exact predictor first, by measurement (``benchmarks/bench_scale.py``, 5-D
 sum of sines): with the long correlation lengths a smooth function fits, the sites
@@ -31,8 +32,10 @@ of a whole 5-D design stay correlated, and neighbourhoods of 1500-3000 sites wer
 1.3-1.9x the error of the exact predictor at the same hyperparameters at n = 5000;
 a conjugate-gradient solve of the full system preconditioned by the neighbourhood
 factorizations (additive Schwarz) needed more than 160 iterations for that accuracy.
-The exact factorization costs n^3 / 3 flops: about 65 s at n = 20,000, on one BLAS
-thread above 8192 samples (OpenBLAS's threaded Cholesky crashes on large matrices).
+The exact factorization costs n^3 / 3 flops: about 60 s of CPU at n = 20,000, shared
+by the BLAS threads (above 8192 samples a blocked Cholesky of multi-threaded BLAS-3
+calls, :func:`romkit._gp.potrf_lower`: OpenBLAS's threaded Cholesky crashes on large
+matrices): 30-33 s on 2 free cores, a whole fit of 42 s.
 A low-rank (inducing-point, FITC/VFE) model smooths the interpolant and loses most of
 what many samples buy; the benchmark runs SMT's SGP
 (the inducing-point method) beside it.
@@ -42,6 +45,7 @@ from __future__ import annotations
 
 import math
 import warnings
+import weakref
 
 import numpy as np
 from scipy import linalg
@@ -67,6 +71,12 @@ EXPECTED_FAILED_CHECKS: dict[str, str] = dict(_KRIGING_FAILED_CHECKS)
 _BLOCK = 2048
 #: entries of one block of the cross-correlation matrix (bounds its memory: 128 MiB)
 _BLOCK_ENTRIES = 2**24
+#: The Cholesky factor of the exact predictor of each fitted model, kept in memory so
+#: that ``predict(return_std=True)`` does not refactorize; outside the model's
+#: ``__dict__``, so neither a model file nor a pickle nor a copy holds it (a loaded or
+#: copied model refactorizes once, on its first standard deviation), and dropped with
+#: the model.
+_FACTORS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 class LocalKriging(RegressorMixin, BaseEstimator):
@@ -92,8 +102,9 @@ class LocalKriging(RegressorMixin, BaseEstimator):
     exact_max_n : int, default 20000
         Largest number of samples for which the predictor is the exact one of all
         samples (one neighbourhood). Its factorization holds one n x n float64 array
-        (8 n^2 bytes: 0.8 GB at 10,000, 3.2 GB at 20,000) and costs n^3 / 3 flops
-        (about 65 s at 20,000, one BLAS thread above 8192 samples); lower it to
+        (8 n^2 bytes: 0.8 GB at 10,000, 3.2 GB at 20,000), kept after the fit for
+        ``predict(return_std=True)``, and costs n^3 / 3 flops (about 60 s of CPU at
+        20,000, shared by the BLAS threads: 30-33 s on 2 free cores); lower it to
         bound memory or time, ``0`` for neighbourhoods at every size.
     n_fit : int, default 1000
         Size of the random subset on which the hyperparameters are fitted by
@@ -154,9 +165,13 @@ class LocalKriging(RegressorMixin, BaseEstimator):
     neighbourhood, ``sigma2 (1 - r^T R^-1 r + u^T (F^T R^-1 F)^-1 u)`` with
     ``u = F^T R^-1 r - f``; it ignores the sites outside the neighbourhood, so it is
     slightly larger than the exact one (equal to it up to ``exact_max_n`` samples).
-    ``predict(return_std=True)`` refactorizes the neighbourhoods it needs (their
-    factors are not kept, to hold memory at one square matrix of their size): with
-    the exact predictor of n samples it costs one more n x n factorization.
+    With the exact predictor (``n <= exact_max_n``) the fitted model keeps its
+    Cholesky factor in memory (one n x n array, the one the fit built), so
+    ``predict(return_std=True)`` costs triangular solves only; the factor is not an
+    attribute: a model file, a pickle or a copy does not hold it, and such a model
+    refactorizes once, on its first standard deviation. Neighbourhood factors are
+    not kept (memory stays at one square matrix of their size):
+    ``predict(return_std=True)`` refactorizes the neighbourhoods it needs.
     """
 
     def __init__(
@@ -285,6 +300,7 @@ class LocalKriging(RegressorMixin, BaseEstimator):
         self._ladder = self._nugget_ladder(k)
         self._hoods = []
         nuggets = []
+        _FACTORS.pop(self, None)
         for J in members:
             hood = self._factor(J)
             if hood is None:
@@ -296,6 +312,9 @@ class LocalKriging(RegressorMixin, BaseEstimator):
             L, Q, G, beta, gamma, nug = hood
             self._hoods.append((J, beta, gamma))
             nuggets.append(nug)
+            if len(members) == 1:  # the exact predictor: its factor serves every std
+                _FACTORS[self] = (gamma, (L, Q, G))
+            del hood, L, Q, G
         self.neighbourhood_nuggets_ = np.array(nuggets)
         raised = int(np.count_nonzero(self.neighbourhood_nuggets_ > self._ladder[0]))
         if raised and self.nugget is None:
@@ -385,6 +404,19 @@ class LocalKriging(RegressorMixin, BaseEstimator):
             return L, Q, G, beta, gamma, nug
         return None
 
+    def _neighbourhood_factor(self, c):
+        """``(L, Q, G)`` of neighbourhood ``c``: kept from the fit (exact path) or recomputed."""
+        J, _, gamma = self._hoods[c]
+        kept = _FACTORS.get(self)
+        if kept is not None and kept[0] is gamma:
+            return kept[1]
+        fac = self._factor(J)
+        if fac is None:  # cannot happen for a fitted model: the fit factorized it
+            raise RuntimeError("LocalKriging: a neighbourhood could not be refactorized.")
+        if len(self._hoods) == 1:
+            _FACTORS[self] = (gamma, fac[:3])
+        return fac[:3]
+
     # ------------------------------------------------------------------
     def predict(self, X, return_std=False):
         """Predictor of the nearest neighbourhood and optionally its standard deviation.
@@ -419,7 +451,7 @@ class LocalKriging(RegressorMixin, BaseEstimator):
         for c in np.unique(cell):
             rows = np.flatnonzero(cell == c)
             J, beta, gamma = self._hoods[c]
-            fac = self._factor(J) if return_std else None
+            fac = self._neighbourhood_factor(c) if return_std else None
             block = max(1, min(_BLOCK, _BLOCK_ENTRIES // J.size))
             for a in range(0, rows.size, block):
                 sel = rows[a : a + block]
