@@ -357,12 +357,12 @@ def _matern_derivative_rows(Xn, theta, rows):
 
 # Largest order of a multi-threaded LAPACK ``dpotrf`` or BLAS ``dsyrk`` call. OpenBLAS's
 # threaded ``dsyrk`` (level3_syrk_threaded.c, also the trailing update inside its threaded
-# ``dpotrf``) fails on large matrices (OpenBLAS issues 352, 2562, 2821). Measured on this
-# project's machine, 2 threads, SkylakeX: scipy's ``dpotrf`` (OpenBLAS 0.3.30) segfaults
-# at n = 16,000 (not at 12,000) on the lower triangle; on the upper one it segfaulted in
-# one run and in another returned a wrong factor (info > 0 on a positive definite
-# matrix); ``numpy.linalg.cholesky`` (numpy's OpenBLAS 0.3.31) ran in one run and
-# segfaulted in another.
+# ``dpotrf``) fails on large matrices, as several reports in OpenBLAS's issue tracker
+# describe. Measured on a 2-core SkylakeX machine, 2 threads: scipy's ``dpotrf``
+# (OpenBLAS 0.3.30) segfaults at n = 16,000 (not at 12,000) on the lower triangle; on
+# the upper one it segfaulted in one run and in another returned a wrong factor
+# (info > 0 on a positive definite matrix); ``numpy.linalg.cholesky`` (numpy's
+# OpenBLAS 0.3.31) ran in one run and segfaulted in another.
 # ``dsyrk`` of order 15,904 segfaults with k >= 384 and runs with k <= 320, and runs at
 # order 14,000 with k = 4096, consistent with one thread's share of the rows times the
 # k-blocking overrunning a fixed packing buffer. ``dgemm`` and ``dtrsm`` (other drivers) ran
