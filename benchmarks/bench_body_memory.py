@@ -22,10 +22,10 @@ import inspect
 import json
 import math
 import os
-import subprocess
-import sys
 import time
 from pathlib import Path
+
+from _harness import run_worker  # benchmarks/ is the script's directory
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -80,13 +80,8 @@ def worker(repeat, options):
 
 
 def _run(root, repeat, options):
-    env = dict(os.environ, PYTHONPATH=str(root), OPENBLAS_NUM_THREADS="1")
-    cfg = json.dumps({"repeat": repeat, "options": options})
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", cfg]
-    res = subprocess.run(cmd, env=env, cwd=str(root), capture_output=True, text=True, check=False)
-    if res.returncode:
-        raise SystemExit(f"worker failed under {root}:\n{res.stderr[-2000:]}")
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    cfg = {"repeat": repeat, "options": options}
+    return run_worker(__file__, root, cfg, OPENBLAS_NUM_THREADS="1")
 
 
 def main():

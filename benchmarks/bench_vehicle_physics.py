@@ -25,10 +25,11 @@ import argparse
 import json
 import math
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
+
+from _harness import run_worker  # benchmarks/ is the script's directory
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -95,17 +96,7 @@ def worker(samples, repeat, options):
 
 
 def _run(root, samples, repeat, options):
-    env = dict(os.environ, PYTHONPATH=str(root))
-    cmd = [
-        sys.executable,
-        str(Path(__file__).resolve()),
-        "--worker",
-        json.dumps({"samples": samples, "repeat": repeat, "options": options}),
-    ]
-    res = subprocess.run(cmd, env=env, cwd=str(root), capture_output=True, text=True, check=False)
-    if res.returncode:
-        raise SystemExit(f"worker failed under {root}:\n{res.stderr[-2000:]}")
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    return run_worker(__file__, root, {"samples": samples, "repeat": repeat, "options": options})
 
 
 def main():
