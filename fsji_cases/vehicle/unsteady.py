@@ -244,6 +244,18 @@ def flat_plate_indicial_lift(s, mach, n=2001):
     return 4.0 / m * r.mean(axis=1)
 
 
+def _checked_part(value, cls, name, alternatives):
+    """``value`` (an instance of ``cls``, validated) or None; else a clear error."""
+    if value is None:
+        return None
+    if not isinstance(value, cls):
+        raise ValueError(
+            f"`{name}` must be a {cls.__name__}{alternatives}; got {type(value).__name__}."
+        )
+    value.validate()
+    return value
+
+
 @dataclass(frozen=True)
 class _Batch:
     """Quasi-steady data: per time row, and per unique state / geometry."""
@@ -334,14 +346,7 @@ class UnsteadyLoads:
         self.memory = bool(memory)
         if jet_transient == "default":
             jet_transient = TransientJI()
-        if jet_transient is not None:
-            if not isinstance(jet_transient, TransientJI):
-                raise ValueError(
-                    "`jet_transient` must be a TransientJI or None; "
-                    f"got {type(jet_transient).__name__}."
-                )
-            jet_transient.validate()
-        self.jet_transient = jet_transient
+        self.jet_transient = _checked_part(jet_transient, TransientJI, "jet_transient", " or None")
         mlm = MIN_LOCAL_MACH if min_local_mach is None else min_local_mach
         self.min_local_mach = _finite_scalar(mlm, "min_local_mach")
         if self.min_local_mach <= 1.0:
@@ -369,14 +374,9 @@ class UnsteadyLoads:
             crossflow_lag = CrossflowLag() if self.memory and body_rates else None
         elif crossflow_lag is False:
             crossflow_lag = None
-        if crossflow_lag is not None:
-            if not isinstance(crossflow_lag, CrossflowLag):
-                raise ValueError(
-                    "`crossflow_lag` must be a CrossflowLag, None or False; "
-                    f"got {type(crossflow_lag).__name__}."
-                )
-            crossflow_lag.validate()
-        self.crossflow_lag = crossflow_lag
+        self.crossflow_lag = _checked_part(
+            crossflow_lag, CrossflowLag, "crossflow_lag", ", None or False"
+        )
         # body rings: stations, mid radii, apparent mass per ring and load distribution
         first = model._ring_first
         cen = mesh.centroids[first]

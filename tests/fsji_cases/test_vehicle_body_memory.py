@@ -279,8 +279,10 @@ def test_switches_and_errors():
     assert UnsteadyLoads(li, crossflow_lag=CrossflowLag()).crossflow_lag is not None
     with pytest.raises(ValueError, match="apparent_mass"):
         UnsteadyLoads(li, apparent_mass=True)
-    with pytest.raises(ValueError, match="crossflow_lag"):
+    with pytest.raises(ValueError, match="crossflow_lag.*CrossflowLag, None or False; got str"):
         UnsteadyLoads(m, crossflow_lag="delay")
+    with pytest.raises(ValueError, match="jet_transient.*TransientJI or None; got CrossflowLag"):
+        UnsteadyLoads(m, jet_transient=CrossflowLag())
     mm = AeroModel3D(Vehicle.baseline(), BeamStructure(Vehicle.baseline()).modes(1), n_x=30,
                      n_phi=12)  # fmt: skip
     u = pd.DataFrame(_cols(5, 1e-4, tip_long_dot=0.1, eta_dot_0=1.0))
