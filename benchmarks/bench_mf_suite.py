@@ -389,6 +389,163 @@ def table(rows, problems):
             )
 
 
+def paired(rows, problems, n_boot=10000):
+    """Paired by design: each romkit model against the better peer (by median) on the same seeds.
+
+    Wins (designs where the model's error is below the peer's), the two-sided sign test's
+    p-value, the geometric mean of the per-design error ratios with its bootstrap 95 %
+    interval, and the ratio of the medians with its bootstrap 95 % interval (the designs
+    resampled with replacement, pairs kept; ``n_boot`` draws, fixed seed).
+    """
+    from scipy.stats import binomtest
+
+    print(
+        "\n| problem | model | vs | designs | wins | sign test p | geo. mean ratio (95 % CI) "
+        "| median ratio (95 % CI) |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    rng = np.random.default_rng(0)
+    for name in problems:
+        by = {}
+        for r in rows:
+            if r[0] == name and np.isfinite(r[3]):
+                by.setdefault(r[2], {})[r[1]] = r[3]
+        peers = [m for m in ("SMT MFK", "SMT MFCK") if m in by]
+        if not peers:
+            continue
+        ref = min(peers, key=lambda m: np.median(list(by[m].values())))
+        for m, errs in by.items():
+            if m in PEERS:
+                continue
+            seeds = sorted(set(errs) & set(by[ref]))
+            if len(seeds) < 2:
+                continue
+            a = np.array([errs[s] for s in seeds])
+            b = np.array([by[ref][s] for s in seeds])
+            wins = int(np.sum(a < b))
+            p = binomtest(wins, len(seeds), 0.5).pvalue
+            idx = rng.integers(0, len(seeds), (n_boot, len(seeds)))
+            lr = np.log(a / b)
+            gm = np.exp(np.percentile(lr[idx].mean(axis=1), [2.5, 97.5]))
+            mr = np.percentile(np.median(a[idx], axis=1) / np.median(b[idx], axis=1), [2.5, 97.5])
+            print(
+                f"| {name} | {m} | {ref} | {len(seeds)} | {wins} | {p:.2f} "
+                f"| {np.exp(lr.mean()):.2f} ({gm[0]:.2f} - {gm[1]:.2f}) "
+                f"| {np.median(a) / np.median(b):.2f} ({mr[0]:.2f} - {mr[1]:.2f}) |"
+            )
+
+
+def _log_posterior(fit, scale):
+    """Log-likelihood of a joint fit minus its discrepancy prior (the objective maximized)."""
+    from romkit import _mf_joint
+
+    if scale is None:
+        return fit.loglik
+    L, d = fit.theta.shape
+    p = np.concatenate([np.log(fit.theta).ravel(), fit.rho, np.log(fit.lam[1:])])
+    return fit.loglik - _mf_joint.smoothness_penalty(p, L, d, scale)[0]
+
+
+def peer_point(problems, seeds, n_rho=33):
+    """SMT MFK's hyperparameters inside romkit's joint model, two-level designs.
+
+    Per design: the default's error, MFK's, Kriging of the expensive points'; MFK's
+    correlation parameters and ``rho`` put into romkit's joint model (the variance ratio
+    maximizing the posterior on a grid, no other optimization): their log posterior minus
+    the default's optimum and the hold-out error of romkit's predictor there; the default
+    objective maximized from MFK's point (the error of the optimum it reaches); and the
+    cheap function known exactly: the error of a Kriging of ``y_e - rho f_c(X_e)`` at the
+    default's ``rho`` and its range over ``n_rho`` values of ``rho`` in [0.6, 1.4] (how much
+    the error of the discrepancy fit moves with ``rho`` alone).
+    """
+    from smt.applications.mfk import MFK
+
+    from romkit import _gp, _mf_joint
+
+    print(
+        "\n| design | seed | default | SMT MFK | Kriging of f_e | MFK's point: log post. - "
+        "default's | romkit predictor at MFK's point | refit from MFK's point | exact f_c, "
+        "default's rho | exact f_c, rho in [0.6, 1.4] |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for name in problems:
+        for seed in range(seeds):
+            levels, Xt, yt = design(name, seed)
+            if len(levels) != 2:
+                continue
+            (Xc, yc), (Xe, ye) = levels
+
+            def err(p, yt=yt):
+                return float(np.sqrt(np.mean((p - yt) ** 2)) / np.std(yt))
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                ck = CoKriging().fit(Xc, yc, Xe, ye)
+                J = ck.joint_
+                if J is None:
+                    continue
+                d = Xc.shape[1]
+                mfk = MFK(theta0=[1.0] * d, print_global=False)
+                mfk.set_training_values(Xc, yc[:, None], name=0)
+                mfk.set_training_values(Xe, ye[:, None])
+                mfk.train()
+                # SMT's theta is on its own input scaling; all its levels share one y scaling,
+                # so the first coefficient of its level-1 trend is rho in the units of the data
+                scale = (J.x_std / mfk.X_scale) ** 2
+                theta = np.vstack([np.asarray(mfk.optimal_theta[k]) * scale for k in (0, 1)])
+                rho = np.array([float(np.ravel(mfk.optimal_par[1]["beta"])[0])])
+                lo, hi = _gp.check_theta_bounds((1e-6, 1e2), d, "bench")
+                best = None
+                for lam in np.geomspace(1e-4, 1e2, 61):
+                    f = _mf_joint.fit_joint(
+                        [Xc, Xe],
+                        [yc[:, None], ye[:, None]],
+                        powers=J.powers,
+                        corr=J.corr,
+                        lo=lo,
+                        hi=hi,
+                        ladder=_gp.nugget_ladder(len(J.level), None),
+                        starts=[(theta, rho, np.var(yc) * np.array([1.0, lam]))],
+                        optimize=False,
+                    )
+                    if f is not None:
+                        lp = _log_posterior(f, ck.discrepancy_prior)
+                        if best is None or lp > best[0]:
+                            best = (lp, f, lam)
+                gap = best[0] - _log_posterior(J, ck.discrepancy_prior)
+                at_mfk = err(_mf_joint.predict(best[1], Xt)[:, 0])
+                # the default's objective maximized from MFK's point as its only start
+                refit = _mf_joint.fit_joint(
+                    [Xc, Xe],
+                    [yc[:, None], ye[:, None]],
+                    powers=J.powers,
+                    corr=J.corr,
+                    lo=lo,
+                    hi=hi,
+                    ladder=_gp.nugget_ladder(len(J.level), None),
+                    starts=[(theta, rho, np.var(yc) * np.array([1.0, best[2]]))],
+                    smoothness=ck.discrepancy_prior,
+                )
+                at_refit = err(_mf_joint.predict(refit, Xt)[:, 0])
+                # the cheap function known exactly: Kriging of y_e - rho f_c(X_e), rho = the
+                # default's, and the spread of that error over rho in [0.6, 1.4]
+                fc = ALL[name][0][0]
+
+                def exact(r, fc=fc, Xe=Xe, ye=ye, Xt=Xt):
+                    return err(r * fc(Xt) + Kriging().fit(Xe, ye - r * fc(Xe)).predict(Xt))
+
+                at_rho = exact(ck.rho_)
+                spread = [exact(r) for r in np.linspace(0.6, 1.4, n_rho)]
+                own = err(Kriging().fit(Xe, ye).predict(Xt))
+            print(
+                f"| {name} | {seed} | {err(ck.predict(Xt)):.4f} | "
+                f"{err(mfk.predict_values(Xt)[:, 0]):.4f} | {own:.4f} | {gap:+.2f} | "
+                f"{at_mfk:.4f} | {at_refit:.4f} | {at_rho:.4f} | {min(spread):.4f} - "
+                f"{max(spread):.4f} |",
+                flush=True,
+            )
+
+
 def cheap_level(problems, seeds):
     """The cheap level alone: hold-out RMSE on ``f_c`` (over its std) of romkit's Kriging of
     the cheap data, of the joint default's level-0 predictor and of SMT MFK's level 0."""
@@ -438,6 +595,16 @@ def main(argv=None):
         "--cached-peers-only", action="store_true", help="peers: only their cached results"
     )
     ap.add_argument(
+        "--paired",
+        action="store_true",
+        help="also the paired statistics of each romkit model against the better peer",
+    )
+    ap.add_argument(
+        "--peer-point",
+        action="store_true",
+        help="only SMT MFK's hyperparameters inside romkit's joint model, two-level designs",
+    )
+    ap.add_argument(
         "--cheap-level",
         action="store_true",
         help="only the cheap level's accuracy (romkit vs MFK's level 0), two-level designs",
@@ -455,6 +622,9 @@ def main(argv=None):
     if args.cheap_level:
         cheap_level(args.problems, seeds)
         return
+    if args.peer_point:
+        peer_point(args.problems, seeds)
+        return
     rows = run(
         seeds,
         args.problems,
@@ -464,6 +634,8 @@ def main(argv=None):
         cached_only=args.cached_peers_only,
     )
     table(rows, args.problems)
+    if args.paired:
+        paired(rows, args.problems)
 
 
 if __name__ == "__main__":
