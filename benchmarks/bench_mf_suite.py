@@ -463,9 +463,9 @@ def peer_point(problems, seeds, n_rho=33):
     from romkit import _gp, _mf_joint
 
     print(
-        "\n| design | seed | default | SMT MFK | Kriging of f_e | MFK's point: log post. - "
-        "default's | romkit predictor at MFK's point | refit from MFK's point | exact f_c, "
-        "default's rho | exact f_c, rho in [0.6, 1.4] |"
+        "\n| design | seed | default | SMT MFK | Kriging of f_e | MFK's point: log lik. / log "
+        "post. - default's | romkit predictor at MFK's point | refit from MFK's point (log post. "
+        "- default's) | exact f_c, default's rho | exact f_c, rho in [0.6, 1.4] |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for name in problems:
@@ -513,6 +513,7 @@ def peer_point(problems, seeds, n_rho=33):
                         if best is None or lp > best[0]:
                             best = (lp, f, lam)
                 gap = best[0] - _log_posterior(J, ck.discrepancy_prior)
+                gap_lik = best[1].loglik - J.loglik
                 at_mfk = err(_mf_joint.predict(best[1], Xt)[:, 0])
                 # the default's objective maximized from MFK's point as its only start
                 refit = _mf_joint.fit_joint(
@@ -527,6 +528,9 @@ def peer_point(problems, seeds, n_rho=33):
                     smoothness=ck.discrepancy_prior,
                 )
                 at_refit = err(_mf_joint.predict(refit, Xt)[:, 0])
+                gap_refit = _log_posterior(refit, ck.discrepancy_prior) - _log_posterior(
+                    J, ck.discrepancy_prior
+                )
                 # the cheap function known exactly: Kriging of y_e - rho f_c(X_e), rho = the
                 # default's, and the spread of that error over rho in [0.6, 1.4]
                 fc = ALL[name][0][0]
@@ -539,9 +543,9 @@ def peer_point(problems, seeds, n_rho=33):
                 own = err(Kriging().fit(Xe, ye).predict(Xt))
             print(
                 f"| {name} | {seed} | {err(ck.predict(Xt)):.4f} | "
-                f"{err(mfk.predict_values(Xt)[:, 0]):.4f} | {own:.4f} | {gap:+.2f} | "
-                f"{at_mfk:.4f} | {at_refit:.4f} | {at_rho:.4f} | {min(spread):.4f} - "
-                f"{max(spread):.4f} |",
+                f"{err(mfk.predict_values(Xt)[:, 0]):.4f} | {own:.4f} | "
+                f"{gap_lik:+.2f} / {gap:+.2f} | {at_mfk:.4f} | {at_refit:.4f} ({gap_refit:+.2f}) | "
+                f"{at_rho:.4f} | {min(spread):.4f} - {max(spread):.4f} |",
                 flush=True,
             )
 
