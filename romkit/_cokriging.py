@@ -94,7 +94,8 @@ class CoKriging(RegressorMixin, BaseEstimator):
         Chosen by measurement over the two-fidelity suite and the emukit
         designs, non-nested, 5 seeds (``benchmarks/bench_mf_suite.py``): the
         joint fit's median error is at or below the recursive one's on all
-        twelve designs, by up to 2.1x (Borehole; 1.7x on Currin 12/5).
+        twelve designs, by up to 2.3x (Park 30/5; 2.1x on Borehole 80/20, 1.7x
+        on Currin 12/5).
         The default was ``"fast"`` (the dissertation's method) until the suite
         showed that its order-3 difference trend cannot fit the small expensive
         designs; pass ``rho="fast"`` for the dissertation's setting.
@@ -164,10 +165,10 @@ class CoKriging(RegressorMixin, BaseEstimator):
         The discrepancy is then as smooth as the data allow (Kennedy & O'Hagan's
         smooth discrepancy); with a few expensive points in several inputs the
         likelihood alone tends to a short-correlation discrepancy. ``None``:
-        maximum likelihood. Over the twelve benchmark designs the prior lowered
-        the median error on eight (by up to 28 %, Park 30/5), left three unchanged
-        and raised it on one (Hartmann-3 40/12, 3 %)
-        (``benchmarks/bench_mf_suite.py``).
+        maximum likelihood. Over the twelve benchmark designs (non-nested, 5 seeds,
+        ``selection="auto"``) the prior lowered the median error on nine (by up to
+        60 %, Park 30/5; 10 % on Park 60/15), left two unchanged and raised it on one
+        (Hartmann-3 40/12, 3 %) (``benchmarks/bench_mf_suite.py``).
     selection : {"auto", "likelihood", "loo"}, default "auto"
         Joint fit only: which of the optimizer starts' optima is kept. ``"likelihood"``:
         the most likely one (a posteriori, with ``discrepancy_prior``); ``"loo"``: the one
