@@ -28,6 +28,7 @@ Run:  python benchmarks/bench_gpx.py [--seeds 3] [--sizes 200 500 1000] [--varia
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 import time
@@ -65,6 +66,43 @@ def fit_romkit(X, y, poly, **kw):
     return Kriging(poly=poly, **kw).fit(X, y).predict
 
 
+def ladder_start(n, start):
+    """First nugget of a ladder: ``start`` eps, or DACE's ``(10 + n) eps`` for ``"dace"``."""
+    from romkit import _gp
+
+    return (10 + n) * _gp.EPS if start == "dace" else float(start) * _gp.EPS
+
+
+@contextlib.contextmanager
+def nugget_ladder_from(start):
+    """romkit's nugget ladder started at ``start`` (see :func:`ladder_start`) for the block.
+
+    Replaces ``romkit._gp.nugget_ladder`` (every estimator calls it through the module), so
+    a default call and a variant run side by side in one process on the same data.
+    """
+    from romkit import _gp
+
+    orig = _gp.nugget_ladder
+
+    def ladder(n, nugget):
+        if nugget is not None:
+            return [float(nugget)]
+        base = ladder_start(n, start)
+        k = int(np.ceil(np.log10(_gp.MAX_NUGGET / base)))
+        return [base * 10.0**i for i in range(k + 1)]
+
+    _gp.nugget_ladder = ladder
+    try:
+        yield
+    finally:
+        _gp.nugget_ladder = orig
+
+
+def fit_romkit_ladder(X, y, poly, start):
+    with nugget_ladder_from(start):
+        return fit_romkit(X, y, poly)
+
+
 def fit_gpx(X, y, poly):
     from smt.surrogate_models import GPX
 
@@ -74,8 +112,13 @@ def fit_gpx(X, y, poly):
     return lambda Z: sm.predict_values(Z)[:, 0]
 
 
-def models(variants, reml=False, starts=0, loo=False):
-    out = {"romkit": lambda X, y, p: fit_romkit(X, y, p), "SMT GPX": fit_gpx}
+def models(variants, reml=False, starts=0, loo=False, ladders=(), gpx=True):
+    out = {"romkit": lambda X, y, p: fit_romkit(X, y, p)}
+    if gpx:
+        out["SMT GPX"] = fit_gpx
+    for start in ladders:
+        label = "(10 + n) eps" if start == "dace" else f"{float(start):g} eps"
+        out[f"romkit ladder {label}"] = lambda X, y, p, s=start: fit_romkit_ladder(X, y, p, s)
     if loo:
         out["romkit loo"] = lambda X, y, p: fit_romkit(X, y, p, likelihood="loo")
     if starts:
@@ -137,10 +180,32 @@ def header(fits):
 
 def row(name, d, n, poly, med):
     cols = " | ".join(f"{e:.4g} | {t:.2f}" for e, t in med.values())
-    r_e = med["romkit"][0] / med["SMT GPX"][0]
-    r_t = med["SMT GPX"][1] / med["romkit"][1]
+    ref = med.get("SMT GPX", (np.nan, np.nan))
+    r_e = med["romkit"][0] / ref[0]
+    r_t = ref[1] / med["romkit"][1]
     print(f"| {name} | {d} | {n} | {POLY_NAMES[poly]} | {cols} | {r_e:.2f} | {r_t:.1f}x |")
     return r_e, r_t
+
+
+def design_summary(per_design, fits, k):
+    """Per-design error ratios against GPX (or the default) and their median over designs."""
+    ref = "SMT GPX" if "SMT GPX" in fits else "romkit"
+    others = [m for m in fits if m != ref]
+    print(
+        f"\nOver {k} independent designs (LHS seeds 0-{k - 1}, same hold-out set): "
+        f"RMSE / {ref} RMSE per design, median; fit time {ref} / model, median"
+    )
+    print(f"| problem | n | {' | '.join(others)} | {' | '.join(f'{m} time' for m in others)} |")
+    print("|---" * (2 + 2 * len(others)) + "|")
+    for (name, n), meds in per_design.items():
+        cells, times = [], []
+        for m in others:
+            r = np.array([md[m][0] / md[ref][0] for md in meds])
+            t = np.array([md[ref][1] / md[m][1] for md in meds])
+            per = ", ".join(f"{v:.2f}" for v in r)
+            cells.append(f"{np.nanmedian(r):.2f} ({per})")
+            times.append(f"{np.nanmedian(t):.1f}x")
+        print(f"| {name} | {n} | {' | '.join(cells)} | {' | '.join(times)} |", flush=True)
 
 
 def main(argv=None):
@@ -181,7 +246,23 @@ def main(argv=None):
         default=0,
         help="also refit each 5-D row on this many random row orders of the same design",
     )
+    ap.add_argument(
+        "--design-seeds",
+        type=int,
+        default=1,
+        help="fit each 5-D row on this many independent Latin-hypercube designs (seeds 0, "
+        "1, ...; the same hold-out set) and print per-design ratios and their median",
+    )
+    ap.add_argument(
+        "--ladders",
+        nargs="*",
+        default=(),
+        help="also romkit with its nugget ladder started at these multiples of eps "
+        "('dace': (10 + n) eps), e.g. --ladders 10 dace",
+    )
+    ap.add_argument("--no-gpx", action="store_true", help="romkit variants only")
     args = ap.parse_args(argv)
+    wall0 = time.perf_counter()
     import egobox
     import smt
 
@@ -189,7 +270,9 @@ def main(argv=None):
         f"cpus: {os.cpu_count()}, load average: {os.getloadavg()}, SMT {smt.__version__}, "
         f"egobox {egobox.__version__}"
     )
-    fits = models(args.variants or [], args.reml, args.starts, args.loo)
+    fits = models(
+        args.variants or [], args.reml, args.starts, args.loo, args.ladders, not args.no_gpx
+    )
     ratios = []
     if not args.no_suite:
         import bench_kriging_problems as kp
@@ -210,15 +293,30 @@ def main(argv=None):
             ratios.append(row(name, d, n, 0, med))
     if not args.no_5d:
         header(fits)
+        per_design = {}
         for name, (f, xlim) in SMOOTH_5D.items():
             for n in args.sizes:
-                X = qmc.scale(qmc.LatinHypercube(d=5, seed=0).random(n), xlim[:, 0], xlim[:, 1])
                 rng = np.random.default_rng(1)
                 Xt = xlim[:, 0] + (xlim[:, 1] - xlim[:, 0]) * rng.random((1000, 5))
-                med = evaluate(fits, X, f(X), Xt, f(Xt), 2)
-                ratios.append(row(name, 5, n, 2, med))
-                if args.orders:
-                    orders(fits, X, f(X), Xt, f(Xt), args.orders, f"{name} n = {n}")
+                for seed in range(args.design_seeds):
+                    X = qmc.scale(
+                        qmc.LatinHypercube(d=5, seed=seed).random(n), xlim[:, 0], xlim[:, 1]
+                    )
+                    med = evaluate(fits, X, f(X), Xt, f(Xt), 2)
+                    label = name if args.design_seeds == 1 else f"{name}, design {seed}"
+                    r = row(label, 5, n, 2, med)
+                    if seed == 0:
+                        ratios.append(r)
+                    per_design.setdefault((name, n), []).append(med)
+                    if args.orders and seed == 0:
+                        orders(fits, X, f(X), Xt, f(Xt), args.orders, f"{name} n = {n}")
+        if args.design_seeds > 1:
+            design_summary(per_design, fits, args.design_seeds)
+    print(
+        f"\nprocess CPU time {time.process_time():.0f} s, "
+        f"wall {time.perf_counter() - wall0:.0f} s, "
+        f"load average at the end: {os.getloadavg()}"
+    )
     r = np.array(ratios)
     print(
         f"\nromkit / GPX RMSE: median {np.nanmedian(r[:, 0]):.2f}, worst {np.nanmax(r[:, 0]):.2f}, "
