@@ -112,10 +112,22 @@ def fit_gpx(X, y, poly):
     return lambda Z: sm.predict_values(Z)[:, 0]
 
 
-def models(variants, reml=False, starts=0, loo=False, ladders=(), gpx=True):
+#: Kriging keywords of the romkit variants of ``--profile`` (also run by ``--calibration``)
+PROFILE_VARIANTS = {
+    "romkit reml, no profile starts": {"likelihood": "reml", "profile_starts": 0},
+    "romkit reml": {"likelihood": "reml"},
+    "romkit loo, no profile starts": {"likelihood": "loo", "profile_starts": 0},
+    "romkit loo": {"likelihood": "loo"},
+}
+
+
+def models(variants, reml=False, starts=0, loo=False, ladders=(), gpx=True, profile=False):
     out = {"romkit": lambda X, y, p: fit_romkit(X, y, p)}
     if gpx:
         out["SMT GPX"] = fit_gpx
+    if profile:
+        for m, kw in PROFILE_VARIANTS.items():
+            out[m] = lambda X, y, p, kw=kw: fit_romkit(X, y, p, **kw)
     for start in ladders:
         label = "(10 + n) eps" if start == "dace" else f"{float(start):g} eps"
         out[f"romkit ladder {label}"] = lambda X, y, p, s=start: fit_romkit_ladder(X, y, p, s)
@@ -185,6 +197,57 @@ def row(name, d, n, poly, med):
     r_t = ref[1] / med["romkit"][1]
     print(f"| {name} | {d} | {n} | {POLY_NAMES[poly]} | {cols} | {r_e:.2f} | {r_t:.1f}x |")
     return r_e, r_t
+
+
+def calibration_designs(variants):
+    """The 48 small designs of ``bench_calibration.py``: RMSE and plain 95 % coverage.
+
+    ``Kriging()`` (constant trend) and each variant's keywords on the same designs; per
+    variant the geometric mean and the range of its RMSE over the default's, the cases
+    worse than 1.1x, and the median and minimum 95 % coverage.
+    """
+    import bench_calibration as bc
+
+    from romkit.validation import interval_coverage
+
+    kws = {"romkit": {}, **variants}
+    res = {m: [] for m in kws}
+    t = {m: 0.0 for m in kws}
+    for name, (f, d) in bc.FUNCTIONS.items():
+        Xt = np.random.default_rng(123).uniform(size=(2000, d))
+        yt = f(Xt)
+        for per in bc.POINTS_PER_INPUT:
+            for seed in range(2):
+                X = qmc.LatinHypercube(d=d, seed=seed).random(per * d)
+                y = f(X)
+                for m, kw in kws.items():
+                    c0 = time.process_time()
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("ignore")
+                        k = Kriging(**kw).fit(X, y)
+                    t[m] += time.process_time() - c0
+                    mean, std = k.predict(Xt, return_std=True)
+                    err = float(np.sqrt(np.mean((mean - yt) ** 2)) / np.std(yt))
+                    cov = interval_coverage(yt, mean, std)["coverage_95"]
+                    res[m].append((f"{name} n={per * d} s{seed}", err, cov))
+    print("\n48 calibration designs (constant trend), against Kriging():")
+    print(
+        "| model | RMSE / default: geo. mean | best | worst | worse than 1.1x | "
+        "95 % coverage median | min | CPU s |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    base = np.array([e for _, e, _ in res["romkit"]])
+    for m, rows in res.items():
+        e = np.array([r[1] for r in rows])
+        c = np.array([r[2] for r in rows])
+        r = e / base
+        worse = [f"{rows[i][0]} {r[i]:.2f}" for i in np.flatnonzero(r > 1.1)]
+        print(
+            f"| {m} | {np.exp(np.mean(np.log(r))):.3f} | {r.min():.3f} | {r.max():.3f} | "
+            f"{len(worse)} {'; '.join(worse)} | {np.median(c):.3f} | {c.min():.3f} | "
+            f"{t[m]:.1f} |",
+            flush=True,
+        )
 
 
 def design_summary(per_design, fits, k):
@@ -261,6 +324,17 @@ def main(argv=None):
         "('dace': (10 + n) eps), e.g. --ladders 10 dace",
     )
     ap.add_argument("--no-gpx", action="store_true", help="romkit variants only")
+    ap.add_argument(
+        "--profile",
+        action="store_true",
+        help="also romkit with likelihood='reml' and 'loo', with and without the runs "
+        "started from the profiles through the optimum (profile_starts)",
+    )
+    ap.add_argument(
+        "--calibration",
+        action="store_true",
+        help="also the --profile variants on the 48 designs of bench_calibration.py",
+    )
     args = ap.parse_args(argv)
     wall0 = time.perf_counter()
     import egobox
@@ -271,7 +345,13 @@ def main(argv=None):
         f"egobox {egobox.__version__}"
     )
     fits = models(
-        args.variants or [], args.reml, args.starts, args.loo, args.ladders, not args.no_gpx
+        args.variants or [],
+        args.reml,
+        args.starts,
+        args.loo,
+        args.ladders,
+        not args.no_gpx,
+        args.profile,
     )
     ratios = []
     if not args.no_suite:
@@ -312,11 +392,15 @@ def main(argv=None):
                         orders(fits, X, f(X), Xt, f(Xt), args.orders, f"{name} n = {n}")
         if args.design_seeds > 1:
             design_summary(per_design, fits, args.design_seeds)
+    if args.calibration:
+        calibration_designs(PROFILE_VARIANTS)
     print(
         f"\nprocess CPU time {time.process_time():.0f} s, "
         f"wall {time.perf_counter() - wall0:.0f} s, "
         f"load average at the end: {os.getloadavg()}"
     )
+    if not ratios:
+        return
     r = np.array(ratios)
     print(
         f"\nromkit / GPX RMSE: median {np.nanmedian(r[:, 0]):.2f}, worst {np.nanmax(r[:, 0]):.2f}, "

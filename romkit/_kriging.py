@@ -72,6 +72,12 @@ NOISE_RATIO_MAX = 10.0
 NOISE_RATIO_START = 1e-2
 #: bounds of the process variance (normalized data) with known noise
 KNOWN_NOISE_SIGMA2_BOUNDS = (1e-6, 1e3)
+#: runs started from the profiles through the optimum by likelihood, with
+#: ``profile_starts=None`` (see :class:`Kriging`)
+DEFAULT_PROFILE_STARTS = {"ml": 0, "reml": 2}
+#: factors applied to one theta_k at a time in the profiles through the optimum
+#: (see :func:`profile_restarts`)
+PROFILE_FACTORS = (0.125, 8.0)
 
 #: scikit-learn estimator checks that Kriging fails by design, with the reason
 #: (pass to ``parametrize_with_checks(..., expected_failed_checks=...)``).
@@ -202,6 +208,20 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         (1 % above on the others). It is not the default: it doubles the fit
         time (slower than GPX on the 96-point rows), and its plain intervals
         inherit REML's lower coverage.
+    profile_starts : int, optional
+        More L-BFGS-B runs after the ``n_starts`` ones, started from the best
+        of the ``2 d`` points where one theta at a time of the optimum is
+        multiplied by 1/8 or 8 (:func:`romkit._kriging.profile_restarts`); the
+        highest likelihood of all runs is kept. ``None``: 2 for the restricted
+        likelihood (``likelihood="reml"``, ``"loo"``'s REML candidate and
+        ``noise="estimate"``) and 0 for the full one. The restricted likelihood
+        of the 5-D sum of sines with a quadratic trend (n = 200) has a maximum
+        where the two inputs of its ``cos(x1 x5)`` term take a larger theta,
+        beside an isotropic one that the scan and the starts near it share: on
+        5 designs the profile starts reached it on all 5 (3 starts alone: on 3),
+        for about 1.6x the fit time (``benchmarks/bench_gpx.py --profile``).
+        The full likelihood showed no such second maximum on the suites
+        measured, so its default adds none.
 
     Attributes
     ----------
@@ -326,6 +346,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         noise=None,
         std_calibration=None,
         likelihood="auto",
+        profile_starts=None,
     ):
         self.poly = poly
         self.corr = corr
@@ -340,6 +361,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         self.noise = noise
         self.std_calibration = std_calibration
         self.likelihood = likelihood
+        self.profile_starts = profile_starts
 
     # ------------------------------------------------------------------
     #: declarative constraints of the scalar hyperparameters (checked in ``fit``)
@@ -354,6 +376,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         "output_variance": [Options(("pooled", "separate"))],
         "std_calibration": [None, Options(STD_CALIBRATIONS)],
         "likelihood": [Options(LIKELIHOODS)],
+        "profile_starts": [None, Interval(int, 0, None)],
     }
 
     def _check_params(self, d: int):
@@ -568,6 +591,11 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
                 noise=noise,
                 reml=reml,
             )
+            k = self._n_profile_starts(reml)
+            if k:
+                theta, runs = profile_restarts(
+                    theta, runs, k, Xn, F, Yv, self.corr, lo, hi, ladder, pooled, noise, reml
+                )
             if noise is not None:
                 theta, eta = theta[:d], float(np.log(theta[d]))
         else:
@@ -578,6 +606,12 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
             theta, Xn, F, Yv, self.corr, ladder, pooled and varying.any(), None, noise, eta, reml
         )
         return theta, eta, runs, fit
+
+    def _n_profile_starts(self, reml: bool) -> int:
+        """Return how many runs start from the profiles through the optimum."""
+        if self.profile_starts is not None:
+            return int(self.profile_starts)
+        return DEFAULT_PROFILE_STARTS["reml" if reml else "ml"]
 
     def _cv_z(self, X, y):
         """Standardized errors of a K-fold cross-validation with theta (and noise) refitted."""
@@ -850,6 +884,64 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         e, var = self._loo_n()
         # a constant output column has zero LOO error and zero variance: z = 0 there
         return np.where(var > 0, e / np.sqrt(np.where(var > 0, var, 1.0)), 0.0)
+
+
+def profile_restarts(best, runs, k, Xn, F, Y, corr, lo, hi, ladder, pooled, noise, reml):
+    """More L-BFGS-B runs, from the best points of 1-D profiles through the optimum.
+
+    From the optimum ``best`` of the first runs, each ``theta_j`` in turn is
+    multiplied by each of :data:`PROFILE_FACTORS` (the others and the noise
+    parameter kept): ``2 d`` likelihood evaluations. The ``k`` points with the
+    highest likelihood start one L-BFGS-B run each; the best of all runs is
+    returned with the runs appended. A local maximum that the isotropic scan and
+    the starts near it share (the restricted likelihood of an anisotropic
+    function, where one or two inputs need a larger theta than the others) is
+    then left along the input whose profile rises again away from it.
+
+    Returns
+    -------
+    best : numpy.ndarray
+        As returned by :func:`romkit._gp.maximize_likelihood` (theta, then the
+        noise parameter with a noise model).
+    runs : list of OptimizationRun
+    """
+    d = Xn.shape[1]
+    theta = np.asarray(best[:d], dtype=float)
+    eta = None if noise is None else float(np.log(best[d]))
+    cands = []
+    for j in range(d):
+        for f in PROFILE_FACTORS:
+            th = theta.copy()
+            th[j] = np.clip(th[j] * f, lo[j], hi[j])
+            if th[j] == theta[j]:
+                continue
+            fit = _gp.fit_at(th, Xn, F, Y, corr, ladder, pooled, None, noise, eta, reml)
+            if fit is not None:
+                cands.append((fit.loglik, j, th))
+            del fit  # one candidate's n x n arrays alive at a time
+    cands.sort(key=lambda c: -c[0])
+    best_ll = max((r.log_likelihood for r in runs), default=-np.inf)
+    runs = list(runs)
+    for _, _, th in cands[:k]:
+        t, r = _gp.maximize_likelihood(
+            Xn,
+            F,
+            Y,
+            corr=corr,
+            lo=lo,
+            hi=hi,
+            ladder=ladder,
+            pooled=pooled,
+            theta0=th,
+            n_starts=1,
+            random_state=0,
+            noise=noise,
+            reml=reml,
+        )
+        runs.extend(r)
+        if r[0].log_likelihood > best_ll:
+            best, best_ll = t, r[0].log_likelihood
+    return best, runs
 
 
 def student_t_factor(n: int) -> float:
