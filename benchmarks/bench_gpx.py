@@ -225,8 +225,8 @@ def calibration_designs(variants):
                     with warnings.catch_warnings():
                         warnings.simplefilter("ignore")
                         k = Kriging(**kw).fit(X, y)
-                    t[m] += time.process_time() - c0
-                    mean, std = k.predict(Xt, return_std=True)
+                        t[m] += time.process_time() - c0
+                        mean, std = k.predict(Xt, return_std=True)
                     err = float(np.sqrt(np.mean((mean - yt) ** 2)) / np.std(yt))
                     cov = interval_coverage(yt, mean, std)["coverage_95"]
                     res[m].append((f"{name} n={per * d} s{seed}", err, cov))

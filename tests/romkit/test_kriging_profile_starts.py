@@ -27,8 +27,8 @@ def rel_rmse(k, Xt, yt):
 def test_profile_starts_leave_the_isotropic_reml_maximum(sines_200):
     """The anisotropic REML maximum of the 5-D sum of sines is reached, and predicts better."""
     X, y, Xt, yt = sines_200
-    plain = Kriging(poly=2, likelihood="reml", profile_starts=0).fit(X, y)
-    prof = Kriging(poly=2, likelihood="reml").fit(X, y)  # default: 2 for REML
+    plain = Kriging(poly=2, likelihood="reml").fit(X, y)  # default: no profile runs
+    prof = Kriging(poly=2, likelihood="reml", profile_starts=2).fit(X, y)
     assert len(plain.optimization_runs_) == 3
     assert len(prof.optimization_runs_) == 5
     assert prof.log_likelihood_ > plain.log_likelihood_ + 5.0
@@ -36,6 +36,18 @@ def test_profile_starts_leave_the_isotropic_reml_maximum(sines_200):
     t = prof.theta_
     assert min(t[0], t[4]) > 1.5 * max(t[1:4])
     assert rel_rmse(prof, Xt, yt) < 0.9 * rel_rmse(plain, Xt, yt)
+
+
+@pytest.mark.slow
+def test_loo_selection_keeps_the_anisotropic_reml_maximum(sines_200):
+    """``likelihood="loo"`` (profile runs by default) selects that optimum over ML's."""
+    X, y, Xt, yt = sines_200
+    default = Kriging(poly=2).fit(X, y)
+    sel = Kriging(poly=2, likelihood="loo").fit(X, y)
+    assert sel.likelihood_ == "reml"
+    assert len(sel.optimization_runs_) == 5
+    assert sel.loo_log_density_["reml"] > sel.loo_log_density_["ml"] + 10.0
+    assert rel_rmse(sel, Xt, yt) < 0.85 * rel_rmse(default, Xt, yt)
 
 
 def test_profile_starts_never_lower_the_likelihood():
@@ -51,12 +63,16 @@ def test_profile_starts_never_lower_the_likelihood():
         assert more.log_likelihood_ == pytest.approx(best, abs=1e-6)
 
 
-def test_ml_default_adds_no_profile_runs():
+def test_default_profile_runs_only_with_the_loo_selection():
     X = qmc.LatinHypercube(d=2, seed=0).random(15)
     y = np.sin(3 * X[:, 0]) * X[:, 1]
     k = Kriging().fit(X, y)
     assert k.likelihood_ == "ml"
     assert len(k.optimization_runs_) == 3
+    assert len(Kriging(likelihood="reml").fit(X, y).optimization_runs_) == 3
+    assert len(Kriging(noise="estimate").fit(X, y).optimization_runs_) == 3
+    # "loo" keeps the runs of the optimum it selects: 3 starts + 2 profile runs
+    assert len(Kriging(likelihood="loo").fit(X, y).optimization_runs_) == 5
     assert len(Kriging(profile_starts=1).fit(X, y).optimization_runs_) == 4
 
 
@@ -77,7 +93,7 @@ def test_profile_starts_with_estimated_noise():
     rng = np.random.default_rng(0)
     X = qmc.LatinHypercube(d=2, seed=3).random(40)
     y = np.sin(5 * X[:, 0]) + X[:, 1] + 0.05 * rng.standard_normal(40)
-    k = Kriging(noise="estimate").fit(X, y)
+    k = Kriging(noise="estimate", profile_starts=2).fit(X, y)
     assert k.likelihood_ == "reml"
     assert len(k.optimization_runs_) == 5
     assert k.noise_ratio_ > 0
