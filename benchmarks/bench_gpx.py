@@ -18,7 +18,14 @@ default lower bound); ``--reml`` adds romkit with the restricted likelihood
 (the ML or the REML optimum, whichever has the higher leave-one-out predictive density);
 ``--orders K`` refits the 5-D rows on K random row orders of the same
 design (the models are order-invariant in exact arithmetic); ``--starts N`` adds romkit with N
-optimizer starts (ML and REML), to tell a worse optimum from a worse likelihood.
+optimizer starts (ML and REML), to tell a worse optimum from a worse likelihood;
+``--design-seeds K`` fits each 5-D row on K independent designs (the same hold-out set) and
+prints the per-design ratios and their median; ``--ladders 10 dace`` adds romkit with its
+nugget ladder started at other multiples of eps (``bench_nugget_ladder.py`` runs the same
+comparison over every estimator); ``--profile`` adds the likelihoods with and without the
+runs started from the 1-D profiles through the optimum (``Kriging(profile_starts=...)``),
+and ``--calibration`` runs those variants on the 48 small designs of
+``bench_calibration.py`` (test RMSE and plain 95 % coverage).
 
 GPX needs ``egobox`` (SMT 2.15's GPX needs egobox 0.38): ``pip install "egobox==0.38.*"``.
 
@@ -114,9 +121,10 @@ def fit_gpx(X, y, poly):
 
 #: Kriging keywords of the romkit variants of ``--profile`` (also run by ``--calibration``)
 PROFILE_VARIANTS = {
-    "romkit reml, no profile starts": {"likelihood": "reml", "profile_starts": 0},
+    "romkit ml, profile_starts=2": {"profile_starts": 2},
     "romkit reml": {"likelihood": "reml"},
-    "romkit loo, no profile starts": {"likelihood": "loo", "profile_starts": 0},
+    "romkit reml, profile_starts=2": {"likelihood": "reml", "profile_starts": 2},
+    "romkit loo, profile_starts=0": {"likelihood": "loo", "profile_starts": 0},
     "romkit loo": {"likelihood": "loo"},
 }
 
@@ -327,8 +335,8 @@ def main(argv=None):
     ap.add_argument(
         "--profile",
         action="store_true",
-        help="also romkit with likelihood='reml' and 'loo', with and without the runs "
-        "started from the profiles through the optimum (profile_starts)",
+        help="also romkit with likelihood='ml', 'reml' and 'loo', with and without the "
+        "runs started from the profiles through the optimum (profile_starts)",
     )
     ap.add_argument(
         "--calibration",
