@@ -72,9 +72,9 @@ NOISE_RATIO_MAX = 10.0
 NOISE_RATIO_START = 1e-2
 #: bounds of the process variance (normalized data) with known noise
 KNOWN_NOISE_SIGMA2_BOUNDS = (1e-6, 1e3)
-#: runs started from the profiles through the optimum with ``profile_starts=None``, by
-#: ``likelihood`` (see :class:`Kriging`)
-DEFAULT_PROFILE_STARTS = {"auto": 0, "ml": 0, "reml": 0, "loo": 2}
+#: runs started from the profiles through the optimum with ``profile_starts=None``: for
+#: the REML candidate of ``likelihood="loo"`` only (see :class:`Kriging`)
+LOO_REML_PROFILE_STARTS = 2
 #: factors applied to one theta_k at a time in the profiles through the optimum
 #: (see :func:`profile_restarts`)
 PROFILE_FACTORS = (0.125, 8.0)
@@ -212,20 +212,21 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         More L-BFGS-B runs after the ``n_starts`` ones, started from the best
         of the ``2 d`` points where one theta at a time of the optimum is
         multiplied by 1/8 or 8 (:func:`romkit._kriging.profile_restarts`); the
-        highest likelihood of all runs is kept. ``None``: 2 with
-        ``likelihood="loo"`` (for each of its two optima), else 0. The
-        restricted likelihood of the 5-D sum of sines with a quadratic trend
-        (n = 200) has a maximum where the two inputs of its ``cos(x1 x5)`` term
-        take a larger theta, beside an isotropic one that the scan and the
-        starts near it share: over 5 designs the profile starts reached it on
-        all 5 (3 starts alone: on 3), and ``likelihood="loo"`` kept it, at
-        0.99-1.03x SMT GPX's test error against 1.25-1.50x for the default
-        (``benchmarks/bench_gpx.py --profile``). With REML alone the higher
-        maxima they find predicted worse on 2 of the 48 small designs of
-        ``benchmarks/bench_calibration.py`` (up to 4.6x; the leave-one-out
-        selection keeps the ML optimum there), and the full likelihood showed
-        no second maximum on any row measured, so neither adds runs by
-        default. They cost ``likelihood="loo"`` about 1.3x its fit time.
+        highest likelihood of all runs is kept. ``None``: 2 for the REML
+        candidate of ``likelihood="loo"``, else 0. The restricted likelihood of
+        the 5-D sum of sines with a quadratic trend (n = 200) has a maximum
+        where the two inputs of its ``cos(x1 x5)`` term take a larger theta,
+        beside an isotropic one that the scan and the starts near it share:
+        over 5 designs the profile runs reached it on all 5 (3 starts alone: on
+        3), and ``likelihood="loo"`` kept it, at 0.99-1.03x SMT GPX's test
+        error against 1.25-1.50x for the default (``benchmarks/bench_gpx.py
+        --profile``). On the 48 small designs of
+        ``benchmarks/bench_calibration.py`` the higher maxima they find
+        predicted worse where they changed the fit, with either likelihood
+        (Rosenbrock at n = 40, up to 4.6x; six-hump camel 1.3x): the full
+        likelihood's optimum, without them, is the candidate the leave-one-out
+        selection keeps there, so they are not added to it or to the plain
+        likelihoods. They cost ``likelihood="loo"`` about 1.3x its fit time.
 
     Attributes
     ----------
@@ -595,7 +596,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
                 noise=noise,
                 reml=reml,
             )
-            k = self._n_profile_starts()
+            k = self._n_profile_starts(reml)
             if k:
                 theta, runs = profile_restarts(
                     theta, runs, k, Xn, F, Yv, self.corr, lo, hi, ladder, pooled, noise, reml
@@ -611,11 +612,11 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         )
         return theta, eta, runs, fit
 
-    def _n_profile_starts(self) -> int:
+    def _n_profile_starts(self, reml: bool) -> int:
         """Return how many runs start from the profiles through the optimum."""
         if self.profile_starts is not None:
             return int(self.profile_starts)
-        return DEFAULT_PROFILE_STARTS[self.likelihood]
+        return LOO_REML_PROFILE_STARTS if self.likelihood == "loo" and reml else 0
 
     def _cv_z(self, X, y):
         """Standardized errors of a K-fold cross-validation with theta (and noise) refitted."""

@@ -71,8 +71,13 @@ def test_default_profile_runs_only_with_the_loo_selection():
     assert len(k.optimization_runs_) == 3
     assert len(Kriging(likelihood="reml").fit(X, y).optimization_runs_) == 3
     assert len(Kriging(noise="estimate").fit(X, y).optimization_runs_) == 3
-    # "loo" keeps the runs of the optimum it selects: 3 starts + 2 profile runs
-    assert len(Kriging(likelihood="loo").fit(X, y).optimization_runs_) == 5
+    # "loo": 2 profile runs for its REML candidate, none for its ML candidate
+    for noise in (None, "estimate"):
+        sel = Kriging(likelihood="loo", noise=noise).fit(X, y)
+        assert len(sel.optimization_runs_) == (5 if sel.likelihood_ == "reml" else 3)
+    assert Kriging(likelihood="loo")._n_profile_starts(True) == 2
+    assert Kriging(likelihood="loo")._n_profile_starts(False) == 0
+    assert Kriging(likelihood="loo", profile_starts=1)._n_profile_starts(False) == 1
     assert len(Kriging(profile_starts=1).fit(X, y).optimization_runs_) == 4
 
 
