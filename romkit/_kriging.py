@@ -200,14 +200,18 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         both and keeps the optimum whose closed-form leave-one-out predictive
         density (Sundararajan and Keerthi 2001, the scale profiled out:
         :func:`romkit._kriging.loo_log_density`) is higher, reported in
-        ``loo_log_density_``; it costs two fits. On the 48 small designs of
+        ``loo_log_density_``; it costs two fits, the REML one with two more
+        runs (``profile_starts``). On the 48 small designs of
         ``benchmarks/bench_calibration.py`` it kept REML on most and changed the
         test RMSE by a geometric mean of 0.92x (six-hump camel n = 40: 15x
         lower, the ML optimum being a poor one; at worst 1.17x higher); on the
         GPX suite it was at or below the default's error on 11 of 13 problems
-        (1 % above on the others). It is not the default: it doubles the fit
-        time (slower than GPX on the 96-point rows), and its plain intervals
-        inherit REML's lower coverage.
+        (1 % above on the others), and on the 5-D sum of sines with a quadratic
+        trend (n = 200, 5 designs) at 0.99-1.03x SMT GPX's error where the
+        default is at 1.25-1.50x. It is not the default: it costs 1.6-3x the
+        default's fit time (slower than GPX on the 96-point rows of
+        ``benchmarks/bench_gpx.py``), and its plain intervals inherit REML's
+        lower coverage.
     profile_starts : int, optional
         More L-BFGS-B runs after the ``n_starts`` ones, started from the best
         of the ``2 d`` points where one theta at a time of the optimum is
@@ -226,7 +230,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         (Rosenbrock at n = 40, up to 4.6x; six-hump camel 1.3x): the full
         likelihood's optimum, without them, is the candidate the leave-one-out
         selection keeps there, so they are not added to it or to the plain
-        likelihoods. They cost ``likelihood="loo"`` about 1.3x its fit time.
+        likelihoods. They cost ``likelihood="loo"`` 1.2-1.3x its fit time.
 
     Attributes
     ----------
