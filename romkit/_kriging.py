@@ -907,6 +907,18 @@ def profile_restarts(best, runs, k, Xn, F, Y, corr, lo, hi, ladder, pooled, nois
     function, where one or two inputs need a larger theta than the others) is
     then left along the input whose profile rises again away from it.
 
+    Parameters
+    ----------
+    best : numpy.ndarray
+        Optimum of the first runs, as returned by
+        :func:`romkit._gp.maximize_likelihood`.
+    runs : list of OptimizationRun
+        The first runs.
+    k : int
+        Number of extra runs.
+    Xn, F, Y, corr, lo, hi, ladder, pooled, noise, reml
+        As for :func:`romkit._gp.maximize_likelihood`.
+
     Returns
     -------
     best : numpy.ndarray
