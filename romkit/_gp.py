@@ -332,7 +332,8 @@ def correlation(
         np.negative(d1, out=d1)
         return np.exp(d1, out=d1), None
     s = np.sqrt(theta)
-    d2 = cdist(A * s, A * s if B is None else B * s, "sqeuclidean")
+    As = A * s
+    d2 = cdist(As, As if B is None else B * s, "sqeuclidean")
     if corr == "gauss":
         np.negative(d2, out=d2)
         psi = np.exp(d2, out=d2)
@@ -637,76 +638,134 @@ def fit_at(theta, Xn, F, Y, corr, nuggets, pooled=False, C=None, noise=None, eta
         ``None`` when no nugget gives a positive definite matrix, or when an
         extra column is collinear with the trend.
     """
-    n, m = Y.shape
-    if reml and C is not None:  # the extra columns would count as trend terms of P
-        raise ValueError("fit_at: `reml` does not take extra trend columns `C`.")
-    Psi, _ = correlation(Xn, None, theta, corr, derivative=False)
-    p = F.shape[1]
-    ndiag = None if noise is None else noise.diagonal(eta)
-    for nug in nuggets:
-        L = cholesky(Psi, nug if ndiag is None else ndiag + nug)
-        if L is None:
-            continue
-        rhs = np.hstack([F, Y] if C is None else [F, Y, C])
-        B = linalg.solve_triangular(L, rhs, lower=True, check_finite=False)
-        Ft, Yt = B[:, :p], B[:, p : p + m]
-        Q, G = linalg.qr(Ft, mode="economic", check_finite=False)
-        dG = np.abs(np.diag(G))
-        if dG.min() <= 1e-12 * max(dG.max(), 1e-300):
-            continue
-        rho = None
-        if C is not None:
-            Ct = B[:, p + m :]
-            Cp = Ct - Q @ (Q.T @ Ct)
-            cc = np.einsum("ij,ij->j", Cp, Cp)
-            if np.any(cc <= 1e-14 * np.einsum("ij,ij->j", Ct, Ct)):
-                return None
-            Yp = Yt - Q @ (Q.T @ Yt)
-            rho = np.einsum("ij,ij->j", Cp, Yp) / cc
-            Yt = Yt - Ct * rho
-        beta = linalg.solve_triangular(G, Q.T @ Yt, lower=False, check_finite=False)
-        resid = Yt - Ft @ beta
-        rss = np.einsum("ij,ij->j", resid, resid)
-        # REML: n - p error contrasts and the extra log|F~^T F~| = log|G|^2 per output
-        dof = n - p if reml else n
-        sigma2 = rss / dof
-        if not np.all(np.isfinite(sigma2)):
-            continue
-        logdet = 2.0 * np.sum(np.log(np.diag(L)))
-        if reml:
-            logdet = logdet + 2.0 * float(np.sum(np.log(dG)))
-        if noise is not None and noise.mode == "known":
-            # K = s R with R = Psi + N / s: the likelihood is not concentrated in s
-            s = math.exp(eta)
-            sigma2 = np.full(m, s)
-            obj_var = sigma2
-            loglik = -0.5 * np.sum(dof * np.log(2.0 * np.pi * s) + rss / s) - 0.5 * m * logdet
-        else:
-            # an output exactly in the trend space has sigma2 ~ 0: keep the log finite
-            sigma2 = np.maximum(sigma2, 1e-30 * np.mean(Y**2, axis=0) + 1e-300)
-            obj_var = np.full(m, sigma2.mean()) if pooled else sigma2
-            loglik = -0.5 * dof * np.sum(np.log(2.0 * np.pi * obj_var) + 1.0) - 0.5 * m * logdet
-        return GPFit(
-            L,
-            Q,
-            G,
-            beta,
-            resid,
-            sigma2,
-            logdet,
-            float(loglik),
-            nug,
-            Psi,
-            obj_var,
-            rho,
-            noise,
-            ndiag,
-            reml,
-        )
-    return None
+    return _Likelihood(Xn, F, Y, corr, nuggets, pooled, C, noise, reml).fit(theta, eta)
 
 
-def gradient(fit: GPFit, theta, Xn, corr, *, overwrite=False):
+def _trtrs(L, b, lower, trans=0):
+    """``scipy.linalg.solve_triangular(L, b, ...)`` of a nonsingular ``L`` without its checks.
+
+    The same LAPACK call (``dtrtrs``, on ``L`` or, if ``L`` is not Fortran-ordered,
+    on its transpose with ``lower`` and ``trans`` flipped, as scipy does), so the
+    same result; ``b`` is copied, not overwritten.
+    """
+    if L.flags.f_contiguous:
+        x, _ = lapack.dtrtrs(L, b, lower=lower, trans=trans)
+    else:
+        x, _ = lapack.dtrtrs(L.T, b, lower=not lower, trans=not trans)
+    return x
+
+
+class _Likelihood:
+    """:func:`fit_at` on one data set, with what does not depend on theta computed once.
+
+    A maximization evaluates the likelihood 20-200 times on the same data: the
+    right-hand side ``[F, Y, C]`` of the triangular solve, the variance floor,
+    the squared inputs of :func:`gradient` and LAPACK's QR workspace sizes are
+    computed once, and LAPACK is called directly, without scipy.linalg's input
+    checks and workspace queries on every call. The operations are those of the
+    scipy.linalg calls they replace, in the same order, so each evaluation gives
+    the same numbers; on designs of 12-48 points the overhead was most of an
+    evaluation's cost.
+    """
+
+    def __init__(self, Xn, F, Y, corr, nuggets, pooled=False, C=None, noise=None, reml=False):
+        if reml and C is not None:  # the extra columns would count as trend terms of P
+            raise ValueError("fit_at: `reml` does not take extra trend columns `C`.")
+        self.Xn, self.Y, self.corr, self.nuggets = Xn, Y, corr, nuggets
+        self.pooled, self.noise, self.reml, self.has_c = pooled, noise, reml, C is not None
+        self.p = F.shape[1]
+        self.rhs = np.asfortranarray(np.hstack([F, Y] if C is None else [F, Y, C]))
+        # an output exactly in the trend space has sigma2 ~ 0: keep the log finite
+        self.floor = 1e-30 * np.mean(Y**2, axis=0) + 1e-300
+        self.X2 = Xn**2
+        self.lwork = None  # of dgeqrf and dorgqr, queried once (they depend on the shape only)
+        self.lower = np.tril_indices(self.p, -1)  # strict lower triangle of G
+
+    def qr(self, A):
+        """``scipy.linalg.qr(A, mode="economic")`` of an (n, p) array, n >= p: ``Q, G``."""
+        if self.lwork is None:
+            lw = int(lapack.dgeqrf(A, lwork=-1)[-2][0].real)
+            qr, tau, _, _ = lapack.dgeqrf(A, lwork=lw)
+            self.lwork = (lw, int(lapack.dorgqr(qr, tau, lwork=-1)[-2][0].real))
+        qr, tau, _, _ = lapack.dgeqrf(A, lwork=self.lwork[0])
+        G = np.array(qr[: A.shape[1], :], order="C")  # np.triu's (C-ordered) result
+        G[self.lower] = 0.0
+        Q, _, _ = lapack.dorgqr(qr, tau, lwork=self.lwork[1], overwrite_a=1)
+        return Q, G
+
+    def fit(self, theta, eta=None):
+        """:func:`fit_at` at ``theta`` (and ``eta``)."""
+        Y, p, noise, reml = self.Y, self.p, self.noise, self.reml
+        n, m = Y.shape
+        Psi, _ = correlation(self.Xn, None, theta, self.corr, derivative=False)
+        ndiag = None if noise is None else noise.diagonal(eta)
+        for nug in self.nuggets:
+            L = cholesky(Psi, nug if ndiag is None else ndiag + nug)
+            if L is None:
+                continue
+            B = _trtrs(L, self.rhs, 1)
+            Ft, Yt = B[:, :p], B[:, p : p + m]
+            Q, G = self.qr(Ft)
+            if p == 1:
+                dG = abs(float(G[0, 0]))
+                if dG <= 1e-12 * max(dG, 1e-300):
+                    continue
+            else:
+                dG = np.abs(G.diagonal())
+                if dG.min() <= 1e-12 * max(dG.max(), 1e-300):
+                    continue
+            rho = None
+            if self.has_c:
+                Ct = B[:, p + m :]
+                Cp = Ct - Q @ (Q.T @ Ct)
+                cc = np.einsum("ij,ij->j", Cp, Cp)
+                if np.any(cc <= 1e-14 * np.einsum("ij,ij->j", Ct, Ct)):
+                    return None
+                Yp = Yt - Q @ (Q.T @ Yt)
+                rho = np.einsum("ij,ij->j", Cp, Yp) / cc
+                Yt = Yt - Ct * rho
+            beta = _trtrs(G, Q.T @ Yt, 0)
+            resid = Yt - Ft @ beta
+            rss = np.einsum("ij,ij->j", resid, resid)
+            # REML: n - p error contrasts and the extra log|F~^T F~| = log|G|^2 per output
+            dof = n - p if reml else n
+            sigma2 = rss / dof
+            if not (math.isfinite(sigma2[0]) if m == 1 else np.all(np.isfinite(sigma2))):
+                continue
+            logdet = 2.0 * np.sum(np.log(L.diagonal()))
+            if reml:
+                logdet = logdet + 2.0 * float(np.sum(np.log(np.abs(G.diagonal()))))
+            if noise is not None and noise.mode == "known":
+                # K = s R with R = Psi + N / s: the likelihood is not concentrated in s
+                s = math.exp(eta)
+                sigma2 = np.full(m, s)
+                obj_var = sigma2
+                loglik = -0.5 * np.sum(dof * np.log(2.0 * np.pi * s) + rss / s) - 0.5 * m * logdet
+            else:
+                sigma2 = np.maximum(sigma2, self.floor)
+                obj_var = np.full(m, sigma2.mean()) if self.pooled else sigma2
+                loglik = -0.5 * dof * np.sum(np.log(2.0 * np.pi * obj_var) + 1.0) - 0.5 * m * logdet
+            return GPFit(
+                L,
+                Q,
+                G,
+                beta,
+                resid,
+                sigma2,
+                logdet,
+                float(loglik),
+                nug,
+                Psi,
+                obj_var,
+                rho,
+                noise,
+                ndiag,
+                reml,
+            )
+        return None
+
+
+def gradient(fit: GPFit, theta, Xn, corr, *, overwrite=False, X2=None):
     """Analytic gradient of the concentrated log-likelihood w.r.t. log(theta) (and eta).
 
     ``d l / d log theta_k = 1/2 sum_il W_il dR_il/dlog theta_k`` with
@@ -720,17 +779,16 @@ def gradient(fit: GPFit, theta, Xn, corr, *, overwrite=False):
 
     At most three n x n arrays are alive: ``Psi``, ``W`` and ``R^-1``, which is
     computed in the Cholesky factor's memory when ``overwrite`` is True (the
-    fit's ``L`` is then destroyed) and in a copy otherwise.
+    fit's ``L`` is then destroyed) and in a copy otherwise. ``X2`` is ``Xn**2``
+    if the caller has it.
     """
     n, m = fit.resid.shape
-    A = linalg.solve_triangular(
-        fit.L, fit.resid / np.sqrt(fit.obj_var), lower=True, trans="T", check_finite=False
-    )
+    A = _trtrs(fit.L, fit.resid / np.sqrt(fit.obj_var), 1, 1)
     # lower triangles only (W and the kernel derivative are symmetric, D_ii = 0):
     # sum_il W_il dR_il = 2 sum_{i>=l} W_il dR_il
     W = blas.dsyrk(1.0, A, lower=1)
     if fit.reml:  # W += m B B^T (P = R^-1 - B B^T), before the factor is overwritten
-        B = linalg.solve_triangular(fit.L, fit.Q, lower=True, trans="T", check_finite=False)
+        B = _trtrs(fit.L, fit.Q, 1, 1)
         W = blas.dsyrk(float(m), B, beta=1.0, c=W, lower=1, overwrite_c=1)
         del B
     if overwrite and fit.L.flags.f_contiguous:
@@ -739,7 +797,8 @@ def gradient(fit: GPFit, theta, Xn, corr, *, overwrite=False):
         L = np.array(fit.L, order="F")
     Rinv, _ = lapack.dpotri(L, lower=1, overwrite_c=1)  # upper triangle stays 0 (clean L)
     del L
-    Rinv *= m
+    if m != 1:
+        Rinv *= m
     W -= Rinv
     del Rinv
     extra = None
@@ -772,10 +831,125 @@ def gradient(fit: GPFit, theta, Xn, corr, *, overwrite=False):
     else:
         # sum_{i>=l} M_il (x_ik - x_lk)^2 = sum_i x_ik^2 (M 1)_i + sum_l x_lk^2 (1^T M)_l
         #                                   - 2 x_k^T M x_k
-        X2 = Xn**2
+        X2 = Xn**2 if X2 is None else X2
         quad = np.einsum("ik,ik->k", Xn, M @ Xn)
         g = theta * (X2.T @ M.sum(axis=1) + X2.T @ M.sum(axis=0) - 2.0 * quad)
     return g if extra is None else np.append(g, extra)
+
+
+_SETULB = []
+
+
+def _setulb():
+    """Return the L-BFGS-B step function of scipy and its messages, or ``None`` (:func:`lbfgsb`)."""
+    if not _SETULB:
+        found = None
+        try:
+            from scipy.optimize import _lbfgsb
+            from scipy.optimize._lbfgsb_py import status_messages, task_messages
+
+            found = (_lbfgsb.setulb, status_messages, task_messages)
+            _SETULB.append(found)  # checked against scipy.optimize.minimize below
+            ok = _lbfgsb_check()
+        except (ImportError, AttributeError, TypeError, ValueError, IndexError, KeyError):
+            ok = False
+        _SETULB[:] = [found if ok else None]
+    return _SETULB[0]
+
+
+def _lbfgsb_check() -> bool:
+    """Whether :func:`lbfgsb` gives scipy.optimize.minimize's iterates on a test problem."""
+
+    def fun(x):
+        r = x[1] - x[0] ** 2
+        return float((1.0 - x[0]) ** 2 + 5.0 * r**2), np.array(
+            [-2.0 * (1.0 - x[0]) - 20.0 * x[0] * r, 10.0 * r]
+        )
+
+    x0, bounds = np.array([-1.2, 1.0]), [(-2.0, 0.9), (-1.0, 2.0)]
+    ref = minimize(fun, x0, jac=True, method="L-BFGS-B", bounds=bounds, options={"maxiter": 200})
+    res = lbfgsb(fun, x0, bounds, maxiter=200)
+    return bool(
+        np.array_equal(res.x, ref.x)
+        and res.fun == ref.fun
+        and res.nfev == ref.nfev
+        and res.success == ref.success
+        and res.message == ref.message
+    )
+
+
+@dataclass(frozen=True)
+class _LbfgsbResult:
+    x: np.ndarray
+    fun: float
+    nfev: int
+    success: bool
+    message: str
+
+
+def lbfgsb(fun, x0, bounds, *, maxiter):
+    """``scipy.optimize.minimize(fun, x0, jac=True, method="L-BFGS-B", bounds=bounds)``.
+
+    The same algorithm, iterates and stopping rules (scipy's L-BFGS-B step function
+    ``setulb`` driven as :func:`scipy.optimize.minimize` drives it, default options,
+    ``maxiter``), without the per-evaluation wrappers of ``minimize`` (about 60 us an
+    evaluation, as much as a whole likelihood evaluation on 24 points). ``setulb`` is
+    private to scipy, so the loop is used only after it reproduced ``minimize``
+    exactly on a test problem in this process (once); otherwise, and when every
+    variable is fixed by its bounds, ``minimize`` itself runs.
+
+    Returns
+    -------
+    result
+        With ``x``, ``fun``, ``nfev``, ``success`` and ``message`` as ``minimize``'s.
+    """
+    lo = np.array([b[0] for b in bounds], dtype=float)
+    hi = np.array([b[1] for b in bounds], dtype=float)
+    api = _setulb() if not np.all(lo == hi) else None
+    if api is None or not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        res = minimize(
+            fun, x0, jac=True, method="L-BFGS-B", bounds=bounds, options={"maxiter": maxiter}
+        )
+        return _LbfgsbResult(res.x, float(res.fun), int(res.nfev), bool(res.success), res.message)
+    setulb, status_messages, task_messages = api
+    mcor, maxfun, maxls = 10, 15000, 20  # minimize's defaults (maxcor, maxfun, maxls)
+    factr = 2.2204460492503131e-09 / np.finfo(float).eps  # ftol
+    pgtol = 1e-5  # gtol
+    x = np.clip(np.asarray(x0, dtype=float).ravel(), lo, hi)
+    nv = x.size
+    nbd = np.full(nv, 2, np.int32)  # finite lower and upper bounds
+    f = np.array(0.0)
+    g = np.zeros(nv)
+    wa = np.zeros(2 * mcor * nv + 5 * nv + 11 * mcor * mcor + 8 * mcor)
+    iwa = np.zeros(3 * nv, np.int32)
+    task, ln_task = np.zeros(2, np.int32), np.zeros(2, np.int32)
+    lsave, isave, dsave = np.zeros(4, np.int32), np.zeros(44, np.int32), np.zeros(29)
+    nfev, n_iter, last = 0, 0, None
+    while True:
+        setulb(mcor, x, lo, hi, nbd, f, g, factr, pgtol, wa, iwa, task, lsave, isave, dsave,
+               maxls, ln_task)  # fmt: skip
+        if task[0] == 3:  # f and g at x wanted (minimize evaluates a repeated x once)
+            if last is None or not np.array_equal(x, last):
+                last = x.copy()
+                fv, gv = fun(last.copy())
+                f, g = float(fv), np.array(gv, dtype=np.float64).ravel()
+                nfev += 1
+        elif task[0] == 1:  # a new iterate
+            n_iter += 1
+            if n_iter >= maxiter:
+                task[0], task[1] = 5, 504
+            elif nfev > maxfun:
+                task[0], task[1] = 5, 502
+        else:
+            break
+    if task[0] == 4:
+        warnflag = 0
+    elif nfev > maxfun or n_iter >= maxiter:
+        warnflag = 1
+    else:
+        warnflag = 2
+    msg = status_messages[task[0]] + ": " + task_messages[task[1]]
+    return _LbfgsbResult(x, float(f), nfev, warnflag == 0, msg)
 
 
 def n_scan(lo, hi) -> int:
@@ -824,12 +998,13 @@ def maximize_likelihood(
     n, d = Xn.shape
     m = Y.shape[1]
     scale = 1.0 / (n * m)
+    lik = _Likelihood(Xn, F, Y, corr, ladder, pooled, C, noise, reml)
     if theta0 is None:
         scan = []
         grid = np.exp(np.linspace(np.mean(np.log(lo)), np.mean(np.log(hi)), n_scan(lo, hi)))
         for g in grid:
             th = np.clip(np.full(d, g), lo, hi)
-            fit = fit_at(th, Xn, F, Y, corr, ladder, pooled, C, *_noise_args(noise), reml)
+            fit = lik.fit(th, _noise_args(noise)[1])
             if fit is not None:
                 scan.append((fit.loglik, th))
             del fit  # free its two n x n arrays before the next point is computed
@@ -852,10 +1027,10 @@ def maximize_likelihood(
     def objective(logt):
         theta = np.exp(logt[:d])
         eta = float(logt[d]) if noise is not None else None
-        fit = fit_at(theta, Xn, F, Y, corr, ladder, pooled, C, noise, eta, reml)
+        fit = lik.fit(theta, eta)
         if fit is None:  # a fixed, too small nugget, or rho collinear with the trend
             return worst[0] + 10.0, np.zeros(npar)
-        g = gradient(fit, theta, Xn, corr, overwrite=True)
+        g = gradient(fit, theta, Xn, corr, overwrite=True, X2=lik.X2)
         val = -fit.loglik * scale
         del fit
         worst[0] = max(worst[0], val)
@@ -863,14 +1038,7 @@ def maximize_likelihood(
 
     runs, best, best_val = [], None, np.inf
     for s in starts:
-        res = minimize(
-            objective,
-            np.log(s),
-            jac=True,
-            method="L-BFGS-B",
-            bounds=bounds,
-            options={"maxiter": 200},
-        )
+        res = lbfgsb(objective, np.log(s), bounds, maxiter=200)
         theta = np.exp(res.x)
         runs.append(
             OptimizationRun(
