@@ -73,6 +73,11 @@ SCAN_PER_DECADE = 1.6
 THREADED_MIN_SAMPLES = 1750
 #: the extra starts of :func:`maximize_likelihood` are log-uniform within this factor of the first
 START_SPREAD = 10.0
+#: an L-BFGS-B run of :func:`maximize_likelihood` stops when its line search asks for a point
+#: within this distance (max norm, in log(theta)) of the current iterate: theta is then fixed
+#: to 8 digits and the computed likelihood varies by rounding more than by the step (at a
+#: condition number ~1e15 the line searches probed steps of 1e-10 for up to 80 evaluations)
+XTOL = 1e-8
 #: rows per block where an n x n temporary is avoided (matern52 correlation, gradients)
 _ROWS = 256
 
@@ -838,6 +843,7 @@ def gradient(fit: GPFit, theta, Xn, corr, *, overwrite=False, X2=None):
 
 
 _SETULB = []
+_XTOL_MESSAGE = "CONVERGENCE: LINE SEARCH STEP <= XTOL"
 
 
 def _setulb():
@@ -887,7 +893,7 @@ class _LbfgsbResult:
     message: str
 
 
-def lbfgsb(fun, x0, bounds, *, maxiter):
+def lbfgsb(fun, x0, bounds, *, maxiter, xtol=None):
     """``scipy.optimize.minimize(fun, x0, jac=True, method="L-BFGS-B", bounds=bounds)``.
 
     The same algorithm, iterates and stopping rules (scipy's L-BFGS-B step function
@@ -896,7 +902,13 @@ def lbfgsb(fun, x0, bounds, *, maxiter):
     evaluation, as much as a whole likelihood evaluation on 24 points). ``setulb`` is
     private to scipy, so the loop is used only after it reproduced ``minimize``
     exactly on a test problem in this process (once); otherwise, and when every
-    variable is fixed by its bounds, ``minimize`` itself runs.
+    variable is fixed by its bounds, ``minimize`` itself runs (with ``xtol`` through
+    its callback).
+
+    With ``xtol``, the run also stops, converged, when the line search asks for a
+    point within ``xtol`` (max norm) of the current iterate, which is returned: a
+    step that small cannot change the result, and it is asked for where rounding
+    errors of ``fun`` exceed the decrease the step could bring.
 
     Returns
     -------
@@ -907,10 +919,7 @@ def lbfgsb(fun, x0, bounds, *, maxiter):
     hi = np.array([b[1] for b in bounds], dtype=float)
     api = _setulb() if not np.all(lo == hi) else None
     if api is None or not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-        res = minimize(
-            fun, x0, jac=True, method="L-BFGS-B", bounds=bounds, options={"maxiter": maxiter}
-        )
-        return _LbfgsbResult(res.x, float(res.fun), int(res.nfev), bool(res.success), res.message)
+        return _lbfgsb_minimize(fun, x0, bounds, maxiter, xtol)
     setulb, status_messages, task_messages = api
     mcor, maxfun, maxls = 10, 15000, 20  # minimize's defaults (maxcor, maxfun, maxls)
     factr = 2.2204460492503131e-09 / np.finfo(float).eps  # ftol
@@ -924,17 +933,23 @@ def lbfgsb(fun, x0, bounds, *, maxiter):
     iwa = np.zeros(3 * nv, np.int32)
     task, ln_task = np.zeros(2, np.int32), np.zeros(2, np.int32)
     lsave, isave, dsave = np.zeros(4, np.int32), np.zeros(44, np.int32), np.zeros(29)
-    nfev, n_iter, last = 0, 0, None
+    nfev, n_iter, last, xk, fk, stopped = 0, 0, None, None, None, False
     while True:
         setulb(mcor, x, lo, hi, nbd, f, g, factr, pgtol, wa, iwa, task, lsave, isave, dsave,
                maxls, ln_task)  # fmt: skip
         if task[0] == 3:  # f and g at x wanted (minimize evaluates a repeated x once)
             if last is None or not np.array_equal(x, last):
+                if xtol is not None and xk is not None and np.max(np.abs(x - xk)) <= xtol:
+                    stopped = True
+                    break
                 last = x.copy()
                 fv, gv = fun(last.copy())
                 f, g = float(fv), np.array(gv, dtype=np.float64).ravel()
                 nfev += 1
+                if xk is None:
+                    xk, fk = last, f
         elif task[0] == 1:  # a new iterate
+            xk, fk = x.copy(), f
             n_iter += 1
             if n_iter >= maxiter:
                 task[0], task[1] = 5, 504
@@ -942,6 +957,8 @@ def lbfgsb(fun, x0, bounds, *, maxiter):
                 task[0], task[1] = 5, 502
         else:
             break
+    if stopped:
+        return _LbfgsbResult(xk, float(fk), nfev, True, _XTOL_MESSAGE)
     if task[0] == 4:
         warnflag = 0
     elif nfev > maxfun or n_iter >= maxiter:
@@ -950,6 +967,46 @@ def lbfgsb(fun, x0, bounds, *, maxiter):
         warnflag = 2
     msg = status_messages[task[0]] + ": " + task_messages[task[1]]
     return _LbfgsbResult(x, float(f), nfev, warnflag == 0, msg)
+
+
+class _XtolStop(Exception):
+    pass
+
+
+def _lbfgsb_minimize(fun, x0, bounds, maxiter, xtol):
+    """:func:`lbfgsb` through :func:`scipy.optimize.minimize` (``xtol`` in a wrapper)."""
+    options = {"maxiter": maxiter}
+    if xtol is None:
+        res = minimize(fun, x0, jac=True, method="L-BFGS-B", bounds=bounds, options=options)
+        return _LbfgsbResult(res.x, float(res.fun), int(res.nfev), bool(res.success), res.message)
+    state = {"x": None, "f": None, "nfev": 0}
+
+    def wrapped(x):
+        if state["x"] is not None and np.max(np.abs(x - state["x"])) <= xtol:
+            raise _XtolStop
+        val, grad = fun(x)
+        state["nfev"] += 1
+        if state["x"] is None:
+            state["x"], state["f"] = np.array(x, dtype=float), float(val)
+        return val, grad
+
+    def callback(intermediate_result):
+        state["x"] = np.array(intermediate_result.x, dtype=float)
+        state["f"] = float(intermediate_result.fun)
+
+    try:
+        res = minimize(
+            wrapped,
+            x0,
+            jac=True,
+            method="L-BFGS-B",
+            bounds=bounds,
+            options=options,
+            callback=callback,
+        )
+    except _XtolStop:
+        return _LbfgsbResult(state["x"], state["f"], state["nfev"], True, _XTOL_MESSAGE)
+    return _LbfgsbResult(res.x, float(res.fun), int(res.nfev), bool(res.success), res.message)
 
 
 def n_scan(lo, hi) -> int:
@@ -1038,7 +1095,7 @@ def maximize_likelihood(
 
     runs, best, best_val = [], None, np.inf
     for s in starts:
-        res = lbfgsb(objective, np.log(s), bounds, maxiter=200)
+        res = lbfgsb(objective, np.log(s), bounds, maxiter=200, xtol=XTOL)
         theta = np.exp(res.x)
         runs.append(
             OptimizationRun(

@@ -1,7 +1,10 @@
+import warnings
+
 import numpy as np
 import pytest
 
 from romkit import CoKriging, Kriging, MultiFidelityPOD, PODBasis, PODSurrogate
+from romkit.exceptions import ThetaBoundWarning
 from romkit.sampling import latin_hypercube
 from romkit.validation import normalized_l2_error
 
@@ -96,7 +99,11 @@ def test_per_output_theta_equals_separate_fits():
         np.testing.assert_allclose(both.loo_predict()[:, j], one.loo_predict())
     mean, std = both.predict(XT, return_std=True)
     assert mean.shape == std.shape == (101, 2)
-    assert CoKriging(rho="ls").fit(XC, yc, XE, ye).estimators_ is None
+    # f_e - 2 f_c and the second pair's difference are linear: the shared difference level
+    # fits rounding residuals, its theta is decided by rounding and may end on a bound
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ThetaBoundWarning)
+        assert CoKriging(rho="ls").fit(XC, yc, XE, ye).estimators_ is None
     with pytest.raises(ValueError, match="shared_theta"):
         CoKriging(rho="ls", shared_theta="no").fit(XC, yc, XE, ye)
 
