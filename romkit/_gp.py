@@ -705,8 +705,14 @@ class _Likelihood:
         Psi, _ = correlation(self.Xn, None, theta, self.corr, derivative=False)
         ndiag = None if noise is None else noise.diagonal(eta)
         for nug in self.nuggets:
-            L = cholesky(Psi, nug if ndiag is None else ndiag + nug)
-            if L is None:
+            # cholesky(Psi, nugget), its test of a finite diagonal made on the log-determinant
+            R = np.array(Psi.T, order="F")
+            R.flat[:: n + 1] += nug if ndiag is None else ndiag + nug
+            L, info = potrf_lower(R)
+            if info != 0:
+                continue
+            logdet = 2.0 * np.log(L.diagonal()).sum()
+            if not math.isfinite(logdet):
                 continue
             B = _trtrs(L, self.rhs, 1)
             Ft, Yt = B[:, :p], B[:, p : p + m]
@@ -737,7 +743,6 @@ class _Likelihood:
             sigma2 = rss / dof
             if not (math.isfinite(sigma2[0]) if m == 1 else np.all(np.isfinite(sigma2))):
                 continue
-            logdet = 2.0 * np.sum(np.log(L.diagonal()))
             if reml:
                 logdet = logdet + 2.0 * float(np.sum(np.log(np.abs(G.diagonal()))))
             if noise is not None and noise.mode == "known":
@@ -748,8 +753,14 @@ class _Likelihood:
                 loglik = -0.5 * np.sum(dof * np.log(2.0 * np.pi * s) + rss / s) - 0.5 * m * logdet
             else:
                 sigma2 = np.maximum(sigma2, self.floor)
-                obj_var = np.full(m, sigma2.mean()) if self.pooled else sigma2
-                loglik = -0.5 * dof * np.sum(np.log(2.0 * np.pi * obj_var) + 1.0) - 0.5 * m * logdet
+                if m == 1:  # the mean and the sum of one number are that number
+                    obj_var = sigma2.copy() if self.pooled else sigma2
+                    loglik = -0.5 * dof * (np.log(2.0 * np.pi * obj_var) + 1.0)[0] - 0.5 * logdet
+                else:
+                    obj_var = np.full(m, sigma2.mean()) if self.pooled else sigma2
+                    loglik = (
+                        -0.5 * dof * np.sum(np.log(2.0 * np.pi * obj_var) + 1.0) - 0.5 * m * logdet
+                    )
             return GPFit(
                 L,
                 Q,
