@@ -1050,7 +1050,11 @@ def maximize_likelihood(
     default point miss the small-theta, near-polynomial optimum of smooth
     functions); the other ``n_starts - 1`` starts are log-uniform within a
     factor 10 of the first, per feature. Each start is an L-BFGS-B run with the
-    analytic gradient.
+    analytic gradient (:func:`lbfgsb`), stopped also when its line search asks for
+    a step below :data:`XTOL` in log(theta): on designs whose correlation matrix
+    has a condition number near 1e15 (smooth functions, theta near 0) the
+    computed likelihood varies by ~1e-3 relative between points 1e-10 apart, and
+    the runs spent up to 80 evaluations there (benchmarks/README.md).
 
     With a :class:`Noise` model its log-parameter ``eta`` is optimized jointly
     with ``log(theta)`` (bounds ``noise.lo``/``noise.hi``); the scan and the
