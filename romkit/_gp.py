@@ -694,7 +694,8 @@ class _Likelihood:
             self.lwork = (lw, int(lapack.dorgqr(qr, tau, lwork=-1)[-2][0].real))
         qr, tau, _, _ = lapack.dgeqrf(A, lwork=self.lwork[0])
         G = np.array(qr[: A.shape[1], :], order="C")  # np.triu's (C-ordered) result
-        G[self.lower] = 0.0
+        if self.p > 1:
+            G[self.lower] = 0.0
         Q, _, _ = lapack.dorgqr(qr, tau, lwork=self.lwork[1], overwrite_a=1)
         return Q, G
 
@@ -944,23 +945,26 @@ def lbfgsb(fun, x0, bounds, *, maxiter, xtol=None):
     iwa = np.zeros(3 * nv, np.int32)
     task, ln_task = np.zeros(2, np.int32), np.zeros(2, np.int32)
     lsave, isave, dsave = np.zeros(4, np.int32), np.zeros(44, np.int32), np.zeros(29)
+    # x as Python floats: the comparisons below cost less than numpy calls on a few entries
     nfev, n_iter, last, xk, fk, stopped = 0, 0, None, None, None, False
     while True:
         setulb(mcor, x, lo, hi, nbd, f, g, factr, pgtol, wa, iwa, task, lsave, isave, dsave,
                maxls, ln_task)  # fmt: skip
         if task[0] == 3:  # f and g at x wanted (minimize evaluates a repeated x once)
-            if last is None or not np.array_equal(x, last):
-                if xtol is not None and xk is not None and np.max(np.abs(x - xk)) <= xtol:
-                    stopped = True
-                    break
-                last = x.copy()
-                fv, gv = fun(last.copy())
+            xl = x.tolist()
+            if xl != last:
+                if xtol is not None and xk is not None:
+                    if max(abs(a - b) for a, b in zip(xl, xk)) <= xtol:
+                        stopped = True
+                        break
+                last = xl
+                fv, gv = fun(x.copy())
                 f, g = float(fv), np.array(gv, dtype=np.float64).ravel()
                 nfev += 1
                 if xk is None:
-                    xk, fk = last, f
+                    xk, fk = xl, f
         elif task[0] == 1:  # a new iterate
-            xk, fk = x.copy(), f
+            xk, fk = x.tolist(), f
             n_iter += 1
             if n_iter >= maxiter:
                 task[0], task[1] = 5, 504
@@ -969,7 +973,7 @@ def lbfgsb(fun, x0, bounds, *, maxiter, xtol=None):
         else:
             break
     if stopped:
-        return _LbfgsbResult(xk, float(fk), nfev, True, _XTOL_MESSAGE)
+        return _LbfgsbResult(np.array(xk), float(fk), nfev, True, _XTOL_MESSAGE)
     if task[0] == 4:
         warnflag = 0
     elif nfev > maxfun or n_iter >= maxiter:
