@@ -706,15 +706,10 @@ class _Likelihood:
         Psi, _ = correlation(self.Xn, None, theta, self.corr, derivative=False)
         ndiag = None if noise is None else noise.diagonal(eta)
         for nug in self.nuggets:
-            # cholesky(Psi, nugget), its test of a finite diagonal made on the log-determinant
-            R = np.array(Psi.T, order="F")
-            R.flat[:: n + 1] += nug if ndiag is None else ndiag + nug
-            L, info = potrf_lower(R)
-            if info != 0:
+            L = cholesky(Psi, nug if ndiag is None else ndiag + nug)
+            if L is None:
                 continue
             logdet = 2.0 * np.log(L.diagonal()).sum()
-            if not math.isfinite(logdet):
-                continue
             B = _trtrs(L, self.rhs, 1)
             Ft, Yt = B[:, :p], B[:, p : p + m]
             Q, G = self.qr(Ft)
