@@ -146,7 +146,7 @@ def main(argv=None):
         + "romkit / GPX RMSE | GPX / romkit time (CPU) |"
         + (" KRG / romkit time |" if slow else "")
     )
-    print("|---" * (3 + len(names) + 3 + 2 * bool(slow)) + "|")
+    print("|---" * (7 + len(names) + 2 * bool(slow)) + "|")
     for name, (f, xlim) in problems().items():
         if args.problems and name not in args.problems:
             continue
