@@ -548,7 +548,10 @@ class RegularizedVolterra(SignalModel):
             [u[:c] for u, c in zip(Us, cuts)], [y[:c] for y, c in zip(Ys, cuts)], M, M2, pairs, M3
         )
         Phis = [_regressors(u[c - L + 1 :], M, M2, pairs, M3) for u, c in zip(Us, cuts)]
-        sse, count = np.zeros(2), 0
+        # squared errors in the scaled units, per output; back to the data's units at the
+        # end through the largest output scale (no overflow of sy**2 at 1e160, no
+        # underflow at 1e-300)
+        sse, count = np.zeros((len(regs), 2)), 0
         for o, (reg, x) in enumerate(zip(regs, xs)):
             with threadpool_limits(limits=1, user_api="blas"):
                 R1, s2vec = self._scales(x, M, n_in, pairs, M3)
@@ -562,13 +565,14 @@ class RegularizedVolterra(SignalModel):
             c2 = reg.y_mean - reg.phi_mean @ th2
             for Phi, y, c in zip(Phis, Ys, cuts):
                 yo = y[c:, o]
-                g = 1.0 if sy is None else float(sy[o]) ** 2  # back to the data's units
-                sse += [
-                    g * np.sum((Phi[:, :m1] @ th1 + c1 - yo) ** 2),
-                    g * np.sum((Phi @ th2 + c2 - yo) ** 2),
+                sse[o] += [
+                    np.sum((Phi[:, :m1] @ th1 + c1 - yo) ** 2),
+                    np.sum((Phi @ th2 + c2 - yo) ** 2),
                 ]
                 count += yo.size
-        rmse = np.sqrt(sse / count)
+        scale = np.ones(len(regs)) if sy is None else np.abs(np.asarray(sy, float))
+        top = float(scale.max())
+        rmse = np.sqrt(((scale / top) ** 2) @ sse / count) * top
         if rmse[1] >= rmse[0]:
             warnings.warn(
                 OrderWarning(
