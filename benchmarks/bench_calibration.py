@@ -153,6 +153,20 @@ ROMKIT = {
     "reml_cv": {"likelihood": "reml", "std_calibration": "cv"},
     "sel": {"likelihood": "loo"},
     "sel_cv": {"likelihood": "loo", "std_calibration": "cv"},
+    "mix": {"theta_uncertainty": "mixture"},
+    "mix_loo": {"theta_uncertainty": "mixture", "std_calibration": "loo"},
+    "mix_cv": {"theta_uncertainty": "mixture", "std_calibration": "cv"},
+    "sel_mix": {"likelihood": "loo", "theta_uncertainty": "mixture"},
+    "sel_mix_cv": {"likelihood": "loo", "theta_uncertainty": "mixture", "std_calibration": "cv"},
+}
+#: columns derived from a fitted variant without refitting: label -> the variant it needs
+DERIVED = {
+    "cv_rms": "cv",
+    "loo_conf": "loo",
+    "cv_conf": "cv",
+    "sel_cv_conf": "sel_cv",
+    "delta": "default",
+    "delta_loo": "default",
 }
 #: coverage levels of the table and their Gaussian quantiles
 LEVELS = {"50": 0.5, "90": 0.9, "95": 0.95}
@@ -176,8 +190,40 @@ def conformal_scales(z, n):
     return out
 
 
-def run(seeds: int, use_smt: bool, functions=None) -> pd.DataFrame:
+def delta_std(k, Xt):
+    """Plug-in std with the first-order (Kackar-Harville style) term ``g^T C g`` added.
+
+    ``g`` is the derivative of the plug-in mean in ``log(theta)`` and ``C`` the Laplace
+    covariance of the restricted likelihood at the fitted theta
+    (:func:`romkit._theta_mixture.delta_method_variance`); no scale.
+    """
+    from romkit import _gp
+    from romkit._theta_mixture import delta_method_variance
+
+    Xn = k._Xn
+    F = _gp.trend_matrix(Xn, k._powers)
+    Y = (k.y_train_.reshape(len(Xn), -1) - k._y_mean) / k._y_std
+    lo, hi = _gp.check_theta_bounds(k.theta_bounds, Xn.shape[1], "Kriging")
+    ladder = _gp.nugget_ladder(len(Xn), None)
+    Xtn = (Xt - k._x_mean) / k._x_std
+    extra = delta_method_variance(Xn, F, Y, k.corr, ladder, True, k.theta_, lo, hi, Xtn, k._powers)
+    mean, std = k.predict(Xt, return_std=True)
+    return mean, np.sqrt(std**2 + extra[:, 0] * k._y_std[0] ** 2)
+
+
+def _copy_times(row, src, dst):
+    for key in ("fit_s", "fit_cpu_s", "pred_s", "pred_cpu_s"):
+        row[f"{dst}_{key}"] = row[f"{src}_{key}"]
+
+
+def run(seeds: int, use_smt: bool, functions=None, methods=None) -> pd.DataFrame:
     rows = []
+    variants = {m: kw for m, kw in ROMKIT.items() if not methods or m in methods}
+    if methods:  # a derived column needs its base variant
+        for m in methods:
+            if m in DERIVED:
+                variants.setdefault(DERIVED[m], ROMKIT[DERIVED[m]])
+    variants.setdefault("default", {})
     for name, (f, d) in FUNCTIONS.items():
         if functions and name not in functions:
             continue
@@ -191,11 +237,18 @@ def run(seeds: int, use_smt: bool, functions=None) -> pd.DataFrame:
                 row = {"function": name, "d": d, "n": n, "seed": seed}
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
-                    for label, kw in ROMKIT.items():
-                        t = time.perf_counter()
+                    for label, kw in variants.items():
+                        t, c = time.perf_counter(), time.process_time()
                         k = Kriging(**kw).fit(X, y)
                         row[f"{label}_fit_s"] = time.perf_counter() - t
+                        row[f"{label}_fit_cpu_s"] = time.process_time() - c
+                        t, c = time.perf_counter(), time.process_time()
+                        k.predict(Xt, return_std=True)
+                        row[f"{label}_pred_s"] = time.perf_counter() - t
+                        row[f"{label}_pred_cpu_s"] = time.process_time() - c
                         rep = calibration_report(k, Xt, yt)
+                        if "theta_uncertainty" in kw:
+                            row[f"{label}_ess"] = k.theta_ess_
                         for lv in ("50", "90", "95"):
                             row[f"{label}_test_{lv}"] = rep.loc["test", f"coverage_{lv}"]
                             row[f"{label}_loo_{lv}"] = rep.loc["loo", f"coverage_{lv}"]
@@ -206,7 +259,7 @@ def run(seeds: int, use_smt: bool, functions=None) -> pd.DataFrame:
                             for lv in ("50", "90", "95"):
                                 row[f"cv_rms_test_{lv}"] = cov[f"coverage_{lv}"]
                             row["cv_rms_rmse"] = row["cv_rmse"]
-                            row["cv_rms_fit_s"] = row["cv_fit_s"]
+                            _copy_times(row, "cv", "cv_rms")
                         if label in ("cv", "loo", "sel_cv"):
                             # per-level conformal scales from the same held-out z-scores
                             mean, std = k.predict(Xt, return_std=True)
@@ -216,34 +269,44 @@ def run(seeds: int, use_smt: bool, functions=None) -> pd.DataFrame:
                                 cov = interval_coverage(yt, mean, plain * conf[lv], levels=(level,))
                                 row[f"{label}_conf_test_{lv}"] = cov[f"coverage_{lv}"]
                             row[f"{label}_conf_rmse"] = row[f"{label}_rmse"]
-                            row[f"{label}_conf_fit_s"] = row[f"{label}_fit_s"]
+                            _copy_times(row, label, f"{label}_conf")
                         if label == "sel":
                             row["sel_pick"] = k.likelihood_
-                    for lik in ("auto", "ml"):  # the default (REML with an estimate) and ML
+                        if label == "default":  # the first-order theta term, no refit
+                            t, c = time.perf_counter(), time.process_time()
+                            mean, std = delta_std(k, Xt)
+                            dt, dc = time.perf_counter() - t, time.process_time() - c
+                            z = k._loo_standardized()
+                            s_loo = max(1.0, float(np.sqrt(np.mean(z**2)))) * student_t_factor(n)
+                            for lab, sd in (("delta", std), ("delta_loo", std * s_loo)):
+                                cov = interval_coverage(yt, mean, sd)
+                                for lv in ("50", "90", "95"):
+                                    row[f"{lab}_test_{lv}"] = cov[f"coverage_{lv}"]
+                                row[f"{lab}_rmse"] = row["default_rmse"]
+                                _copy_times(row, "default", lab)
+                                row[f"{lab}_pred_s"] += dt
+                                row[f"{lab}_pred_cpu_s"] += dc
+                    for lik in ("auto", "ml")[: 2 * (not methods)]:  # REML with an estimate, ML
                         ke = Kriging(noise="estimate", likelihood=lik).fit(X, y)
                         row[f"estimate_{lik}_rmse_ratio"] = (
                             float(np.sqrt(np.mean((ke.predict(Xt) - yt) ** 2)))
                             / row["default_rmse"]
                         )
                     for label, peer in (("smt", smt_krg), ("gpx", smt_gpx))[: 2 * use_smt]:
-                        t = time.perf_counter()
-                        mean, std = peer(X, y, Xt)
+                        t, c = time.perf_counter(), time.process_time()
+                        mean, std = peer(X, y, Xt)  # fit and predict
                         row[f"{label}_fit_s"] = time.perf_counter() - t
+                        row[f"{label}_fit_cpu_s"] = time.process_time() - c
+                        row[f"{label}_pred_s"] = row[f"{label}_pred_cpu_s"] = 0.0
                         cov = interval_coverage(yt, mean, std)
                         for lv in ("50", "90", "95"):
                             row[f"{label}_test_{lv}"] = cov[f"coverage_{lv}"]
                         row[f"{label}_rmse"] = float(np.sqrt(np.mean((mean - yt) ** 2)))
                 rows.append(row)
+                shown = [m for m in (*variants, *DERIVED, "smt", "gpx") if f"{m}_test_95" in row]
                 print(
-                    f"{name:13s} n={n:4d} seed {seed}: 95% coverage default "
-                    f"{row['default_test_95']:.2f} cv {row['cv_test_95']:.2f} "
-                    f"reml {row['reml_test_95']:.2f} reml_cv {row['reml_cv_test_95']:.2f} "
-                    f"sel_cv {row['sel_cv_test_95']:.2f} ({row['sel_pick']})"
-                    + (
-                        f" SMT KRG {row['smt_test_95']:.2f} GPX {row['gpx_test_95']:.2f}"
-                        if use_smt
-                        else ""
-                    ),
+                    f"{name:13s} n={n:4d} seed {seed}: 95% coverage "
+                    + " ".join(f"{m} {row[f'{m}_test_95']:.2f}" for m in shown),
                     flush=True,
                 )
     return pd.DataFrame(rows)
@@ -261,11 +324,11 @@ def markdown(df: pd.DataFrame, index: bool = True) -> str:
 
 
 def summarize(df: pd.DataFrame, use_smt: bool) -> None:
-    methods = (
-        list(ROMKIT)
-        + ["cv_rms", "loo_conf", "cv_conf", "sel_cv_conf"]
-        + (["smt", "gpx"] if use_smt else [])
-    )
+    methods = [
+        m
+        for m in (*ROMKIT, *DERIVED, *(("smt", "gpx") if use_smt else ()))
+        if f"{m}_test_95" in df
+    ]
     cols = {f"{m}_test_95": m for m in methods}
     table = df.groupby(["function", "n"], sort=False)[list(cols)].median().rename(columns=cols)
     print("\nTest coverage of the 95 % interval (median over seeds), per function and n:")
@@ -279,27 +342,37 @@ def summarize(df: pd.DataFrame, use_smt: bool) -> None:
             r[f"median {lv}%"] = c.median()
         r["min 95%"] = df[f"{m}_test_95"].min()
         r["cases 95% >= 0.80"] = f"{int((df[f'{m}_test_95'] >= 0.8).sum())}/{len(df)}"
-        r["median fit s"] = df[f"{m}_fit_s"].median()
-        r["median RMSE / default's"] = (df[f"{m}_rmse"] / df["default_rmse"]).median()
-        r["LOO median 95%"] = df[f"{m}_loo_95"].median() if m in ROMKIT else "-"
+        r["median fit+predict s"] = _cost(df, m).median()
+        r["cost / default's (wall, CPU)"] = (
+            f"{(_cost(df, m) / _cost(df, 'default')).median():.1f}x, "
+            f"{(_cost(df, m, 'cpu_') / _cost(df, 'default', 'cpu_')).median():.1f}x"
+        )
+        ratio = df[f"{m}_rmse"] / df["default_rmse"]
+        r["RMSE / default's (median, geo. mean, max)"] = (
+            f"{ratio.median():.3f}, {np.exp(np.log(ratio).mean()):.3f}, {ratio.max():.2f}"
+        )
+        r["LOO median 95%"] = df[f"{m}_loo_95"].median() if f"{m}_loo_95" in df else "-"
+        r["median ESS (min)"] = (
+            f"{df[f'{m}_ess'].median():.1f} ({df[f'{m}_ess'].min():.1f})"
+            if f"{m}_ess" in df
+            else "-"
+        )
         out.append(r)
     print(markdown(pd.DataFrame(out), index=False))
-    print(
-        "\nFit-time ratios (median): "
-        + ", ".join(
-            f"{m} / default {(df[f'{m}_fit_s'] / df['default_fit_s']).median():.1f}x"
-            for m in methods[1:]
-        )
-    )
-    picks = df["sel_pick"].value_counts().to_dict()
-    print(f"likelihood='loo' picked: {picks}")
-    for lik in ("auto", "ml"):
+    if "sel_pick" in df:
+        print(f"likelihood='loo' picked: {df['sel_pick'].value_counts().to_dict()}")
+    for lik in ("auto", "ml")[: 2 * ("estimate_ml_rmse_ratio" in df)]:
         r = df[f"estimate_{lik}_rmse_ratio"]
         print(
             f"noise='estimate', likelihood={lik!r} on noiseless data: test RMSE / default's "
             f"median {r.median():.2f}, max {r.max():.2f}, worse than 1.1x in "
             f"{int((r > 1.1).sum())}/{len(r)} cases"
         )
+
+
+def _cost(df, m, kind=""):
+    """Fit plus one predict (with std at the test points) of method ``m``, wall or CPU."""
+    return df[f"{m}_fit_{kind}s"] + df[f"{m}_pred_{kind}s"]
 
 
 def smooth3(X):
@@ -371,6 +444,19 @@ def main():
     ap.add_argument("--csv", help="write the per-case table here")
     ap.add_argument("--functions", nargs="*", default=None, help="subset of the functions")
     ap.add_argument(
+        "--methods",
+        nargs="*",
+        default=None,
+        help=f"subset of the romkit variants ({', '.join([*ROMKIT, *DERIVED])}); the "
+        "default is always run (the reference of the ratios)",
+    )
+    ap.add_argument(
+        "--theta-draws",
+        type=int,
+        default=None,
+        help="importance draws of theta_uncertainty='mixture' (default: the library's)",
+    )
+    ap.add_argument(
         "--noise-seeds",
         type=int,
         default=0,
@@ -381,8 +467,12 @@ def main():
         with threadpool_limits(args.threads, user_api="blas"):
             noise_seeds(args.noise_seeds)
         return
+    if args.theta_draws:
+        from romkit import _theta_mixture
+
+        _theta_mixture.THETA_DRAWS = args.theta_draws
     with threadpool_limits(args.threads, user_api="blas"):
-        df = run(args.seeds, not args.no_smt, args.functions)
+        df = run(args.seeds, not args.no_smt, args.functions, args.methods)
     if args.csv:
         df.to_csv(args.csv, index=False)
     summarize(df, not args.no_smt)

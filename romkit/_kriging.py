@@ -25,7 +25,7 @@ from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator, MultiOutputMixin, RegressorMixin
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from romkit import _gp
+from romkit import _gp, _theta_mixture
 from romkit._gp import (
     IllConditionedWarning,
     OptimizationRun,
@@ -34,6 +34,7 @@ from romkit._gp import (
     trend_powers,
 )
 from romkit._warn import user_stacklevel
+from romkit.exceptions import ThetaMixtureWarning
 from romkit.utils import (
     Interval,
     Options,
@@ -326,6 +327,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         noise=None,
         std_calibration=None,
         likelihood="auto",
+        theta_uncertainty=None,
     ):
         self.poly = poly
         self.corr = corr
@@ -340,6 +342,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         self.noise = noise
         self.std_calibration = std_calibration
         self.likelihood = likelihood
+        self.theta_uncertainty = theta_uncertainty
 
     # ------------------------------------------------------------------
     #: declarative constraints of the scalar hyperparameters (checked in ``fit``)
@@ -354,6 +357,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         "output_variance": [Options(("pooled", "separate"))],
         "std_calibration": [None, Options(STD_CALIBRATIONS)],
         "likelihood": [Options(LIKELIHOODS)],
+        "theta_uncertainty": [None, Options(_theta_mixture.THETA_UNCERTAINTIES)],
     }
 
     def _check_params(self, d: int):
@@ -417,6 +421,8 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
             )
         if self.std_calibration is not None:
             _check_calibration_size(self.std_calibration, n, p, self.poly)
+        if self.theta_uncertainty is not None:
+            self._check_theta_uncertainty(n, p)
         # a constant output column has zero process variance: it is predicted as that
         # constant (zero std) and left out of the likelihood, so the other columns get
         # the fit they would get without it
@@ -539,6 +545,10 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
             self._noise_n = fit.noise_diag * fit.sigma2[0]  # known variances, normalized
             self.noise_ = self._known_noise
         self._qii = None
+        self._mixture = None
+        self.theta_ess_ = None
+        if self.theta_uncertainty is not None and varying.any():
+            self._fit_mixture(F, Yv, ladder, pooled and varying.any(), lo, hi, reml, varying)
         self.std_scale_ = 1.0 if single else np.ones(Y.shape[1])
         self.calibration_z_ = None
         if self.std_calibration is not None:
@@ -547,6 +557,55 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
             scale = np.maximum(1.0, np.sqrt(np.mean(z**2, axis=0))) * student_t_factor(n)
             self.std_scale_ = float(scale[0]) if single else scale
         return self
+
+    def _check_theta_uncertainty(self, n, p):
+        """Clear errors for the combinations ``theta_uncertainty`` does not support."""
+        if not self.optimize:
+            raise ValueError(
+                "`theta_uncertainty`='mixture' averages over theta's posterior around the "
+                "fitted optimum; with optimize=False theta is given as known. Use "
+                "optimize=True or theta_uncertainty=None."
+            )
+        if self.noise is not None:
+            raise ValueError(
+                "`theta_uncertainty`='mixture' supports noise=None only (the noise "
+                f"parameter is not part of the mixture); got noise={self.noise!r}."
+            )
+        _theta_mixture.check_size(n, p)
+
+    def _fit_mixture(self, F, Yv, ladder, pooled, lo, hi, reml, varying):
+        """Importance-weighted draws of theta around the fit (``theta_uncertainty``)."""
+        rng = _gp.as_generator(self.random_state)  # a fresh RandomState for an int seed
+        draw = rng.integers if isinstance(rng, np.random.Generator) else rng.randint
+        seed = int(draw(2**31 - 1))
+        mix = _theta_mixture.build_mixture(
+            self._Xn,
+            F,
+            Yv,
+            self.corr,
+            ladder,
+            pooled,
+            self.theta_,
+            lo,
+            hi,
+            fitted_reml=reml,
+            n_draws=_theta_mixture.THETA_DRAWS,
+            seed=seed,
+            varying=varying,
+        )
+        self._mixture = mix
+        self.theta_draws_ = mix["theta"]
+        self.theta_weights_ = mix["weight"]
+        self.theta_ess_ = mix["ess"]
+        if mix["ess"] < _theta_mixture.ESS_WARN:
+            warnings.warn(
+                f"Kriging: the importance weights of the theta mixture collapsed (effective "
+                f"sample size {mix['ess']:.2g} of {mix['n_draws']} draws): the likelihood of "
+                "theta is far from its Laplace approximation (e.g. several optima), and the "
+                "predictive is that of a few draws.",
+                ThetaMixtureWarning,
+                stacklevel=user_stacklevel(),
+            )
 
     def _optimize_fit(self, reml, Xn, F, Yv, lo, hi, theta0, ladder, pooled, noise, varying):
         """Theta (optimized or given), noise parameter, runs and the GLS fit at theta."""
@@ -716,6 +775,8 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         X = validate_data(self, X, reset=False, dtype=np.float64)
         extra = self._new_noise(include_noise, X.shape[0]) if return_std else None
         Xn = (X - self._x_mean) / self._x_std
+        if getattr(self, "_mixture", None) is not None:
+            return self._predict_mixture(Xn, return_std, extra)
         n = self._Xn.shape[0]
         m = self._gamma.shape[1]
         mean = np.empty((X.shape[0], m))
@@ -738,6 +799,20 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
             return mean
         self._check_variance(mse, Xn)
         var = np.maximum(mse, 0.0)[:, None] * self._sigma2n
+        if extra is not None:
+            var = var + extra
+        std = np.sqrt(var) * self._y_std * np.atleast_1d(self.std_scale_)
+        return mean, (std[:, 0] if self._single else std)
+
+    def _predict_mixture(self, Xn, return_std, extra):
+        """``predict`` with ``theta_uncertainty="mixture"``."""
+        mean, var, mse = _theta_mixture.mixture_predict(
+            self._mixture, Xn, self._Xn, self._powers, self.corr, return_var=return_std
+        )
+        mean = self._as_output(mean)
+        if not return_std:
+            return mean
+        self._check_variance(mse, Xn)
         if extra is not None:
             var = var + extra
         std = np.sqrt(var) * self._y_std * np.atleast_1d(self.std_scale_)
@@ -843,6 +918,8 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
 
     def _loo_n(self):
         """Return the normalized LOO errors (n, m) and their variances ``sigma2 / Q_ii``."""
+        if getattr(self, "_mixture", None) is not None:
+            return _theta_mixture.mixture_loo(self._mixture)
         e, qii = _gp.loo_residuals(self._L, self._Q, self._gamma, return_q=True)
         return e, self._sigma2n[None, :] / qii[:, None]
 

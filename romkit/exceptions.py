@@ -24,6 +24,7 @@ __all__ = [
     "OrderWarning",
     "SimulationDivergedError",
     "ThetaBoundWarning",
+    "ThetaMixtureWarning",
 ]
 
 
@@ -33,6 +34,10 @@ class IllConditionedWarning(RuntimeWarning):
 
 class ThetaBoundWarning(UserWarning):
     """A fitted correlation parameter ended on a bound of ``theta_bounds``."""
+
+
+class ThetaMixtureWarning(UserWarning):
+    """The importance weights of Kriging's theta mixture collapsed onto a few draws."""
 
 
 class IdentifiabilityWarning(UserWarning):
