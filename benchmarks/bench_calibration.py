@@ -325,9 +325,7 @@ def markdown(df: pd.DataFrame, index: bool = True) -> str:
 
 def summarize(df: pd.DataFrame, use_smt: bool) -> None:
     methods = [
-        m
-        for m in (*ROMKIT, *DERIVED, *(("smt", "gpx") if use_smt else ()))
-        if f"{m}_test_95" in df
+        m for m in (*ROMKIT, *DERIVED, *(("smt", "gpx") if use_smt else ())) if f"{m}_test_95" in df
     ]
     cols = {f"{m}_test_95": m for m in methods}
     table = df.groupby(["function", "n"], sort=False)[list(cols)].median().rename(columns=cols)

@@ -537,7 +537,8 @@ def _builtin_registry() -> dict[str, _Entry]:
                 "_x_std _y_mean _y_std beta_ condition_number_ log_likelihood_ n_trend_terms_ "
                 "nugget_ sigma2_ theta_ y_train_ noise std_calibration noise_ noise_ratio_ "
                 "std_scale_ _known_noise _noise_kind _noise_n _qii likelihood likelihood_ "
-                "loo_log_density_ calibration_z_",
+                "loo_log_density_ calibration_z_ theta_uncertainty _mixture theta_draws_ "
+                "theta_weights_ theta_ess_",
                 optimization_runs_=list[OptimizationRun],
             ),
         },

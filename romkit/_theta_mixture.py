@@ -64,7 +64,8 @@ from romkit import _gp
 
 #: ``theta_uncertainty`` choices of :class:`romkit.Kriging`
 THETA_UNCERTAINTIES = ("mixture",)
-#: number of importance draws of ``log(theta)``
+#: number of importance draws of ``log(theta)``, half from the Laplace proposal and half
+#: from the proposal adapted to the first half's weighted draws (a power of 2, times 2)
 THETA_DRAWS = 64
 #: largest proposal standard deviation in ``log(theta)`` (a factor ``e**3 = 20`` in theta)
 PROPOSAL_MAX_STD = 3.0
@@ -187,7 +188,7 @@ def build_mixture(
     d = mode.size
     keep = {k: [] for k in ("theta", "L", "Q", "G", "beta", "gamma", "sigma2", "log_likelihood")}
     draws, loglik, proposals = [], [], []
-    sizes = (max(1, n_draws // 3), n_draws - max(1, n_draws // 3))
+    sizes = (n_draws // 2, n_draws - n_draws // 2)  # powers of 2 for Sobol's balance
     center, cov = mode, C
     for r, size in enumerate(sizes):
         dist = stats.multivariate_t(center, cov, df=PROPOSAL_DOF)
@@ -206,9 +207,7 @@ def build_mixture(
             keep["G"].append(fit.G)
             keep["beta"].append(fit.beta)
             keep["gamma"].append(
-                linalg.solve_triangular(
-                    fit.L, fit.resid, lower=True, trans="T", check_finite=False
-                )
+                linalg.solve_triangular(fit.L, fit.resid, lower=True, trans="T", check_finite=False)
             )
             keep["sigma2"].append(fit.sigma2)
             keep["log_likelihood"].append(fit.loglik)
@@ -382,4 +381,3 @@ def check_size(n: int, p: int) -> None:
             f"Student-t predictive has n - p degrees of freedom and a variance only above "
             f"2); got {n}. Use theta_uncertainty=None or a lower `poly`."
         )
-
