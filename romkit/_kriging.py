@@ -203,8 +203,27 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         (1 % above on the others). It is not the default: it doubles the fit
         time (slower than GPX on the 96-point rows), and its plain intervals
         inherit REML's lower coverage.
-
-    Attributes
+    theta_uncertainty : {None, "mixture"}, default None
+        ``None``: predict with the fitted ``theta_`` as if it were known (the
+        plug-in predictive). ``"mixture"``: average the predictive over the
+        posterior of ``log(theta)`` (flat prior on the trend coefficients,
+        ``1 / sigma2`` on the process variance, uniform on ``log(theta)`` within
+        ``theta_bounds``). Its marginal posterior is the restricted likelihood, and
+        given theta the predictive is Student's t with ``n - p`` degrees of
+        freedom (Handcock and Stein 1993), so that ``predict`` returns the
+        mixture's mean and its standard deviation from the law of total
+        variance (the draws' t variances plus the spread of their means: the mean
+        changes too). The posterior is approximated by ``THETA_DRAWS = 64``
+        self-normalized importance draws: 32 from a multivariate t around the
+        restricted-likelihood optimum with the inverse Hessian as scale (a
+        Laplace approximation), 32 from a t fitted to the first half's weighted
+        draws (``romkit._theta_mixture``); ``theta_ess_`` is their effective
+        sample size. ``loo_predict`` mixes the draws' closed-form leave-one-out
+        predictives, and ``std_calibration`` scales the mixture's standard
+        deviation (``"cv"`` refits the mixture on each fold). Needs
+        ``optimize=True``, ``noise=None`` and ``n >= p + 3``; keeps one n x n
+        factor per draw (64 n^2 floats: 33 MB at n = 250, 2 GB at n = 2000),
+        meant for small designs. See Notes for what it measured.
     ----------
     theta_ : numpy.ndarray of shape (n_features,)
         Correlation parameters (for normalized inputs).
@@ -244,6 +263,17 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         outputs); ``likelihood_`` is the one kept. ``None`` otherwise.
     optimization_runs_ : list of OptimizationRun
         One entry per L-BFGS-B run (empty when ``optimize=False``).
+    theta_draws_ : numpy.ndarray of shape (k, n_features) or None
+        With ``theta_uncertainty="mixture"``: the importance draws of theta kept
+        in the mixture (those inside the bounds with a non-negligible weight).
+        ``None`` otherwise.
+    theta_weights_ : numpy.ndarray of shape (k,) or None
+        Their normalized importance weights (sum 1); ``None`` without the mixture.
+    theta_ess_ : float or None
+        Effective sample size ``1 / sum w_j^2`` of the weights of all draws (Kong
+        1992); a :class:`romkit.exceptions.ThetaMixtureWarning` is issued below
+        2 (the mixture is then that of one or two draws, e.g. when the likelihood
+        has several optima). ``None`` without the mixture.
     condition_number_ : float
         LAPACK estimate of the 1-norm condition number of the correlation
         matrix (nugget included) at ``theta_``. ``predict(return_std=True)``
@@ -274,18 +304,23 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
     Calibration. On the suite of ``benchmarks/bench_calibration.py`` (8
     functions x 3 design sizes of 5, 10 and 20 points per input x 2 designs,
     2000 test points each) the 95 % interval of the plain standard deviation
-    covered a median 83 % of the test errors (minimum 35 %; SMT KRG: 80 % and
-    14 %, SMT GPX: 83 % and 17 %); ``std_calibration="cv"`` gave a median of
-    97 % (minimum 65 %, 45 of the 48 cases at 80 % or more; 44 without the
-    Student-t factor) for 10.6x the fit time, and with ``likelihood="loo"`` 46
-    of 48 (median 97 %; 50 % and 90 % intervals 60 % and 94 %) for 21x. A
-    closed-form LOO scale (``"loo"``) keeps theta fixed and inherits its
-    overconfidence (34 of 48 cases). One scale per level from the same held-out
-    z-scores (the studentized conformal quantile), a locally adaptive scale, a
-    variance floor and theta maximizing the LOO density itself did no better on
-    the same designs. The default stays ``None``: ``"cv"`` costs 10 more fits,
-    and the cases it misses (an unresolved 10-point design, errors concentrated
-    where Park's function is steepest) are not fixed by any scale measured.
+    covered a median 83 % of the test errors (minimum 35 %, 27 of the 48 cases
+    at 80 % or more; SMT KRG: 80 % and 14 %, SMT GPX: 83 % and 17 %).
+    ``std_calibration="cv"`` gave a median of 97 % (45 of 48) for 10.5x the cost
+    of the fit and prediction; ``theta_uncertainty="mixture"`` 92 % (40 of 48,
+    the 50 % interval covering a median 51 %) for 3.7x; both together 97 % and
+    all 48 cases (minimum 80 %; 50 % and 90 % intervals 62 % and 93 %) for
+    22.8x. The mixture fixes the cases where theta is poorly determined (a
+    10-point design that has not resolved the function: 35 % plain, 65 % with
+    ``"cv"``, 92 % with both), the cross-validated scale those where the model
+    is wrong and theta well determined. The mixture changes the mean (test RMSE
+    over the plug-in's: geometric mean 0.995, at worst 4.3x where one draw's
+    likelihood exceeds the optimum's). A closed-form LOO scale (``"loo"``)
+    keeps theta fixed and inherits its overconfidence (34 of 48 cases); one
+    scale per level (the studentized conformal quantile), a locally adaptive
+    scale, a variance floor, theta maximizing the LOO density and the
+    first-order correction of the plug-in variance for estimated theta did no
+    better. The defaults stay ``None`` for their cost and the changed mean.
 
     Silent failures are reported: a theta on a bound and training sites that
     are all uncorrelated at the fitted theta (e.g. ``normalize=False`` with
@@ -546,7 +581,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
             self.noise_ = self._known_noise
         self._qii = None
         self._mixture = None
-        self.theta_ess_ = None
+        self.theta_draws_ = self.theta_weights_ = self.theta_ess_ = None
         if self.theta_uncertainty is not None and varying.any():
             self._fit_mixture(F, Yv, ladder, pooled and varying.any(), lo, hi, reml, varying)
         self.std_scale_ = 1.0 if single else np.ones(Y.shape[1])
@@ -753,7 +788,9 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
             ``sigma2 (1 + u^T (F^T R^-1 F)^-1 u - r^T R^-1 r)``,
             ``u = F^T R^-1 r - f``: the error of the predicted **latent** mean
             (noise-free function). With ``std_calibration`` it is multiplied by
-            ``std_scale_``.
+            ``std_scale_``. With ``theta_uncertainty="mixture"`` the mean and the
+            standard deviation are those of the mixture over the draws of theta
+            (``theta_draws_``, ``theta_weights_``).
         include_noise : bool or array-like of shape (n_points,), default False
             Only with ``return_std``: the standard deviation of a **new
             observation** at ``X`` (latent variance plus noise variance) instead
