@@ -7,7 +7,12 @@ the std; ``cv_rms``: the same fit without its Student-t factor ``sqrt(n / (n - 2
 default and ``cv`` with ``likelihood="reml"`` and with ``likelihood="loo"`` (``sel``,
 ``sel_cv``: the ML or REML optimum with the higher leave-one-out predictive density), the
 per-level conformal scales from the same held-out z-scores (``loo_conf``, ``cv_conf``,
-``sel_cv_conf``; :func:`conformal_scales`), SMT ``KRG()`` and SMT ``GPX()`` (their
+``sel_cv_conf``; :func:`conformal_scales`), ``Kriging(theta_uncertainty="mixture")``
+(``mix``: the predictive averaged over importance draws of theta's posterior; ``mix_loo``,
+``mix_cv``, ``sel_mix``, ``sel_mix_cv`` with the scales and ``likelihood="loo"``), the
+first-order correction of the plug-in variance for estimated theta (``delta``,
+``delta_loo``: ``g^T C g`` with ``g`` the gradient of the mean in ``log(theta)`` and ``C``
+the Laplace covariance; :func:`delta_std`), SMT ``KRG()`` and SMT ``GPX()`` (their
 defaults: constant trend, squared-exponential correlation), side by side in one run
 on the same Latin-hypercube designs of 5, 10 and 20 points per input (scipy.stats.qmc,
 seeded), over 8 test functions (Branin, six-hump camel, Rosenbrock, Ishigami,
@@ -26,8 +31,11 @@ the estimated variance over the truth per design, and beside it the sample varia
 maximum and the restricted likelihood (``likelihood="ml"`` / ``"reml"``), and the hold-out
 RMSE and 95 % coverage of the latent mean on 1000 uniform points.
 
+The cost column is the fit plus one ``predict(return_std=True)`` at the test points, wall
+and CPU time, as a median ratio to the default's.
+
 Run:  python benchmarks/bench_calibration.py [--seeds 2] [--no-smt] [--csv out.csv]
-      [--functions Branin Park]
+      [--functions Branin Park] [--methods mix mix_cv] [--theta-draws 256]
       python benchmarks/bench_calibration.py --noise-seeds 20
 """
 
@@ -460,6 +468,12 @@ def main():
         default=0,
         help="only measure the noise estimate at n = 60 over this many designs",
     )
+    ap.add_argument(
+        "--theta-truncate",
+        type=float,
+        default=None,
+        help="restrict the mixture's posterior to the Laplace ellipsoid of this mass",
+    )
     args = ap.parse_args()
     if args.noise_seeds:
         with threadpool_limits(args.threads, user_api="blas"):
@@ -469,6 +483,10 @@ def main():
         from romkit import _theta_mixture
 
         _theta_mixture.THETA_DRAWS = args.theta_draws
+    if args.theta_truncate:
+        from romkit import _theta_mixture
+
+        _theta_mixture.TRUNCATION = args.theta_truncate
     with threadpool_limits(args.threads, user_api="blas"):
         df = run(args.seeds, not args.no_smt, args.functions, args.methods)
     if args.csv:

@@ -310,10 +310,13 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
     of the fit and prediction; ``theta_uncertainty="mixture"`` 92 % (40 of 48,
     the 50 % interval covering a median 51 %) for 3.7x; both together 97 % and
     all 48 cases (minimum 80 %; 50 % and 90 % intervals 62 % and 93 %) for
-    22.8x. The mixture fixes the cases where theta is poorly determined (a
-    10-point design that has not resolved the function: 35 % plain, 65 % with
-    ``"cv"``, 92 % with both), the cross-validated scale those where the model
-    is wrong and theta well determined. The mixture changes the mean (test RMSE
+    22.8x, with a thin margin (46 of 48 with 256 draws instead of 64: the
+    mixture is a Monte Carlo estimate, and on 10 points theta's posterior has
+    heavy tails that one draw can dominate). The mixture fixes the cases where
+    theta is poorly determined (a 10-point design that has not resolved the
+    function: 35 % plain, 65 % with ``"cv"``, 92 % with both), the
+    cross-validated scale those where the model is wrong and theta well
+    determined. The mixture changes the mean (test RMSE
     over the plug-in's: geometric mean 0.995, at worst 4.3x where one draw's
     likelihood exceeds the optimum's). A closed-form LOO scale (``"loo"``)
     keeps theta fixed and inherits its overconfidence (34 of 48 cases); one

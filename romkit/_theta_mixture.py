@@ -75,6 +75,10 @@ PROPOSAL_DOF = 4
 HESSIAN_STEP = 1e-2
 #: effective sample size below which the mixture is reported as collapsed
 ESS_WARN = 2.0
+#: None, or a probability ``a``: restrict the posterior to the ellipsoid of ``log(theta)``
+#: holding ``a`` of the Laplace normal's mass (``chi2_d`` quantile; a measured variant,
+#: off by default)
+TRUNCATION = None
 #: relative weight below which a draw is dropped (it cannot change a digit of the result)
 WEIGHT_FLOOR = 1e-12
 
@@ -190,12 +194,16 @@ def build_mixture(
     draws, loglik, proposals = [], [], []
     sizes = (n_draws // 2, n_draws - n_draws // 2)  # powers of 2 for Sobol's balance
     center, cov = mode, C
+    Cinv = np.linalg.inv(C)
+    radius2 = np.inf if TRUNCATION is None else float(stats.chi2.ppf(TRUNCATION, d))
     for r, size in enumerate(sizes):
         dist = stats.multivariate_t(center, cov, df=PROPOSAL_DOF)
         proposals.append((size, dist))
         for lt in _t_draws(center, cov, size, seed + r):
             if np.any(lt < llo) or np.any(lt > lhi):
                 continue  # outside the prior's support
+            if (lt - mode) @ Cinv @ (lt - mode) > radius2:
+                continue  # outside the truncation ellipsoid
             fit = _restricted_fit(lt, Xn, F, Y, corr, ladder, pooled)
             if fit is None:
                 continue
