@@ -25,7 +25,7 @@ from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator, MultiOutputMixin, RegressorMixin
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from romkit import _gp
+from romkit import _gp, _theta_mixture
 from romkit._gp import (
     IllConditionedWarning,
     OptimizationRun,
@@ -34,6 +34,7 @@ from romkit._gp import (
     trend_powers,
 )
 from romkit._warn import user_stacklevel
+from romkit.exceptions import ThetaMixtureWarning
 from romkit.utils import (
     Interval,
     Options,
@@ -231,6 +232,27 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         likelihood's optimum, without them, is the candidate the leave-one-out
         selection keeps there, so they are not added to it or to the plain
         likelihoods. They cost ``likelihood="loo"`` 1.2-1.3x its fit time.
+    theta_uncertainty : {None, "mixture"}, default None
+        ``None``: predict with the fitted ``theta_`` as if it were known (the
+        plug-in predictive). ``"mixture"``: average the predictive over the
+        posterior of ``log(theta)`` (flat prior on the trend coefficients,
+        ``1 / sigma2`` on the process variance, uniform on ``log(theta)`` within
+        ``theta_bounds``). Its marginal posterior is the restricted likelihood, and
+        given theta the predictive is Student's t with ``n - p`` degrees of
+        freedom (Handcock and Stein 1993), so that ``predict`` returns the
+        mixture's mean and its standard deviation from the law of total
+        variance (the draws' t variances plus the spread of their means: the mean
+        changes too). The posterior is approximated by ``THETA_DRAWS = 64``
+        self-normalized importance draws: 32 from a multivariate t around the
+        restricted-likelihood optimum with the inverse Hessian as scale (a
+        Laplace approximation), 32 from a t fitted to the first half's weighted
+        draws (``romkit._theta_mixture``); ``theta_ess_`` is their effective
+        sample size. ``loo_predict`` mixes the draws' closed-form leave-one-out
+        predictives, and ``std_calibration`` scales the mixture's standard
+        deviation (``"cv"`` refits the mixture on each fold). Needs
+        ``optimize=True``, ``noise=None`` and ``n >= p + 3``; keeps one n x n
+        factor per draw (64 n^2 floats: 33 MB at n = 250, 2 GB at n = 2000),
+        meant for small designs. See Notes for what it measured.
 
     Attributes
     ----------
@@ -272,6 +294,17 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         outputs); ``likelihood_`` is the one kept. ``None`` otherwise.
     optimization_runs_ : list of OptimizationRun
         One entry per L-BFGS-B run (empty when ``optimize=False``).
+    theta_draws_ : numpy.ndarray of shape (k, n_features) or None
+        With ``theta_uncertainty="mixture"``: the importance draws of theta kept
+        in the mixture (those inside the bounds with a non-negligible weight).
+        ``None`` otherwise.
+    theta_weights_ : numpy.ndarray of shape (k,) or None
+        Their normalized importance weights (sum 1); ``None`` without the mixture.
+    theta_ess_ : float or None
+        Effective sample size ``1 / sum w_j^2`` of the weights of all draws (Kong
+        1992); a :class:`romkit.exceptions.ThetaMixtureWarning` is issued below
+        2 (the mixture is then that of one or two draws, e.g. when the likelihood
+        has several optima). ``None`` without the mixture.
     condition_number_ : float
         LAPACK estimate of the 1-norm condition number of the correlation
         matrix (nugget included) at ``theta_``. ``predict(return_std=True)``
@@ -302,18 +335,26 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
     Calibration. On the suite of ``benchmarks/bench_calibration.py`` (8
     functions x 3 design sizes of 5, 10 and 20 points per input x 2 designs,
     2000 test points each) the 95 % interval of the plain standard deviation
-    covered a median 83 % of the test errors (minimum 35 %; SMT KRG: 80 % and
-    14 %, SMT GPX: 83 % and 17 %); ``std_calibration="cv"`` gave a median of
-    97 % (minimum 65 %, 45 of the 48 cases at 80 % or more; 44 without the
-    Student-t factor) for 10.6x the fit time, and with ``likelihood="loo"`` 46
-    of 48 (median 97 %; 50 % and 90 % intervals 60 % and 94 %) for 21x. A
-    closed-form LOO scale (``"loo"``) keeps theta fixed and inherits its
-    overconfidence (34 of 48 cases). One scale per level from the same held-out
-    z-scores (the studentized conformal quantile), a locally adaptive scale, a
-    variance floor and theta maximizing the LOO density itself did no better on
-    the same designs. The default stays ``None``: ``"cv"`` costs 10 more fits,
-    and the cases it misses (an unresolved 10-point design, errors concentrated
-    where Park's function is steepest) are not fixed by any scale measured.
+    covered a median 83 % of the test errors (minimum 35 %, 27 of the 48 cases
+    at 80 % or more; SMT KRG: 80 % and 14 %, SMT GPX: 83 % and 17 %).
+    ``std_calibration="cv"`` gave a median of 97 % (45 of 48) for 10.5x the cost
+    of the fit and prediction; ``theta_uncertainty="mixture"`` 92 % (40 of 48,
+    the 50 % interval covering a median 51 %) for 3.7x; both together 97 % and
+    all 48 cases (minimum 80 %; 50 % and 90 % intervals 62 % and 93 %) for
+    22.8x, with a thin margin (46 of 48 with 256 draws instead of 64: the
+    mixture is a Monte Carlo estimate, and on 10 points theta's posterior has
+    heavy tails that one draw can dominate). The mixture fixes the cases where
+    theta is poorly determined (a 10-point design that has not resolved the
+    function: 35 % plain, 65 % with ``"cv"``, 92 % with both), the
+    cross-validated scale those where the model is wrong and theta well
+    determined. The mixture changes the mean (test RMSE
+    over the plug-in's: geometric mean 0.995, at worst 4.3x where one draw's
+    likelihood exceeds the optimum's). A closed-form LOO scale (``"loo"``)
+    keeps theta fixed and inherits its overconfidence (34 of 48 cases); one
+    scale per level (the studentized conformal quantile), a locally adaptive
+    scale, a variance floor, theta maximizing the LOO density and the
+    first-order correction of the plug-in variance for estimated theta did no
+    better. The defaults stay ``None`` for their cost and the changed mean.
 
     Silent failures are reported: a theta on a bound and training sites that
     are all uncorrelated at the fitted theta (e.g. ``normalize=False`` with
@@ -356,6 +397,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         std_calibration=None,
         likelihood="auto",
         profile_starts=None,
+        theta_uncertainty=None,
     ):
         self.poly = poly
         self.corr = corr
@@ -371,6 +413,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         self.std_calibration = std_calibration
         self.likelihood = likelihood
         self.profile_starts = profile_starts
+        self.theta_uncertainty = theta_uncertainty
 
     # ------------------------------------------------------------------
     #: declarative constraints of the scalar hyperparameters (checked in ``fit``)
@@ -386,6 +429,7 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         "std_calibration": [None, Options(STD_CALIBRATIONS)],
         "likelihood": [Options(LIKELIHOODS)],
         "profile_starts": [None, Interval(int, 0, None)],
+        "theta_uncertainty": [None, Options(_theta_mixture.THETA_UNCERTAINTIES)],
     }
 
     def _check_params(self, d: int):
@@ -449,6 +493,8 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
             )
         if self.std_calibration is not None:
             _check_calibration_size(self.std_calibration, n, p, self.poly)
+        if self.theta_uncertainty is not None:
+            self._check_theta_uncertainty(n, p)
         # a constant output column has zero process variance: it is predicted as that
         # constant (zero std) and left out of the likelihood, so the other columns get
         # the fit they would get without it
@@ -571,6 +617,10 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
             self._noise_n = fit.noise_diag * fit.sigma2[0]  # known variances, normalized
             self.noise_ = self._known_noise
         self._qii = None
+        self._mixture = None
+        self.theta_draws_ = self.theta_weights_ = self.theta_ess_ = None
+        if self.theta_uncertainty is not None and varying.any():
+            self._fit_mixture(F, Yv, ladder, pooled and varying.any(), lo, hi, reml, varying)
         self.std_scale_ = 1.0 if single else np.ones(Y.shape[1])
         self.calibration_z_ = None
         if self.std_calibration is not None:
@@ -579,6 +629,55 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
             scale = np.maximum(1.0, np.sqrt(np.mean(z**2, axis=0))) * student_t_factor(n)
             self.std_scale_ = float(scale[0]) if single else scale
         return self
+
+    def _check_theta_uncertainty(self, n, p):
+        """Clear errors for the combinations ``theta_uncertainty`` does not support."""
+        if not self.optimize:
+            raise ValueError(
+                "`theta_uncertainty`='mixture' averages over theta's posterior around the "
+                "fitted optimum; with optimize=False theta is given as known. Use "
+                "optimize=True or theta_uncertainty=None."
+            )
+        if self.noise is not None:
+            raise ValueError(
+                "`theta_uncertainty`='mixture' supports noise=None only (the noise "
+                f"parameter is not part of the mixture); got noise={self.noise!r}."
+            )
+        _theta_mixture.check_size(n, p)
+
+    def _fit_mixture(self, F, Yv, ladder, pooled, lo, hi, reml, varying):
+        """Importance-weighted draws of theta around the fit (``theta_uncertainty``)."""
+        rng = _gp.as_generator(self.random_state)  # a fresh RandomState for an int seed
+        draw = rng.integers if isinstance(rng, np.random.Generator) else rng.randint
+        seed = int(draw(2**31 - 1))
+        mix = _theta_mixture.build_mixture(
+            self._Xn,
+            F,
+            Yv,
+            self.corr,
+            ladder,
+            pooled,
+            self.theta_,
+            lo,
+            hi,
+            fitted_reml=reml,
+            n_draws=_theta_mixture.THETA_DRAWS,
+            seed=seed,
+            varying=varying,
+        )
+        self._mixture = mix
+        self.theta_draws_ = mix["theta"]
+        self.theta_weights_ = mix["weight"]
+        self.theta_ess_ = mix["ess"]
+        if mix["ess"] < _theta_mixture.ESS_WARN:
+            warnings.warn(
+                f"Kriging: the importance weights of the theta mixture collapsed (effective "
+                f"sample size {mix['ess']:.2g} of {mix['n_draws']} draws): the likelihood of "
+                "theta is far from its Laplace approximation (e.g. several optima), and the "
+                "predictive is that of a few draws.",
+                ThetaMixtureWarning,
+                stacklevel=user_stacklevel(),
+            )
 
     def _optimize_fit(self, reml, Xn, F, Yv, lo, hi, theta0, ladder, pooled, noise, varying):
         """Theta (optimized or given), noise parameter, runs and the GLS fit at theta."""
@@ -737,7 +836,9 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
             ``sigma2 (1 + u^T (F^T R^-1 F)^-1 u - r^T R^-1 r)``,
             ``u = F^T R^-1 r - f``: the error of the predicted **latent** mean
             (noise-free function). With ``std_calibration`` it is multiplied by
-            ``std_scale_``.
+            ``std_scale_``. With ``theta_uncertainty="mixture"`` the mean and the
+            standard deviation are those of the mixture over the draws of theta
+            (``theta_draws_``, ``theta_weights_``).
         include_noise : bool or array-like of shape (n_points,), default False
             Only with ``return_std``: the standard deviation of a **new
             observation** at ``X`` (latent variance plus noise variance) instead
@@ -759,6 +860,8 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         X = validate_data(self, X, reset=False, dtype=np.float64)
         extra = self._new_noise(include_noise, X.shape[0]) if return_std else None
         Xn = (X - self._x_mean) / self._x_std
+        if getattr(self, "_mixture", None) is not None:
+            return self._predict_mixture(Xn, return_std, extra)
         n = self._Xn.shape[0]
         m = self._gamma.shape[1]
         mean = np.empty((X.shape[0], m))
@@ -781,6 +884,20 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
             return mean
         self._check_variance(mse, Xn)
         var = np.maximum(mse, 0.0)[:, None] * self._sigma2n
+        if extra is not None:
+            var = var + extra
+        std = np.sqrt(var) * self._y_std * np.atleast_1d(self.std_scale_)
+        return mean, (std[:, 0] if self._single else std)
+
+    def _predict_mixture(self, Xn, return_std, extra):
+        """``predict`` with ``theta_uncertainty="mixture"``."""
+        mean, var, mse = _theta_mixture.mixture_predict(
+            self._mixture, Xn, self._Xn, self._powers, self.corr, return_var=return_std
+        )
+        mean = self._as_output(mean)
+        if not return_std:
+            return mean
+        self._check_variance(mse, Xn)
         if extra is not None:
             var = var + extra
         std = np.sqrt(var) * self._y_std * np.atleast_1d(self.std_scale_)
@@ -886,6 +1003,8 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
 
     def _loo_n(self):
         """Return the normalized LOO errors (n, m) and their variances ``sigma2 / Q_ii``."""
+        if getattr(self, "_mixture", None) is not None:
+            return _theta_mixture.mixture_loo(self._mixture)
         e, qii = _gp.loo_residuals(self._L, self._Q, self._gamma, return_q=True)
         return e, self._sigma2n[None, :] / qii[:, None]
 
