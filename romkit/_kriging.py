@@ -465,16 +465,21 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         self : Kriging
         """
         check_same_rows(check_numeric(X, "X"), check_numeric(y, "y"))
-        X, y = validate_data(
-            self,
-            X,
-            y,
-            multi_output=True,
-            y_numeric=True,
-            dtype=np.float64,
-            ensure_min_samples=2,
-            allow_nd=True,
-        )
+        if _plain_finite(X, y):  # what validate_data would return unchanged: skip its cost
+            self.n_features_in_ = X.shape[1]
+            if hasattr(self, "feature_names_in_"):  # as validate_data's reset does
+                del self.feature_names_in_
+        else:
+            X, y = validate_data(
+                self,
+                X,
+                y,
+                multi_output=True,
+                y_numeric=True,
+                dtype=np.float64,
+                ensure_min_samples=2,
+                allow_nd=True,
+            )
         if X.ndim != 2:
             raise ValueError(
                 f"`X` must be 2-D (n_samples, n_features); got an array of shape {X.shape}."
@@ -501,8 +506,8 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         varying = np.ptp(Y, axis=0) > 0
         noise_model = self._noise_model(y, Y)
         if noise_model is None and (self.nugget is None or float(self.nugget) == 0.0):
-            _, idx, counts = np.unique(X, axis=0, return_index=True, return_counts=True)
-            if np.any(counts > 1):
+            if _has_duplicate_rows(X):
+                _, idx, counts = np.unique(X, axis=0, return_index=True, return_counts=True)
                 dup = np.sort(idx[counts > 1]).tolist()[:10]
                 raise ValueError(
                     f"`X` has duplicated sites (first occurrences at rows {dup}); "
@@ -1012,6 +1017,38 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         e, var = self._loo_n()
         # a constant output column has zero LOO error and zero variance: z = 0 there
         return np.where(var > 0, e / np.sqrt(np.where(var > 0, var, 1.0)), 0.0)
+
+
+def _plain_finite(X, y) -> bool:
+    """Tell whether scikit-learn's ``validate_data`` would return ``X`` and ``y`` as given.
+
+    Float64 ndarrays, ``X`` 2-D with at least 2 rows and 1 column, ``y`` 1-D or 2-D
+    (at least 1 column) with the rows of ``X``, all finite: the validation would
+    return the same objects and only set ``n_features_in_`` (a fit of 12-24 points
+    spent ~0.8 ms, 6 % of its time, in it). Anything else goes through it.
+    """
+    return (
+        type(X) is np.ndarray
+        and type(y) is np.ndarray
+        and X.dtype == np.float64
+        and y.dtype == np.float64
+        and X.ndim == 2
+        and X.shape[0] >= 2
+        and X.shape[1] >= 1
+        and y.ndim in (1, 2)
+        and y.shape[0] == X.shape[0]
+        and (y.ndim == 1 or y.shape[1] >= 1)
+        and bool(np.isfinite(X).all())
+        and bool(np.isfinite(y).all())
+    )
+
+
+def _has_duplicate_rows(X) -> bool:
+    """Tell whether two rows of ``X`` are equal (sorted lexicographically, then neighbours)."""
+    if X.shape[0] < 2:
+        return False
+    Xs = X[np.lexsort(X.T[::-1])]
+    return bool(np.any(np.all(Xs[1:] == Xs[:-1], axis=1)))
 
 
 def profile_restarts(best, runs, k, Xn, F, Y, corr, lo, hi, ladder, pooled, noise, reml):
