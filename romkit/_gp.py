@@ -1073,24 +1073,12 @@ def maximize_likelihood(
     if theta0 is None:
         scan = []
         grid = np.exp(np.linspace(np.mean(np.log(lo)), np.mean(np.log(hi)), n_scan(lo, hi)))
-        thetas = np.clip(grid[:, None] * np.ones(d), lo, hi)
-        batch = _scan_batched(lik, thetas, _noise_args(noise)[1]) if C is None else None
-        for i, g in enumerate(grid):
+        for g in grid:
             th = np.clip(np.full(d, g), lo, hi)
-            if batch is not None and not math.isnan(batch[i]):
-                scan.append((float(batch[i]), th))
-                continue
             fit = lik.fit(th, _noise_args(noise)[1])
             if fit is not None:
                 scan.append((fit.loglik, th))
             del fit  # free its two n x n arrays before the next point is computed
-        if batch is not None and scan:  # near ties (to rounding): the point-by-point values
-            top = max(t[0] for t in scan)
-            tol = SCAN_BATCH_TIE * (1.0 + abs(top))
-            for i, (val, th) in enumerate(scan):
-                if val >= top - tol:
-                    fit = lik.fit(th, _noise_args(noise)[1])
-                    scan[i] = (-np.inf if fit is None else fit.loglik, th)
         theta0 = max(scan, key=lambda t: t[0])[1] if scan else np.sqrt(lo * hi)
     start0 = np.clip(theta0, lo, hi)
     rng = as_generator(random_state)
@@ -1138,91 +1126,6 @@ def maximize_likelihood(
     if best is None:
         best = starts[0]
     return best, runs
-
-
-#: largest design whose isotropic scan is evaluated as one stack (:func:`_scan_batched`)
-SCAN_BATCH_MAX_SAMPLES = 100
-
-
-#: smallest squared Cholesky pivot at which a batched scan likelihood is used (see below)
-SCAN_BATCH_MIN_PIVOT = 1e-6
-#: scan points within this relative distance of the best are re-evaluated point by point
-SCAN_BATCH_TIE = 1e-7
-
-
-def _scan_batched(lik, thetas, eta):
-    """Log-likelihoods of the scan points, the well-conditioned ones evaluated as one stack.
-
-    The likelihood of :meth:`_Likelihood.fit` at each row of ``thetas`` with the
-    first nugget of the ladder, computed on a ``(S, n, n)`` stack (numpy's batched
-    Cholesky, solve and QR) instead of point by point: on designs of 12-48 points
-    a point's cost is mostly Python and call overhead. Only the argmax is used
-    (the start is the grid point itself), but the rounding differs from the
-    point-by-point path: where the matrix is near singular (smooth functions at
-    small theta, condition numbers up to 1e16) the computed likelihood is rounding
-    noise and the two paths pick different points. Such points, with a squared
-    Cholesky pivot below :data:`SCAN_BATCH_MIN_PIVOT` (the condition number is at
-    least its inverse), and degenerate fits are returned as NaN, for the caller
-    to evaluate point by point. Returns ``None`` (all point by point, nugget
-    ladder included) above :data:`SCAN_BATCH_MAX_SAMPLES` points, with extra
-    trend columns, or when a point is not positive definite with the first nugget.
-    The caller re-evaluates the points within :data:`SCAN_BATCH_TIE` (relative) of
-    the best point by point, so that ties to rounding (e.g. the plateau of large
-    theta, where the matrix is nearly the identity) are broken as before.
-    """
-    Xn, Y, p, noise, reml = lik.Xn, lik.Y, lik.p, lik.noise, lik.reml
-    n, m = Y.shape
-    if n > SCAN_BATCH_MAX_SAMPLES or lik.has_c:
-        return None
-    diff = Xn[:, None, :] - Xn[None, :, :]  # (n, n, d)
-    if lik.corr == "exp":
-        D = np.abs(diff).reshape(n * n, -1)
-        Psi = np.exp(-(D @ thetas.T)).T
-    else:
-        h2 = (diff**2).reshape(n * n, -1) @ thetas.T
-        if lik.corr == "gauss":
-            Psi = np.exp(-h2).T
-        else:  # matern52
-            h = np.sqrt(h2)
-            Psi = ((1.0 + _SQRT5 * h + (5.0 / 3.0) * h2) * np.exp(-_SQRT5 * h)).T
-    R = np.ascontiguousarray(Psi).reshape(len(thetas), n, n)
-    ndiag = None if noise is None else noise.diagonal(eta)
-    diag = lik.nuggets[0] if ndiag is None else ndiag + lik.nuggets[0]
-    R[:, np.arange(n), np.arange(n)] += diag
-    try:
-        with np.errstate(all="ignore"):
-            L = np.linalg.cholesky(R)
-            Ld = np.diagonal(L, axis1=1, axis2=2)
-            logdet = 2.0 * np.log(Ld).sum(axis=1)
-            B = np.linalg.solve(L, np.broadcast_to(lik.rhs, (len(thetas),) + lik.rhs.shape))
-            Ft, Yt = B[:, :, :p], B[:, :, p : p + m]
-            Q, G = np.linalg.qr(Ft)
-            dG = np.abs(np.diagonal(G, axis1=1, axis2=2))
-            beta = np.linalg.solve(G, np.swapaxes(Q, 1, 2) @ Yt)
-            resid = Yt - Ft @ beta
-            rss = np.einsum("sij,sij->sj", resid, resid)
-    except np.linalg.LinAlgError:
-        return None
-    dof = n - p if reml else n
-    sigma2 = rss / dof
-    with np.errstate(all="ignore"):
-        good = np.isfinite(Ld).all(axis=1) & (Ld.min(axis=1) ** 2 >= SCAN_BATCH_MIN_PIVOT)
-        good &= (dG.min(axis=1) > 1e-12 * dG.max(axis=1)) & np.isfinite(sigma2).all(axis=1)
-    if not good.any():
-        return np.full(len(thetas), np.nan)
-    if reml:
-        logdet = logdet + 2.0 * np.sum(np.log(dG), axis=1)
-    if noise is not None and noise.mode == "known":
-        sv = math.exp(eta)
-        loglik = -0.5 * np.sum(dof * np.log(2.0 * np.pi * sv) + rss / sv, axis=1)
-        loglik = loglik - 0.5 * m * logdet
-    else:
-        sigma2 = np.maximum(sigma2, lik.floor)
-        if lik.pooled:
-            sigma2 = np.repeat(sigma2.mean(axis=1, keepdims=True), m, axis=1)
-        loglik = -0.5 * dof * np.sum(np.log(2.0 * np.pi * sigma2) + 1.0, axis=1)
-        loglik = loglik - 0.5 * m * logdet
-    return np.where(good & np.isfinite(loglik), loglik, np.nan)
 
 
 def _noise_args(noise):

@@ -158,68 +158,6 @@ def test_xtol_keeps_smooth_optimum():
     assert a.nfev == b.nfev
 
 
-def _scan_thetas(d, lo=1e-3, hi=1e2, k=12):
-    return np.exp(np.linspace(np.log(lo), np.log(hi), k))[:, None] * np.ones(d)
-
-
-@pytest.mark.parametrize("case", CASES, ids=lambda c: "-".join(f"{k}={v}" for k, v in c.items()))
-def test_batched_scan_matches_point_by_point(case):
-    # the stacked evaluation of the isotropic scan: each point's likelihood as _Likelihood.fit
-    # gives it, or NaN where it is left to the point-by-point path (near singular)
-    case = dict(case)
-    corr, reml, pooled = case.pop("corr"), case.pop("reml", False), case.pop("pooled", False)
-    with_noise = case.pop("noise", False)
-    Xn, F, Y, _ = _problem(**case)
-    n, d = Xn.shape
-    noise = _gp.Noise("ratio", np.ones(n), 1e-8, 1.0, 1e-3) if with_noise else None
-    eta = float(np.log(1e-3)) if with_noise else None
-    lik = _gp._Likelihood(Xn, F, Y, corr, [1e-8], pooled, None, noise, reml)
-    thetas = _scan_thetas(d)
-    vals = _gp._scan_batched(lik, thetas, eta)
-    assert vals.shape == (len(thetas),)
-    done = ~np.isnan(vals)
-    assert done.sum() >= len(thetas) // 2  # the well-conditioned part is batched
-    # rounding differs (condition numbers up to 1e6 here): well inside SCAN_BATCH_TIE, the
-    # distance within which the caller re-evaluates near ties point by point
-    for th, v in zip(thetas[done], vals[done]):
-        assert v == pytest.approx(lik.fit(th, eta).loglik, rel=1e-8, abs=1e-8)
-    assert _gp.SCAN_BATCH_TIE >= 1e-8
-    # without noise a design at tiny theta is near singular: left to the point-by-point path
-    tiny = _gp._scan_batched(lik, _scan_thetas(d, 1e-12, 1e-10, 3), eta)
-    assert with_noise or np.isnan(tiny).all()
-
-
-def test_batched_scan_declines_extra_columns_and_large_designs(monkeypatch):
-    Xn, F, Y, _ = _problem(n=16, d=2)
-    C = np.sin(2 * Xn[:, :1])
-    lik = _gp._Likelihood(Xn, F, Y, "gauss", [1e-8], False, C)
-    assert _gp._scan_batched(lik, _scan_thetas(2), None) is None
-    lik = _gp._Likelihood(Xn, F, Y, "gauss", [1e-8])
-    monkeypatch.setattr(_gp, "SCAN_BATCH_MAX_SAMPLES", 15)
-    assert _gp._scan_batched(lik, _scan_thetas(2), None) is None
-
-
-@pytest.mark.parametrize("kw", [{}, {"poly": 1}, {"corr": "matern52"}, {"noise": "estimate"}])
-def test_batched_scan_keeps_the_fit(monkeypatch, kw):
-    # the same start, hence bitwise the same fit, as the point-by-point scan; the design
-    # includes the rounding-limited small-theta region and the large-theta plateau
-    import warnings
-
-    from romkit import Kriging
-
-    rng = np.random.default_rng(3)
-    X = rng.random((20, 2))
-    y = np.sin(4 * X[:, 0]) + X[:, 1] ** 2
-    out = []
-    for cap in (0, _gp.SCAN_BATCH_MAX_SAMPLES):
-        monkeypatch.setattr(_gp, "SCAN_BATCH_MAX_SAMPLES", cap)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            k = Kriging(**kw).fit(X, y)
-        out.append((k.theta_.tobytes(), k.log_likelihood_, k.predict(X[:4] + 0.01).tobytes()))
-    assert out[0] == out[1]
-
-
 def test_plain_input_path_matches_validation():
     from romkit import Kriging
 
