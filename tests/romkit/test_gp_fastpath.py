@@ -169,6 +169,13 @@ def test_plain_input_path_matches_validation():
     assert a.n_features_in_ == b.n_features_in_ == 2
     assert a.theta_.tobytes() == b.theta_.tobytes()
     assert a.X_train_ is X
+    # a refit on an array drops the column names of an earlier DataFrame fit, as sklearn's does
+    import pandas as pd
+
+    a.fit(pd.DataFrame(X, columns=["u", "v"]), y)
+    assert list(a.feature_names_in_) == ["u", "v"]
+    a.fit(X, y)
+    assert not hasattr(a, "feature_names_in_")
     with pytest.raises(ValueError, match="NaN"):
         Kriging().fit(np.where(X == X[0, 0], np.nan, X), y)
     with pytest.raises(ValueError, match="duplicated sites"):
