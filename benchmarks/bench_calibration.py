@@ -474,6 +474,12 @@ def main():
         default=None,
         help="restrict the mixture's posterior to the Laplace ellipsoid of this mass",
     )
+    ap.add_argument(
+        "--theta-prior",
+        choices=("jointly_robust", "flat"),
+        default=None,
+        help="prior of log(theta) in the mixture (default: the library's)",
+    )
     args = ap.parse_args()
     if args.noise_seeds:
         with threadpool_limits(args.threads, user_api="blas"):
@@ -487,6 +493,10 @@ def main():
         from romkit import _theta_mixture
 
         _theta_mixture.TRUNCATION = args.theta_truncate
+    if args.theta_prior:
+        from romkit import _theta_mixture
+
+        _theta_mixture.PRIOR = args.theta_prior
     with threadpool_limits(args.threads, user_api="blas"):
         df = run(args.seeds, not args.no_smt, args.functions, args.methods)
     if args.csv:

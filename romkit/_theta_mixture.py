@@ -81,14 +81,86 @@ ESS_WARN = 2.0
 TRUNCATION = None
 #: relative weight below which a draw is dropped (it cannot change a digit of the result)
 WEIGHT_FLOOR = 1e-12
+#: prior of ``log(theta)``: "flat" (uniform within the bounds) or "jointly_robust" (Gu
+#: 2019, :func:`log_prior`; a measured variant, off by default)
+PRIOR = "flat"
+#: exponent ``a`` of the jointly robust prior (RobustGaSP's default)
+JR_A = 0.2
+#: re-centrings allowed when a draw beats the mode (the mode search is restarted from it)
+MAX_RECENTER = 2
+#: a draw beats the mode when its log posterior exceeds the mode's by more than this
+RECENTER_TOL = 1e-6
+
+
+def _beta_power(corr):
+    """``k`` in ``beta = theta**k``, beta the inverse range of the kernel (1/2: gauss, matern52)."""
+    return 1.0 if corr == "exp" else 0.5
+
+
+def log_prior(logt, Xn, corr, kind=None):
+    """Log density of the prior of ``log(theta)`` and its gradient.
+
+    ``kind="jointly_robust"``: the jointly robust prior of Gu (2019, "Jointly robust
+    prior for Gaussian stochastic process in emulation, calibration and variable
+    selection", Bayesian Analysis 14; the default of the R package RobustGaSP, Gu,
+    Palomo and Berger 2019) on the inverse range parameters ``beta_l``,
+
+    ``pi(beta) ~ (sum_l C_l beta_l)^a exp(-b sum_l C_l beta_l)``,
+
+    ``C_l = n^(-1/d) (max_i x_il - min_i x_il)`` (the design's spacing along input
+    ``l``), ``a = JR_A = 0.2``, ``b = n^(-1/d) (a + d)``. Here ``beta_l = theta_l^k``
+    (``k = 1/2`` for "gauss" and "matern52", whose correlation depends on
+    ``theta_l (x_l - x'_l)^2``; ``k = 1`` for "exp"), so that in ``u = log(theta)``
+
+    ``log pi(u) = a log(sum_l C_l beta_l) - b sum_l C_l beta_l + sum_l log(k beta_l)``
+
+    (the last term the Jacobian ``d beta / d u``). It decays exponentially for
+    short ranges (large theta) and as ``beta^(a + 1)`` for long ones, so that the
+    posterior of ``log(theta)`` is proper without the bounds and has light tails
+    where the restricted likelihood is flat (Berger, De Oliveira and Sanso 2001
+    show that flat priors on the range can give improper posteriors). In one
+    dimension it is the Gamma density of shape ``a + 1`` and rate ``b C`` in beta.
+    ``kind="flat"``: zero (uniform ``log(theta)`` within the bounds).
+
+    Returns
+    -------
+    value : float
+    gradient : numpy.ndarray of shape (d,)
+        With respect to ``log(theta)``.
+    """
+    kind = PRIOR if kind is None else kind
+    logt = np.asarray(logt, dtype=float)
+    if kind == "flat":
+        return 0.0, np.zeros_like(logt)
+    n, d = Xn.shape
+    k = _beta_power(corr)
+    C = (Xn.max(axis=0) - Xn.min(axis=0)) * n ** (-1.0 / d)
+    b = n ** (-1.0 / d) * (JR_A + d)
+    beta = np.exp(k * logt)
+    S = float(C @ beta)
+    value = JR_A * np.log(S) - b * S + float(np.sum(np.log(k) + k * logt))
+    grad = k * beta * C * (JR_A / S - b) + k
+    return value, grad
 
 
 def _restricted_fit(logt, Xn, F, Y, corr, ladder, pooled):
     return _gp.fit_at(np.exp(logt), Xn, F, Y, corr, ladder, pooled, reml=True)
 
 
+def log_posterior(logt, Xn, F, Y, corr, ladder, pooled):
+    """Restricted log-likelihood plus :func:`log_prior` at ``log(theta)`` (None if singular)."""
+    fit = _restricted_fit(logt, Xn, F, Y, corr, ladder, pooled)
+    if fit is None:
+        return None, None
+    return fit.loglik + log_prior(logt, Xn, corr)[0], fit
+
+
 def _mode(logt0, Xn, F, Y, corr, ladder, pooled, lo, hi):
-    """Maximize the restricted likelihood over ``log(theta)`` from ``logt0`` (L-BFGS-B)."""
+    """Maximize the log posterior (:func:`log_posterior`) over ``log(theta)`` from ``logt0``.
+
+    L-BFGS-B with the analytic gradient; returns ``logt0`` when the run found no
+    higher value.
+    """
     d = logt0.size
     scale = 1.0 / (Xn.shape[0] * Y.shape[1])
 
@@ -96,9 +168,11 @@ def _mode(logt0, Xn, F, Y, corr, ladder, pooled, lo, hi):
         fit = _restricted_fit(lt, Xn, F, Y, corr, ladder, pooled)
         if fit is None:
             return 1e30, np.zeros(d)
-        return -fit.loglik * scale, -_gp.gradient(fit, np.exp(lt), Xn, corr) * scale
+        pv, pg = log_prior(lt, Xn, corr)
+        grad = _gp.gradient(fit, np.exp(lt), Xn, corr) + pg
+        return -(fit.loglik + pv) * scale, -grad * scale
 
-    start = _restricted_fit(logt0, Xn, F, Y, corr, ladder, pooled)
+    start, _ = log_posterior(logt0, Xn, F, Y, corr, ladder, pooled)
     res = minimize(
         objective,
         logt0,
@@ -107,16 +181,20 @@ def _mode(logt0, Xn, F, Y, corr, ladder, pooled, lo, hi):
         bounds=list(zip(lo, hi)),
         options={"maxiter": 100},
     )
-    if start is not None and -res.fun / scale <= start.loglik:
+    if start is not None and -res.fun / scale <= start:
         return logt0
     return np.asarray(res.x, dtype=float)
 
 
-def laplace_precision(logt, Xn, F, Y, corr, ladder, pooled, lo, hi, step=HESSIAN_STEP):
-    """Negative Hessian of the restricted log-likelihood in ``log(theta)`` at ``logt``.
+def laplace_precision(
+    logt, Xn, F, Y, corr, ladder, pooled, lo, hi, step=HESSIAN_STEP, prior="flat"
+):
+    """Negative Hessian of the log posterior in ``log(theta)`` at ``logt``.
 
-    Central differences of the analytic gradient (:func:`romkit._gp.gradient`),
-    one-sided where a step would leave ``[lo, hi]``; symmetrized.
+    Central differences of the analytic gradient (:func:`romkit._gp.gradient`
+    plus that of :func:`log_prior` of kind ``prior``; ``"flat"``: the restricted
+    log-likelihood alone), one-sided where a step would leave ``[lo, hi]``;
+    symmetrized.
 
     Returns
     -------
@@ -138,7 +216,8 @@ def laplace_precision(logt, Xn, F, Y, corr, ladder, pooled, lo, hi, step=HESSIAN
                     f"positive definite next to theta={np.exp(logt)}; the Laplace "
                     "approximation needs the likelihood around the optimum."
                 )
-            grads.append(_gp.gradient(fit, np.exp(lt), Xn, corr))
+            prior_grad = log_prior(lt, Xn, corr, prior)[1]
+            grads.append(_gp.gradient(fit, np.exp(lt), Xn, corr) + prior_grad)
         P[j] = -(grads[0] - grads[1]) / (up + dn)
     return 0.5 * (P + P.T)
 
@@ -186,12 +265,55 @@ def build_mixture(
     n, p = F.shape
     llo, lhi = np.log(lo), np.log(hi)
     logt0 = np.log(theta)
-    mode = logt0 if fitted_reml else _mode(logt0, Xn, F, Y, corr, ladder, pooled, llo, lhi)
-    P = laplace_precision(mode, Xn, F, Y, corr, ladder, pooled, llo, lhi)
-    C = proposal_covariance(P)
+    if fitted_reml and PRIOR == "flat":
+        mode = logt0
+    else:
+        mode = _mode(logt0, Xn, F, Y, corr, ladder, pooled, llo, lhi)
+    recentred = 0
+    for attempt in range(MAX_RECENTER + 1):
+        mode_lp, _ = log_posterior(mode, Xn, F, Y, corr, ladder, pooled)
+        mode_lp = np.inf if mode_lp is None else mode_lp
+        P = laplace_precision(mode, Xn, F, Y, corr, ladder, pooled, llo, lhi, prior=PRIOR)
+        C = proposal_covariance(P)
+        draws, logpost, proposals, keep = _sample(
+            mode, C, Xn, F, Y, corr, ladder, pooled, llo, lhi, n_draws, seed
+        )
+        if not logpost or max(logpost) <= mode_lp + RECENTER_TOL or attempt == MAX_RECENTER:
+            break
+        # a draw beats the mode: the Laplace proposal is not centred on the posterior mode
+        best = draws[int(np.argmax(logpost))]
+        mode = _mode(best, Xn, F, Y, corr, ladder, pooled, llo, lhi)
+        recentred += 1
+    if not logpost:
+        raise ValueError(
+            "Kriging(theta_uncertainty='mixture'): none of the "
+            f"{n_draws} draws of theta around {np.exp(mode)} is inside `theta_bounds` with a "
+            "positive definite correlation matrix; widen the bounds or use "
+            "theta_uncertainty=None."
+        )
+    w, ess = _weights(np.array(draws), np.array(logpost), proposals)
+    sel = np.flatnonzero(w > WEIGHT_FLOOR)
+    w = w[sel] / w[sel].sum()
+    out = {k: np.stack([v[i] for i in sel]) for k, v in keep.items()}
+    out.update(
+        weight=w,
+        ess=ess,
+        n_draws=int(n_draws),
+        mode=np.exp(mode),
+        mode_log_posterior=float(mode_lp),
+        recentred=recentred,
+        covariance=C,
+        varying=np.asarray(varying, dtype=bool),
+        t_factor=(n - p) / (n - p - 2.0),
+    )
+    return out
+
+
+def _sample(mode, C, Xn, F, Y, corr, ladder, pooled, llo, lhi, n_draws, seed):
+    """Two rounds of importance draws around ``mode`` (the second adapted to the first)."""
     d = mode.size
     keep = {k: [] for k in ("theta", "L", "Q", "G", "beta", "gamma", "sigma2", "log_likelihood")}
-    draws, loglik, proposals = [], [], []
+    draws, logpost, proposals = [], [], []
     sizes = (n_draws // 2, n_draws - n_draws // 2)  # powers of 2 for Sobol's balance
     center, cov = mode, C
     Cinv = np.linalg.inv(C)
@@ -204,11 +326,11 @@ def build_mixture(
                 continue  # outside the prior's support
             if (lt - mode) @ Cinv @ (lt - mode) > radius2:
                 continue  # outside the truncation ellipsoid
-            fit = _restricted_fit(lt, Xn, F, Y, corr, ladder, pooled)
+            lp, fit = log_posterior(lt, Xn, F, Y, corr, ladder, pooled)
             if fit is None:
                 continue
             draws.append(lt)
-            loglik.append(fit.loglik)
+            logpost.append(lp)
             keep["theta"].append(np.exp(lt))
             keep["L"].append(fit.L)
             keep["Q"].append(fit.Q)
@@ -220,34 +342,13 @@ def build_mixture(
             keep["sigma2"].append(fit.sigma2)
             keep["log_likelihood"].append(fit.loglik)
         if r == 0 and draws:  # adapt: the weighted moments of the first round
-            w, ess1 = _weights(np.array(draws), np.array(loglik), proposals)
+            w, ess1 = _weights(np.array(draws), np.array(logpost), proposals)
             X = np.array(draws)
             center = w @ X
             emp = (X - center).T @ ((X - center) * w[:, None])
             # shrink towards the Laplace covariance when few draws carry the weight
             cov = (ess1 * emp + (d + 2.0) * C) / (ess1 + d + 2.0)
-    logw = loglik
-    if not logw:
-        raise ValueError(
-            "Kriging(theta_uncertainty='mixture'): none of the "
-            f"{n_draws} draws of theta around {np.exp(mode)} is inside `theta_bounds` with a "
-            "positive definite correlation matrix; widen the bounds or use "
-            "theta_uncertainty=None."
-        )
-    w, ess = _weights(np.array(draws), np.array(loglik), proposals)
-    sel = np.flatnonzero(w > WEIGHT_FLOOR)
-    w = w[sel] / w[sel].sum()
-    out = {k: np.stack([v[i] for i in sel]) for k, v in keep.items()}
-    out.update(
-        weight=w,
-        ess=ess,
-        n_draws=int(n_draws),
-        mode=np.exp(mode),
-        covariance=C,
-        varying=np.asarray(varying, dtype=bool),
-        t_factor=(n - p) / (n - p - 2.0),
-    )
-    return out
+    return draws, logpost, proposals, keep
 
 
 def _t_draws(center, cov, size, seed):

@@ -4,11 +4,12 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy import stats
 from scipy.stats import qmc
 
 import romkit
-from romkit import Kriging, _gp
-from romkit._theta_mixture import THETA_DRAWS, mixture_predict
+from romkit import Kriging, _gp, _theta_mixture
+from romkit._theta_mixture import THETA_DRAWS, log_prior, mixture_predict
 
 
 def _design_1d(n=10):
@@ -59,7 +60,7 @@ def test_mixture_matches_brute_force_quadrature_in_1d():
         mu, var, _ = mixture_predict(
             _one_draw(fit, theta, (n - p) / (n - p - 2.0)), Xtn, Xn, k._powers, "gauss"
         )
-        logp.append(fit.loglik)
+        logp.append(fit.loglik + log_prior(np.array([g]), Xn, "gauss")[0])
         means.append(mu[:, 0])
         variances.append(var[:, 0])
     w = np.exp(np.array(logp) - max(logp))
@@ -74,6 +75,74 @@ def test_mixture_matches_brute_force_quadrature_in_1d():
     ratio = std[inside] / q_std[inside]
     assert np.all(np.abs(ratio - 1.0) < 0.2), ratio
     assert abs(np.median(ratio) - 1.0) < 0.1
+
+
+@pytest.mark.parametrize("corr, k", [("gauss", 0.5), ("matern52", 0.5), ("exp", 1.0)])
+def test_jointly_robust_prior_is_the_gamma_density_in_1d(corr, k):
+    """In one input the prior of beta = theta**k is Gamma(a + 1, rate b C) (Gu 2019)."""
+    Xn = np.linspace(-1.3, 2.1, 9)[:, None]
+    n, d = Xn.shape
+    C = 3.4 * n ** (-1.0 / d)
+    b = n ** (-1.0 / d) * (_theta_mixture.JR_A + d)
+    u = np.linspace(-6.0, 4.0, 41)
+    beta = np.exp(k * u)
+    got = np.array([log_prior(np.array([ui]), Xn, corr, "jointly_robust")[0] for ui in u])
+    # density in u = log(theta): Gamma density of beta times |d beta / d u| = k beta
+    ref = stats.gamma.logpdf(beta, _theta_mixture.JR_A + 1.0, scale=1.0 / (b * C)) + np.log(
+        k * beta
+    )
+    diff = got - ref
+    np.testing.assert_allclose(diff, diff[0], atol=1e-10)  # equal up to the normalization
+
+
+def test_jointly_robust_prior_gradient_and_multi_d_formula():
+    rng = np.random.default_rng(0)
+    Xn = rng.normal(size=(12, 3))
+    u = np.array([-1.0, 0.3, 2.0])
+    val, grad = log_prior(u, Xn, "gauss", "jointly_robust")
+    n, d = Xn.shape
+    C = np.ptp(Xn, axis=0) / n ** (1.0 / d)
+    beta = np.sqrt(np.exp(u))
+    S = C @ beta
+    a = _theta_mixture.JR_A
+    direct = a * np.log(S) - n ** (-1.0 / d) * (a + d) * S + np.sum(np.log(0.5 * beta))
+    assert np.isclose(val, direct, rtol=1e-12)
+    h = 1e-6
+    fd = [
+        (
+            log_prior(u + h * e, Xn, "gauss", "jointly_robust")[0]
+            - log_prior(u - h * e, Xn, "gauss", "jointly_robust")[0]
+        )
+        / (2 * h)
+        for e in np.eye(3)
+    ]
+    np.testing.assert_allclose(grad, fd, rtol=1e-6)
+    assert log_prior(u, Xn, "gauss", "flat") == (0.0, pytest.approx(np.zeros(3)))
+
+
+@pytest.mark.parametrize("prior", ["flat", "jointly_robust"])
+def test_the_proposal_is_centred_on_the_posterior_mode(prior, monkeypatch):
+    """No draw beats the centre: the Laplace proposal sits at the posterior mode."""
+    monkeypatch.setattr(_theta_mixture, "PRIOR", prior)
+    X = qmc.LatinHypercube(d=2, seed=0).random(10)
+    y = np.sin(5 * X[:, 0]) * np.cos(3 * X[:, 1])
+    k = Kriging(theta_uncertainty="mixture").fit(X, y)
+    mix = k._mixture
+    F = _gp.trend_matrix(k._Xn, k._powers)
+    Y = ((y - k._y_mean) / k._y_std)[:, None]
+    ladder = _gp.nugget_ladder(10, None)
+    lps = [
+        _theta_mixture.log_posterior(np.log(t), k._Xn, F, Y, k.corr, ladder, True)[0]
+        for t in k.theta_draws_
+    ]
+    assert max(lps) <= mix["mode_log_posterior"] + _theta_mixture.RECENTER_TOL
+    # interior mode: the gradient of the log posterior vanishes there
+    lt = np.log(mix["mode"])
+    fit = _theta_mixture._restricted_fit(lt, k._Xn, F, Y, k.corr, ladder, True)
+    g = _gp.gradient(fit, mix["mode"], k._Xn, k.corr) + log_prior(lt, k._Xn, k.corr)[1]
+    lo, hi = np.log(1e-12) + 1e-3, np.log(1e2) - 1e-3
+    inside = (lt > lo) & (lt < hi)
+    assert np.all(np.abs(g[inside]) < 1e-3 * 10), g
 
 
 def test_poorly_determined_theta_widens_the_std():
@@ -205,3 +274,22 @@ def test_save_load_round_trip(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         np.testing.assert_array_equal(loaded.loo_predict(), k.loo_predict())
+
+
+def test_a_draw_above_the_fitted_optimum_recentres_the_proposal():
+    """Rosenbrock, 40 points: a draw's restricted likelihood beats the fitted optimum.
+
+    The mode search restarts from that draw, and the weights no longer collapse on it.
+    """
+    X = qmc.LatinHypercube(d=2, seed=0).random(40)
+    x1, x2 = 4 * X[:, 0] - 2, 4 * X[:, 1] - 1
+    y = 100 * (x2 - x1**2) ** 2 + (1 - x1) ** 2
+    k = Kriging(theta_uncertainty="mixture").fit(X, y)
+    mix = k._mixture
+    F = _gp.trend_matrix(k._Xn, k._powers)
+    Y = ((y - k._y_mean) / k._y_std)[:, None]
+    ladder = _gp.nugget_ladder(40, None)
+    at_fit = _theta_mixture.log_posterior(np.log(k.theta_), k._Xn, F, Y, k.corr, ladder, True)[0]
+    assert mix["recentred"] >= 1
+    assert mix["mode_log_posterior"] > at_fit + 1.0
+    assert k.theta_ess_ > 10  # 1.1 when the proposal stayed at the fitted optimum
