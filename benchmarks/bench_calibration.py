@@ -480,6 +480,12 @@ def main():
         default=None,
         help="prior of log(theta) in the mixture (default: the library's)",
     )
+    ap.add_argument(
+        "--sobol-shift",
+        type=int,
+        default=0,
+        help="add this to the seed of the mixture's scrambled Sobol draws (the fits are unchanged)",
+    )
     args = ap.parse_args()
     if args.noise_seeds:
         with threadpool_limits(args.threads, user_api="blas"):
@@ -497,6 +503,15 @@ def main():
         from romkit import _theta_mixture
 
         _theta_mixture.PRIOR = args.theta_prior
+    if args.sobol_shift:
+        from romkit import _theta_mixture
+
+        build = _theta_mixture.build_mixture
+
+        def shifted(*a, seed, **kw):
+            return build(*a, seed=seed + args.sobol_shift, **kw)
+
+        _theta_mixture.build_mixture = shifted
     with threadpool_limits(args.threads, user_api="blas"):
         df = run(args.seeds, not args.no_smt, args.functions, args.methods)
     if args.csv:

@@ -245,7 +245,8 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
         changes too). The posterior is approximated by ``THETA_DRAWS = 64``
         self-normalized importance draws: 32 from a multivariate t around the
         restricted-likelihood optimum with the inverse Hessian as scale (a
-        Laplace approximation), 32 from a t fitted to the first half's weighted
+        Laplace approximation; re-centred on a new optimum found from any
+        draw that beats it), 32 from a t fitted to the first half's weighted
         draws (``romkit._theta_mixture``); ``theta_ess_`` is their effective
         sample size. ``loo_predict`` mixes the draws' closed-form leave-one-out
         predictives, and ``std_calibration`` scales the mixture's standard
@@ -341,15 +342,15 @@ class Kriging(MultiOutputMixin, RegressorMixin, BaseEstimator):
     of the fit and prediction; ``theta_uncertainty="mixture"`` 92 % (40 of 48,
     the 50 % interval covering a median 51 %) for 3.7x; both together 97 % and
     all 48 cases (minimum 80 %; 50 % and 90 % intervals 62 % and 93 %) for
-    22.8x, with a thin margin (46 of 48 with 256 draws instead of 64: the
-    mixture is a Monte Carlo estimate, and on 10 points theta's posterior has
-    heavy tails that one draw can dominate). The mixture fixes the cases where
+    22.8x; that count is Monte Carlo luck (46 of 48 with 256 draws instead of
+    64, 47 with another seed of the draws: one case sits at 78-80 % in every
+    run), so 47 of 48 is what holds. The mixture fixes the cases where
     theta is poorly determined (a 10-point design that has not resolved the
     function: 35 % plain, 65 % with ``"cv"``, 92 % with both), the
     cross-validated scale those where the model is wrong and theta well
     determined. The mixture changes the mean (test RMSE
-    over the plug-in's: geometric mean 0.995, at worst 4.3x where one draw's
-    likelihood exceeds the optimum's). A closed-form LOO scale (``"loo"``)
+    over the plug-in's: geometric mean 0.995, at worst 4x where the posterior
+    mode of theta predicts worse than the fitted optimum). A closed-form LOO scale (``"loo"``)
     keeps theta fixed and inherits its overconfidence (34 of 48 cases); one
     scale per level (the studentized conformal quantile), a locally adaptive
     scale, a variance floor, theta maximizing the LOO density and the

@@ -13,7 +13,9 @@ approximation of the posterior of ``log(theta)``.
 
 Model and prior. ``y = F beta + z``, ``z ~ N(0, sigma2 R(theta))``, with a flat
 prior on ``beta``, the Jeffreys prior ``1 / sigma2`` on the process variance and a
-uniform prior on ``log(theta)`` within ``theta_bounds``. Integrating ``beta`` and
+uniform prior on ``log(theta)`` within ``theta_bounds`` (``PRIOR = "flat"``; the
+jointly robust prior of :func:`log_prior` is a measured variant, whose log density
+is then added to the restricted likelihood below). Integrating ``beta`` and
 ``sigma2`` out gives (Handcock and Stein 1993; Berger, De Oliveira and Sanso 2001)
 
 * the marginal posterior of theta, ``p(theta | y) ~ |R|^-1/2 |F^T R^-1 F|^-1/2
@@ -28,8 +30,8 @@ uniform prior on ``log(theta)`` within ``theta_bounds``. Integrating ``beta`` an
 
 Algorithm (:func:`build_mixture`):
 
-1. mode ``m`` of the restricted likelihood in ``log(theta)``: the fitted optimum
-   when it maximized the restricted likelihood, else an L-BFGS-B run of it from the
+1. mode ``m`` of the log posterior in ``log(theta)``: the fitted optimum
+   when it maximized the restricted likelihood (flat prior), else an L-BFGS-B run of it from the
    fitted ``theta_`` (analytic gradient);
 2. precision ``P``: the negative Hessian of the restricted likelihood at ``m``,
    central differences of its analytic gradient (``2 d`` gradient calls,
@@ -41,7 +43,10 @@ Algorithm (:func:`build_mixture`):
    (the heavier tails keep the weights bounded where the posterior decays slower
    than the Laplace normal); draws outside the bounds have prior density 0 and are
    dropped;
-4. weights ``w_j ~ exp(l_R(theta_j) - log q(theta_j))``, normalized to 1, and
+   if a draw's log posterior exceeds the mode's, the mode search restarts from the
+   best draw and steps 2-3 are redone (at most ``MAX_RECENTER`` times), so that the
+   proposal sits at the posterior mode;
+4. weights ``w_j ~ exp(l_R(theta_j) + log pi(theta_j) - log q(theta_j))``, normalized to 1, and
    their effective sample size ``1 / sum w_j^2`` (Kong 1992);
 5. the predictive mean ``mu = sum_j w_j mu_j`` and variance
    ``sum_j w_j v_j + sum_j w_j (mu_j - mu)^2`` (law of total variance), ``v_j`` the
