@@ -52,6 +52,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import os
 import time
 import warnings
@@ -495,19 +496,22 @@ def peer_point(problems, seeds, n_rho=33):
                 theta = np.vstack([np.asarray(mfk.optimal_theta[k]) * scale for k in (0, 1)])
                 rho = np.array([float(np.ravel(mfk.optimal_par[1]["beta"])[0])])
                 lo, hi = _gp.check_theta_bounds((1e-6, 1e2), d, "bench")
+
+                # the joint model from MFK's theta and rho, process variances (var, lam var)
+                joint = functools.partial(
+                    _mf_joint.fit_joint,
+                    [Xc, Xe],
+                    [yc[:, None], ye[:, None]],
+                    powers=J.powers,
+                    corr=J.corr,
+                    lo=lo,
+                    hi=hi,
+                    ladder=_gp.nugget_ladder(len(J.level), None),
+                )
                 best = None
                 for lam in np.geomspace(1e-4, 1e2, 61):
-                    f = _mf_joint.fit_joint(
-                        [Xc, Xe],
-                        [yc[:, None], ye[:, None]],
-                        powers=J.powers,
-                        corr=J.corr,
-                        lo=lo,
-                        hi=hi,
-                        ladder=_gp.nugget_ladder(len(J.level), None),
-                        starts=[(theta, rho, np.var(yc) * np.array([1.0, lam]))],
-                        optimize=False,
-                    )
+                    start = (theta, rho, np.var(yc) * np.array([1.0, lam]))
+                    f = joint(starts=[start], optimize=False)
                     if f is not None:
                         lp = _log_posterior(f, ck.discrepancy_prior)
                         if best is None or lp > best[0]:
@@ -516,14 +520,7 @@ def peer_point(problems, seeds, n_rho=33):
                 gap_lik = best[1].loglik - J.loglik
                 at_mfk = err(_mf_joint.predict(best[1], Xt)[:, 0])
                 # the default's objective maximized from MFK's point as its only start
-                refit = _mf_joint.fit_joint(
-                    [Xc, Xe],
-                    [yc[:, None], ye[:, None]],
-                    powers=J.powers,
-                    corr=J.corr,
-                    lo=lo,
-                    hi=hi,
-                    ladder=_gp.nugget_ladder(len(J.level), None),
+                refit = joint(
                     starts=[(theta, rho, np.var(yc) * np.array([1.0, best[2]]))],
                     smoothness=ck.discrepancy_prior,
                 )
